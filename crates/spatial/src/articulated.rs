@@ -1,7 +1,7 @@
 //! Articulated-body inertias: general symmetric 6x6 matrices, angular rows and columns first.
 
-use crate::so3::skew;
 use crate::Transform;
+use crate::so3::skew;
 use nalgebra::{Matrix3, Matrix6};
 
 /// Express a 6x6 inertia-like matrix `ia_B` (motion to force, in B) in A: `X_BAᵀ ia_B X_BA`,
@@ -28,7 +28,7 @@ pub fn transformed(ia_B: &Matrix6<f64>, x_AB: &Transform) -> Matrix6<f64> {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::{so3, Force, Motion};
+    use crate::{Force, Motion, so3};
     use approx::assert_relative_eq;
     use nalgebra::{Vector3, Vector6};
     use proptest::prelude::*;

@@ -109,11 +109,17 @@ mod tests {
     }
     /// A physically valid inertia: positive mass, principal moments obeying the triangle rule.
     fn inertia() -> impl Strategy<Value = Inertia> {
-        (0.1..5.0f64, vec3(1.0), vec3(3.0), prop::array::uniform3(0.1..1.0f64)).prop_map(|(m, c, phi, d)| {
-            let (a, b, e) = (d[0] + d[1], d[1] + d[2], d[0] + d[2]);
-            let r = so3::exp(&phi);
-            Inertia::from_com(m, c, r * Matrix3::from_diagonal(&Vector3::new(a, b, e)) * r.transpose())
-        })
+        (0.1..5.0f64, vec3(1.0), vec3(3.0), prop::array::uniform3(0.1..1.0f64)).prop_map(
+            |(m, c, phi, d)| {
+                let (a, b, e) = (d[0] + d[1], d[1] + d[2], d[0] + d[2]);
+                let r = so3::exp(&phi);
+                Inertia::from_com(
+                    m,
+                    c,
+                    r * Matrix3::from_diagonal(&Vector3::new(a, b, e)) * r.transpose(),
+                )
+            },
+        )
     }
 
     proptest! {
@@ -152,6 +158,10 @@ mod tests {
         let t = i.transformed(&x);
         assert_eq!(t.mass, 0.0);
         assert_eq!(t.com(), None);
-        assert_relative_eq!(t.inertia_o, x.rotation * i.inertia_o * x.rotation.transpose(), epsilon = 1e-15);
+        assert_relative_eq!(
+            t.inertia_o,
+            x.rotation * i.inertia_o * x.rotation.transpose(),
+            epsilon = 1e-15
+        );
     }
 }

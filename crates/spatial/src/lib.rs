@@ -30,8 +30,8 @@
 
 pub mod articulated;
 mod inertia;
-mod spatial_vector;
 pub mod so3;
+mod spatial_vector;
 mod transform;
 
 pub use inertia::Inertia;

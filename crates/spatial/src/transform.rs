@@ -76,7 +76,10 @@ impl Mul for Transform {
     /// `X_AB * X_BC = X_AC`.
     #[inline]
     fn mul(self, x_BC: Transform) -> Transform {
-        Transform::new(self.rotation * x_BC.rotation, self.rotation * x_BC.translation + self.translation)
+        Transform::new(
+            self.rotation * x_BC.rotation,
+            self.rotation * x_BC.translation + self.translation,
+        )
     }
 }
 
