@@ -1,0 +1,173 @@
+//! Forward kinematics, body velocities and bias accelerations, and Jacobians of points fixed on
+//! links, all world-aligned (the paper's `x_0i`, `J_0i`, `J_Ωi` and `J̇ q̇`).
+
+use crate::{Data, FrameId, JointKind, Model};
+use nalgebra::{Matrix3, Matrix3xX, Vector3};
+use spatial::{Force, Motion, Transform};
+
+/// Motion subspace of a joint times a rate: `S s`.
+#[inline]
+pub(crate) fn subspace(kind: &JointKind, s: f64) -> Motion {
+    match kind {
+        JointKind::Revolute { axis } => Motion::new(axis * s, Vector3::zeros()),
+        JointKind::Prismatic { axis } => Motion::new(Vector3::zeros(), axis * s),
+    }
+}
+
+/// The joint coordinate of a force: `Sᵀ f`.
+#[inline]
+pub(crate) fn project(kind: &JointKind, f: &Force) -> f64 {
+    match kind {
+        JointKind::Revolute { axis } => axis.dot(&f.angular),
+        JointKind::Prismatic { axis } => axis.dot(&f.linear),
+    }
+}
+
+/// `X_PB(q_i) = X_PJ X_J(q_i)`: body `i`'s placement in its parent.
+#[inline]
+pub(crate) fn joint_placement(model: &Model, i: usize, q_i: f64) -> Transform {
+    let x_PJ = &model.x_parent_joint[i];
+    match &model.kinds[i] {
+        JointKind::Revolute { .. } => {
+            let (k, k2) = &model.axis_skew[i];
+            let (s, c) = q_i.sin_cos();
+            let r_J = Matrix3::identity() + k * s + k2 * (1.0 - c);
+            Transform::new(x_PJ.rotation * r_J, x_PJ.translation)
+        }
+        JointKind::Prismatic { axis } => {
+            Transform::new(x_PJ.rotation, x_PJ.translation + x_PJ.rotation * (axis * q_i))
+        }
+    }
+}
+
+/// Placements of every body: `data.x_parent` and `data.x_world`.
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    debug_assert_eq!(q.len(), model.nq());
+    for i in 0..model.nv() {
+        let x_PB = joint_placement(model, i, q[i]);
+        data.x_parent[i] = x_PB;
+        data.x_world[i] = match model.parents[i] {
+            Some(p) => data.x_world[p] * x_PB,
+            None => x_PB,
+        };
+    }
+}
+
+/// Placements, body velocities `v_B` and bias accelerations `a_B` (the spatial acceleration
+/// at `q̈ = 0`, without gravity), in body coordinates:
+/// `v_B = X_BP v_P + S q̇`, `a_B = X_BP a_P + v_B × S q̇`.
+pub fn forward_kinematics_velocity(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
+    debug_assert_eq!(v.len(), model.nv());
+    forward_kinematics(model, data, q);
+    for i in 0..model.nv() {
+        let s_qd = subspace(&model.kinds[i], v[i]);
+        let x_PB = &data.x_parent[i];
+        let (v_B, a_B) = match model.parents[i] {
+            Some(p) => {
+                let v_B = x_PB.act_inv_motion(&data.velocity[p]) + s_qd;
+                (v_B, x_PB.act_inv_motion(&data.acceleration[p]) + v_B.cross(&s_qd))
+            }
+            None => (s_qd, Motion::zeros()),
+        };
+        data.velocity[i] = v_B;
+        data.acceleration[i] = a_B;
+    }
+}
+
+/// A point `p_FP_F` of frame `frame`, in body coordinates, and the frame's body.
+#[inline]
+fn point_on_body(
+    model: &Model,
+    frame: FrameId,
+    p_FP_F: &Vector3<f64>,
+) -> (Option<usize>, Vector3<f64>) {
+    let f = model.frame(frame);
+    (f.body, f.x_BF.act_point(p_FP_F))
+}
+
+/// World placement `X_WF` of a frame. Needs [`forward_kinematics`].
+pub fn frame_placement(model: &Model, data: &Data, frame: FrameId) -> Transform {
+    let f = model.frame(frame);
+    match f.body {
+        Some(b) => data.x_world[b] * f.x_BF,
+        None => f.x_BF,
+    }
+}
+
+/// World-aligned Jacobian of the point `P` fixed on `frame` at `p_FP_F`: `jac_linear` maps
+/// `q̇` to the velocity of `P` (`J_0i`), `jac_angular` to the angular velocity of the link
+/// (`J_Ωi`). Column `j` of an ancestor joint is `(a_j × (p_WP - p_WJ), a_j)` for a revolute
+/// joint and `(a_j, 0)` for a prismatic one; other columns are zero. Needs
+/// [`forward_kinematics`].
+pub fn point_jacobian(
+    model: &Model,
+    data: &Data,
+    frame: FrameId,
+    p_FP_F: &Vector3<f64>,
+    jac_linear: &mut Matrix3xX<f64>,
+    jac_angular: &mut Matrix3xX<f64>,
+) {
+    jac_linear.fill(0.0);
+    jac_angular.fill(0.0);
+    let (body, p_BP) = point_on_body(model, frame, p_FP_F);
+    let Some(b) = body else { return };
+    let p_WP = data.x_world[b].act_point(&p_BP);
+    let mut j = Some(b);
+    while let Some(i) = j {
+        let x_WJ = &data.x_world[i];
+        match &model.kinds[i] {
+            JointKind::Revolute { axis } => {
+                let a_W = x_WJ.rotation * axis;
+                jac_linear.set_column(i, &a_W.cross(&(p_WP - x_WJ.translation)));
+                jac_angular.set_column(i, &a_W);
+            }
+            JointKind::Prismatic { axis } => jac_linear.set_column(i, &(x_WJ.rotation * axis)),
+        }
+        j = model.parents[i];
+    }
+}
+
+/// World velocity of the point `P` fixed on `frame` at `p_FP_F`, and the link's angular
+/// velocity: `(J_0 q̇, J_Ω q̇)`. Needs [`forward_kinematics_velocity`].
+pub fn point_velocity(
+    model: &Model,
+    data: &Data,
+    frame: FrameId,
+    p_FP_F: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (body, p_BP) = point_on_body(model, frame, p_FP_F);
+    let Some(b) = body else { return (Vector3::zeros(), Vector3::zeros()) };
+    let (r_WB, v_B) = (&data.x_world[b].rotation, &data.velocity[b]);
+    (r_WB * (v_B.linear + v_B.angular.cross(&p_BP)), r_WB * v_B.angular)
+}
+
+/// Classical acceleration of the point `P` fixed on `frame` at `p_FP_F` and angular
+/// acceleration of the link when `q̈ = 0`, world-aligned: `(J̇_0 q̇, J̇_Ω q̇)`.
+///
+/// From the body's spatial bias acceleration `(α, a_o)` and velocity `(ω, v_o)`:
+/// `a_P = a_o + α × p + ω × (v_o + ω × p)`. Needs [`forward_kinematics_velocity`].
+pub fn point_bias_acceleration(
+    model: &Model,
+    data: &Data,
+    frame: FrameId,
+    p_FP_F: &Vector3<f64>,
+) -> (Vector3<f64>, Vector3<f64>) {
+    let (body, p_BP) = point_on_body(model, frame, p_FP_F);
+    let Some(b) = body else { return (Vector3::zeros(), Vector3::zeros()) };
+    let (v, a) = (&data.velocity[b], &data.acceleration[b]);
+    let v_P = v.linear + v.angular.cross(&p_BP);
+    let a_P = a.linear + a.angular.cross(&p_BP) + v.angular.cross(&v_P);
+    let r_WB = &data.x_world[b].rotation;
+    (r_WB * a_P, r_WB * a.angular)
+}
+
+/// Forward kinematics and the world Jacobian of every joint into `data.joint_jacobian`:
+/// column `i` is `X_WB S_i`, the twist of body `i` per unit `q̇_i`, at the world origin.
+pub fn joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
+    forward_kinematics(model, data, q);
+    for i in 0..model.nv() {
+        let s_W = data.x_world[i].act_motion(&subspace(&model.kinds[i], 1.0));
+        data.joint_jacobian.fixed_view_mut::<3, 1>(0, i).copy_from(&s_W.angular);
+        data.joint_jacobian.fixed_view_mut::<3, 1>(3, i).copy_from(&s_W.linear);
+    }
+}

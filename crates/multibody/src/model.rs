@@ -1,0 +1,106 @@
+//! The immutable multibody model: a tree of bodies, one degree of freedom each, and frames.
+
+use nalgebra::{Matrix3, Vector3};
+use spatial::{Inertia, Transform};
+
+/// The motion a joint allows, about or along a unit `axis` given in the body frame.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum JointKind {
+    /// Rotation about the axis (URDF `revolute` and `continuous`).
+    Revolute { axis: Vector3<f64> },
+    /// Translation along the axis (URDF `prismatic`).
+    Prismatic { axis: Vector3<f64> },
+}
+
+/// Joint limits as given in the URDF; absent ones are infinite.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct JointLimits {
+    pub lower: f64,
+    pub upper: f64,
+    pub effort: f64,
+    pub velocity: f64,
+}
+
+/// Descriptive data of one joint (not used by the algorithms).
+#[derive(Clone, Debug, PartialEq)]
+pub struct JointInfo {
+    pub name: String,
+    /// Name of the URDF link moved by this joint (the body's own link).
+    pub link: String,
+    /// `continuous` in the URDF: a revolute joint without position limits.
+    pub continuous: bool,
+    pub limits: JointLimits,
+    pub damping: f64,
+    pub friction: f64,
+}
+
+/// Index of a frame in [`Model::frames`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct FrameId(pub usize);
+
+/// A URDF link as a frame: fixed on `body` (or on the world when `None`) at `x_BF`.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Frame {
+    pub name: String,
+    pub body: Option<usize>,
+    /// Placement of the frame in its body's frame.
+    pub x_BF: Transform,
+}
+
+/// A tree of rigid bodies, each attached to its parent by one joint.
+///
+/// Body `i` is moved by joint `i` and its coordinate is `q[i]`; parents come before children.
+/// The hot data is stored as one array per quantity, the descriptive data in [`JointInfo`].
+#[derive(Clone, Debug)]
+pub struct Model {
+    pub name: String,
+    /// Parent body of each body, `None` for bodies attached to the world.
+    pub parents: Vec<Option<usize>>,
+    /// Placement of each joint frame (= body frame at q = 0) in the parent body frame.
+    pub x_parent_joint: Vec<Transform>,
+    pub kinds: Vec<JointKind>,
+    /// `[axis]x` and `[axis]x²` of each joint, for Rodrigues' formula.
+    pub(crate) axis_skew: Vec<(Matrix3<f64>, Matrix3<f64>)>,
+    /// Spatial inertia of each body in its own frame, fixed-joint children merged.
+    pub inertias: Vec<Inertia>,
+    pub joints: Vec<JointInfo>,
+    pub frames: Vec<Frame>,
+}
+
+impl Model {
+    /// Number of position coordinates (one per moving joint).
+    pub fn nq(&self) -> usize {
+        self.parents.len()
+    }
+
+    /// Number of velocity coordinates (equal to [`Model::nq`]).
+    pub fn nv(&self) -> usize {
+        self.parents.len()
+    }
+
+    /// Joint names in coordinate order.
+    pub fn joint_names(&self) -> impl Iterator<Item = &str> {
+        self.joints.iter().map(|j| j.name.as_str())
+    }
+
+    /// The frame of the link called `name`.
+    pub fn frame_id(&self, name: &str) -> Option<FrameId> {
+        self.frames.iter().position(|f| f.name == name).map(FrameId)
+    }
+
+    pub fn frame(&self, id: FrameId) -> &Frame {
+        &self.frames[id.0]
+    }
+
+    /// Whether body `ancestor` is `body` or lies on its path to the world.
+    pub fn supports(&self, ancestor: usize, body: usize) -> bool {
+        let mut b = Some(body);
+        while let Some(i) = b {
+            if i == ancestor {
+                return true;
+            }
+            b = self.parents[i];
+        }
+        false
+    }
+}

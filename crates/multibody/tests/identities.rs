@@ -1,0 +1,343 @@
+//! Identities of the dynamics algorithms, on the project's robots and random trees: each
+//! algorithm checked against another, independent one or against finite differences.
+
+mod common;
+
+use common::{Rng, max_abs_diff, models, state};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
+use softgrasp_multibody::{self as mb, Data, FrameId, Model};
+use spatial::so3;
+
+const SAMPLES: usize = 4;
+
+/// Each frame of the model with a point offset from its origin.
+fn frame_points(model: &Model, rng: &mut Rng) -> Vec<(FrameId, Vector3<f64>)> {
+    (0..model.frames.len())
+        .map(|f| {
+            (
+                FrameId(f),
+                Vector3::new(
+                    rng.uniform(-0.2, 0.2),
+                    rng.uniform(-0.2, 0.2),
+                    rng.uniform(-0.2, 0.2),
+                ),
+            )
+        })
+        .collect()
+}
+
+fn step(q: &[f64], dir: &[f64], h: f64) -> Vec<f64> {
+    q.iter().zip(dir).map(|(a, b)| a + h * b).collect()
+}
+
+/// World position of a point and rotation of its frame.
+fn point_pose(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    f: FrameId,
+    p: &Vector3<f64>,
+) -> (Vector3<f64>, nalgebra::Matrix3<f64>) {
+    mb::forward_kinematics(model, data, q);
+    let x = mb::frame_placement(model, data, f);
+    (x.act_point(p), x.rotation)
+}
+
+#[test]
+fn point_jacobians_match_finite_differences_of_kinematics() {
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(11);
+        let (mut jl, mut ja) = (Matrix3xX::zeros(nv), Matrix3xX::zeros(nv));
+        for _ in 0..SAMPLES {
+            let (q, _, _) = state(&mut rng, nv);
+            for (f, p) in frame_points(&model, &mut rng) {
+                mb::forward_kinematics(&model, &mut data, &q);
+                mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja);
+                let h = 1e-6;
+                for k in 0..nv {
+                    let e: Vec<f64> = (0..nv).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
+                    let (pp, rp) = point_pose(&model, &mut data, &step(&q, &e, h), f, &p);
+                    let (pm, rm) = point_pose(&model, &mut data, &step(&q, &e, -h), f, &p);
+                    let lin = (pp - pm) / (2.0 * h);
+                    let ang = so3::log(&(rp * rm.transpose())) / (2.0 * h);
+                    let (el, ea) = ((lin - jl.column(k)).amax(), (ang - ja.column(k)).amax());
+                    assert!(
+                        el < 1e-7 && ea < 1e-7,
+                        "{name}: frame {} joint {k}: linear {el:e}, angular {ea:e}",
+                        model.frame(f).name
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn joint_jacobians_agree_with_point_jacobians() {
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(12);
+        let (q, _, _) = state(&mut rng, nv);
+        mb::joint_jacobians(&model, &mut data, &q);
+        let (mut jl, mut ja) = (Matrix3xX::zeros(nv), Matrix3xX::zeros(nv));
+        for (f, p) in frame_points(&model, &mut rng) {
+            mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja);
+            let p_W = mb::frame_placement(&model, &data, f).act_point(&p);
+            for k in 0..nv {
+                let col = data.joint_jacobian.column(k);
+                let (w, v_o) =
+                    (col.fixed_rows::<3>(0).into_owned(), col.fixed_rows::<3>(3).into_owned());
+                // A non-ancestor joint's column in the point Jacobian is zero.
+                let supports = model.frame(f).body.is_some_and(|b| model.supports(k, b));
+                let (w, v_p) = if supports {
+                    (w, v_o + w.cross(&p_W))
+                } else {
+                    (Vector3::zeros(), Vector3::zeros())
+                };
+                assert!(
+                    (w - ja.column(k)).amax() < 1e-12 && (v_p - jl.column(k)).amax() < 1e-12,
+                    "{name}: joint {k}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn velocity_and_bias_acceleration_match_differentiated_kinematics() {
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(13);
+        let (mut jl, mut ja) = (Matrix3xX::zeros(nv), Matrix3xX::zeros(nv));
+        let (mut jl2, mut ja2) = (Matrix3xX::zeros(nv), Matrix3xX::zeros(nv));
+        for _ in 0..SAMPLES {
+            let (q, v, _) = state(&mut rng, nv);
+            let vv = DVector::from_column_slice(&v);
+            for (f, p) in frame_points(&model, &mut rng) {
+                mb::forward_kinematics_velocity(&model, &mut data, &q, &v);
+                let (lin, ang) = mb::point_velocity(&model, &data, f, &p);
+                let (bl, ba) = mb::point_bias_acceleration(&model, &data, f, &p);
+                mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja);
+                assert!(
+                    (lin - &jl * &vv).amax() < 1e-12 && (ang - &ja * &vv).amax() < 1e-12,
+                    "{name}: velocity"
+                );
+                // J̇ q̇ = d/dt (J(q) q̇) along q(t) = q + t q̇ with q̇ fixed (q̈ = 0).
+                let h = 1e-6;
+                mb::forward_kinematics(&model, &mut data, &step(&q, &v, h));
+                mb::point_jacobian(&model, &data, f, &p, &mut jl2, &mut ja2);
+                let (vp, wp) = (&jl2 * &vv, &ja2 * &vv);
+                mb::forward_kinematics(&model, &mut data, &step(&q, &v, -h));
+                mb::point_jacobian(&model, &data, f, &p, &mut jl2, &mut ja2);
+                let (vm, wm) = (&jl2 * &vv, &ja2 * &vv);
+                let fd_lin = (vp - vm) / (2.0 * h);
+                let fd_ang = (wp - wm) / (2.0 * h);
+                let scale = 1.0 + fd_lin.amax();
+                let (el, ea) = ((bl - fd_lin).amax(), (ba - fd_ang).amax());
+                assert!(
+                    el < 1e-6 * scale && ea < 1e-6 * scale,
+                    "{name}: frame {}: J̇q̇ linear {el:e}, angular {ea:e}",
+                    model.frame(f).name
+                );
+            }
+        }
+    }
+}
+
+/// `H_ij` from the kinetic energy alone: KE is quadratic in `q̇`, so its Hessian is exact from
+/// `KE(e_i + e_j) - KE(e_i) - KE(e_j)` (polarization), with no truncation error.
+#[test]
+fn mass_matrix_is_the_hessian_of_kinetic_energy() {
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(14);
+        for _ in 0..SAMPLES {
+            let (q, _, _) = state(&mut rng, nv);
+            let h = mb::crba(&model, &mut data, &q).clone();
+            let unit = |i: usize| -> Vec<f64> {
+                (0..nv).map(|k| if k == i { 1.0 } else { 0.0 }).collect()
+            };
+            let ke_i: Vec<f64> =
+                (0..nv).map(|i| mb::kinetic_energy(&model, &mut data, &q, &unit(i))).collect();
+            for i in 0..nv {
+                for j in 0..nv {
+                    let expected = if i == j {
+                        2.0 * ke_i[i]
+                    } else {
+                        let both: Vec<f64> =
+                            (0..nv).map(|k| if k == i || k == j { 1.0 } else { 0.0 }).collect();
+                        mb::kinetic_energy(&model, &mut data, &q, &both) - ke_i[i] - ke_i[j]
+                    };
+                    assert!(
+                        (h[(i, j)] - expected).abs() < 1e-11 * (1.0 + h[(i, i)]),
+                        "{name}: H[{i},{j}] = {} vs {expected}",
+                        h[(i, j)]
+                    );
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn rnea_is_mass_matrix_times_acceleration_plus_bias() {
+    let g = Vector3::new(0.3, -0.5, -9.81);
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(15);
+        for _ in 0..SAMPLES {
+            let (q, v, a) = state(&mut rng, nv);
+            let tau = mb::rnea(&model, &mut data, &q, &v, &a, &g).clone();
+            let bias = mb::nonlinear_effects(&model, &mut data, &q, &v, &g).clone();
+            let h = mb::crba(&model, &mut data, &q);
+            let expected = h * DVector::from_column_slice(&a) + bias;
+            let err = max_abs_diff(tau.iter(), expected.iter());
+            assert!(err < 1e-11 * (1.0 + tau.amax()), "{name}: {err:e}");
+        }
+    }
+}
+
+#[test]
+fn aba_inverts_crba_and_rnea() {
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(16);
+        for _ in 0..SAMPLES {
+            let (q, v, tau) = state(&mut rng, nv);
+            let ddq = mb::aba(&model, &mut data, &q, &v, &tau, &g).clone();
+            let bias = mb::nonlinear_effects(&model, &mut data, &q, &v, &g).clone();
+            let h = mb::crba(&model, &mut data, &q).clone();
+            let solved = h
+                .cholesky()
+                .expect("H is positive definite")
+                .solve(&(DVector::from_column_slice(&tau) - bias));
+            let err = max_abs_diff(ddq.iter(), solved.iter());
+            assert!(err < 1e-9 * (1.0 + solved.amax()), "{name}: {err:e}");
+            // And RNEA of the result gives back τ.
+            let back = mb::rnea(&model, &mut data, &q, &v, ddq.as_slice(), &g);
+            let err = max_abs_diff(back.iter(), tau.iter());
+            assert!(err < 1e-9 * (1.0 + back.amax()), "{name}: RNEA(ABA(τ)) - τ = {err:e}");
+        }
+    }
+}
+
+/// `H(q + h e_k)` by central differences: `∂H/∂q_k`.
+fn mass_matrix_derivatives(model: &Model, data: &mut Data, q: &[f64]) -> Vec<DMatrix<f64>> {
+    let nv = model.nv();
+    let h = 1e-6;
+    (0..nv)
+        .map(|k| {
+            let e: Vec<f64> = (0..nv).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
+            let hp = mb::crba(model, data, &step(q, &e, h)).clone();
+            let hm = mb::crba(model, data, &step(q, &e, -h)).clone();
+            (hp - hm) / (2.0 * h)
+        })
+        .collect()
+}
+
+/// Passivity: with the Christoffel-symbol Coriolis matrix `C` built from finite differences of
+/// CRBA, `C q̇` equals RNEA's velocity terms and `Ḣ - 2C` is skew-symmetric.
+#[test]
+fn coriolis_matrix_from_crba_matches_rnea_and_is_passive() {
+    let zero_g = Vector3::zeros();
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(17);
+        let (q, v, _) = state(&mut rng, nv);
+        let dh = mass_matrix_derivatives(&model, &mut data, &q);
+        let mut c = DMatrix::<f64>::zeros(nv, nv);
+        let mut h_dot = DMatrix::<f64>::zeros(nv, nv);
+        for k in 0..nv {
+            h_dot += &dh[k] * v[k];
+            for i in 0..nv {
+                for j in 0..nv {
+                    c[(i, j)] += 0.5 * (dh[k][(i, j)] + dh[j][(i, k)] - dh[i][(j, k)]) * v[k];
+                }
+            }
+        }
+        let coriolis = mb::nonlinear_effects(&model, &mut data, &q, &v, &zero_g).clone();
+        let cv: DVector<f64> = &c * DVector::from_column_slice(&v);
+        let scale = 1.0 + coriolis.amax();
+        let err = max_abs_diff(cv.iter(), coriolis.iter());
+        assert!(err < 1e-6 * scale, "{name}: C q̇ vs RNEA: {err:e}");
+        let n = &h_dot - &c * 2.0;
+        let asym = (&n + n.transpose()).amax();
+        assert!(asym < 1e-6 * scale, "{name}: Ḣ - 2C not skew: {asym:e}");
+        // The same property without C: q̇ᵀ Ḣ q̇ = 2 q̇ᵀ h(q, q̇) (RNEA alone, no Christoffel sums).
+        let vv = DVector::from_column_slice(&v);
+        let lhs = vv.dot(&(&h_dot * &vv));
+        let rhs = 2.0 * vv.dot(&coriolis);
+        assert!((lhs - rhs).abs() < 1e-6 * (1.0 + lhs.abs()), "{name}: q̇ᵀḢq̇ = {lhs}, 2q̇ᵀh = {rhs}");
+    }
+}
+
+#[test]
+fn gravity_torque_is_the_gradient_of_potential_energy() {
+    let g = Vector3::new(1.0, -2.0, -9.81);
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(18);
+        let (q, _, _) = state(&mut rng, nv);
+        let zeros = vec![0.0; nv];
+        let tau_g = mb::rnea(&model, &mut data, &q, &zeros, &zeros, &g).clone();
+        for k in 0..nv {
+            let e: Vec<f64> = (0..nv).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
+            let h = 1e-6;
+            let dp = (mb::potential_energy(&model, &mut data, &step(&q, &e, h), &g)
+                - mb::potential_energy(&model, &mut data, &step(&q, &e, -h), &g))
+                / (2.0 * h);
+            assert!(
+                (dp - tau_g[k]).abs() < 1e-6 * (1.0 + dp.abs()),
+                "{name}: joint {k}: {dp} vs {}",
+                tau_g[k]
+            );
+        }
+    }
+}
+
+/// Free motion under gravity with zero torque conserves `KE + PE`; RK4 with step `dt` drifts
+/// as `dt⁴`, so halving the step must shrink the drift about 16 times.
+#[test]
+fn free_motion_conserves_energy_to_integrator_accuracy() {
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(19);
+        let (q0, v0, _) = state(&mut rng, nv);
+        let energy = |data: &mut Data, q: &[f64], v: &[f64]| {
+            mb::kinetic_energy(&model, data, q, v) + mb::potential_energy(&model, data, q, &g)
+        };
+        let e0 = energy(&mut data, &q0, &v0);
+        let drift = |dt: f64, data: &mut Data| {
+            let (mut q, mut v) = (DVector::from_column_slice(&q0), DVector::from_column_slice(&v0));
+            let tau = vec![0.0; nv];
+            let mut f = |q: &DVector<f64>, v: &DVector<f64>| {
+                mb::aba(&model, data, q.as_slice(), v.as_slice(), &tau, &g).clone()
+            };
+            for _ in 0..(0.5 / dt).round() as usize {
+                let (k1q, k1v) = (v.clone(), f(&q, &v));
+                let (q2, v2) = (&q + &k1q * (dt / 2.0), &v + &k1v * (dt / 2.0));
+                let (k2q, k2v) = (v2.clone(), f(&q2, &v2));
+                let (q3, v3) = (&q + &k2q * (dt / 2.0), &v + &k2v * (dt / 2.0));
+                let (k3q, k3v) = (v3.clone(), f(&q3, &v3));
+                let (q4, v4) = (&q + &k3q * dt, &v + &k3v * dt);
+                let (k4q, k4v) = (v4.clone(), f(&q4, &v4));
+                q += (k1q + k2q * 2.0 + k3q * 2.0 + k4q) * (dt / 6.0);
+                v += (k1v + k2v * 2.0 + k3v * 2.0 + k4v) * (dt / 6.0);
+            }
+            (q, v)
+        };
+        let (q1, v1) = drift(1e-3, &mut data);
+        let d1 = (energy(&mut data, q1.as_slice(), v1.as_slice()) - e0).abs();
+        let (q2, v2) = drift(5e-4, &mut data);
+        let d2 = (energy(&mut data, q2.as_slice(), v2.as_slice()) - e0).abs();
+        let scale = e0.abs() + mb::kinetic_energy(&model, &mut data, &q0, &v0);
+        assert!(d1 < 1e-7 * scale, "{name}: drift {d1:e} of {scale:e}");
+        // Fourth order: unless both drifts are at round-off, the ratio is near 16.
+        if d1 > 1e-12 * scale {
+            assert!(d1 / d2 > 8.0, "{name}: drift ratio {} (want ~16 for RK4)", d1 / d2);
+        }
+    }
+}
