@@ -1,0 +1,54 @@
+//! `softgrasp`: the command-line front end. Argument parsing, files and output only; the
+//! physics lives in the library crates.
+
+mod bench;
+mod dynamics;
+mod input;
+
+use clap::{Parser, Subcommand};
+use std::io::Write;
+use std::process::ExitCode;
+
+/// Write one line to stdout; a closed pipe (`| head`) is not an error worth a message.
+pub(crate) fn print_line(text: &str) -> Result<(), String> {
+    match writeln!(std::io::stdout().lock(), "{text}") {
+        Err(e) if e.kind() != std::io::ErrorKind::BrokenPipe => {
+            Err(format!("cannot write to stdout: {e}"))
+        }
+        _ => Ok(()),
+    }
+}
+
+#[derive(Parser)]
+#[command(
+    name = "softgrasp",
+    version,
+    about = "Soft-fingertip grasp simulation and multibody dynamics"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Print a robot's dynamics at one state as JSON.
+    Dynamics(dynamics::Args),
+    /// Time the dynamics kernels on a robot (median ns per call).
+    Bench(bench::Args),
+}
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Dynamics(args) => dynamics::run(&args),
+        Command::Bench(args) => bench::run(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(message) => {
+            eprintln!("softgrasp: {message}");
+            ExitCode::from(2)
+        }
+    }
+}
