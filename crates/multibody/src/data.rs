@@ -20,15 +20,21 @@ pub struct Data {
     pub acceleration: Vec<Motion>,
     /// Spatial force transmitted by each joint (RNEA).
     pub force: Vec<Force>,
-    /// Composite rigid-body inertias (CRBA).
+    /// Composite rigid-body inertias in world coordinates (CRBA).
     pub composite: Vec<Inertia>,
-    /// Articulated-body inertias, bias forces, and the joint terms `U`, `D`, `u` (ABA).
+    /// Articulated-body inertias and bias forces in world coordinates, and the joint terms
+    /// `U`, `D`, `u` and world velocities and accelerations (ABA).
     pub articulated: Vec<Matrix6<f64>>,
     pub articulated_bias: Vec<Force>,
     pub(crate) aba_u_vec: Vec<Vector6<f64>>,
     pub(crate) aba_d: Vec<f64>,
     pub(crate) aba_u: Vec<f64>,
     pub(crate) aba_c: Vec<Motion>,
+    pub(crate) aba_v: Vec<Motion>,
+    pub(crate) aba_a: Vec<Motion>,
+    /// Each joint's motion subspace in world coordinates, at the world origin (CRBA, ABA,
+    /// joint Jacobians).
+    pub subspace_world: Vec<Motion>,
     /// Joint-space mass matrix `H(q)` (CRBA), both triangles filled.
     pub mass_matrix: DMatrix<f64>,
     /// Joint torques (RNEA, nonlinear effects).
@@ -56,6 +62,9 @@ impl Data {
             aba_d: vec![0.0; nb],
             aba_u: vec![0.0; nb],
             aba_c: vec![Motion::zeros(); nb],
+            aba_v: vec![Motion::zeros(); nb],
+            aba_a: vec![Motion::zeros(); nb],
+            subspace_world: vec![Motion::zeros(); nb],
             mass_matrix: DMatrix::zeros(nb, nb),
             tau: DVector::zeros(nb),
             ddq: DVector::zeros(nb),

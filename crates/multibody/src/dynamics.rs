@@ -1,9 +1,9 @@
 //! Joint-space dynamics: CRBA, RNEA, ABA and energies (Featherstone, RBDA ch. 5-7).
 
 use crate::kinematics::{forward_kinematics, joint_placement, project, subspace};
-use crate::{Data, JointKind, Model};
-use nalgebra::{DMatrix, DVector, Vector3, Vector6};
-use spatial::{Force, Motion, articulated};
+use crate::{Data, Model};
+use nalgebra::{DMatrix, DVector, Vector3};
+use spatial::{Force, Motion};
 
 /// The spatial acceleration that stands in for gravity at the root: `a_0 = (0, -g)`.
 #[inline]
@@ -11,29 +11,48 @@ fn root_acceleration(gravity: &Vector3<f64>) -> Motion {
     Motion::new(Vector3::zeros(), -gravity)
 }
 
+/// Placements `X_PB`, `X_WB` and world motion subspaces `s_i = X_WB S_i` of every body.
+#[inline]
+fn world_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
+    debug_assert_eq!(q.len(), model.nq());
+    for i in 0..model.nv() {
+        let x_PB = joint_placement(model, i, q[i]);
+        let x_WB = match model.parents[i] {
+            Some(p) => data.x_world[p] * x_PB,
+            None => x_PB,
+        };
+        data.subspace_world[i] = x_WB.act_motion(&subspace(&model.kinds[i], 1.0));
+        data.x_parent[i] = x_PB;
+        data.x_world[i] = x_WB;
+    }
+}
+
 /// Mass matrix `H(q)` by the composite-rigid-body algorithm, both triangles filled.
 ///
-/// Backward over the bodies: `I^c_i` is complete once all children are added; then
-/// `H_ii = S_iᵀ I^c_i S_i` and, carrying `F = I^c_i S_i` down the ancestors `j`,
-/// `H_ij = H_ji = S_jᵀ F`.
+/// In world coordinates (as Pinocchio's `Convention::WORLD`), so composite inertias add
+/// without transforms: backward over the bodies, `I^c_i` is complete once all children are
+/// added; then with `F = I^c_i s_i`, `H_ij = H_ji = s_jᵀ F` for `j` = `i` and its ancestors.
+///
+/// Fills `x_parent`, `x_world`, `subspace_world`, `composite` and `mass_matrix`.
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
-    forward_kinematics(model, data, q);
-    data.composite.copy_from_slice(&model.inertias);
+    world_kinematics(model, data, q);
+    for i in 0..model.nv() {
+        data.composite[i] = model.inertias[i].transformed(&data.x_world[i]);
+    }
     // Entries of bodies on different branches stay zero.
     data.mass_matrix.fill(0.0);
     for i in (0..model.nv()).rev() {
-        let mut f = data.composite[i].mul_motion(&subspace(&model.kinds[i], 1.0));
-        data.mass_matrix[(i, i)] = project(&model.kinds[i], &f);
+        let f = data.composite[i].mul_motion(&data.subspace_world[i]);
+        data.mass_matrix[(i, i)] = data.subspace_world[i].dot(&f);
         let mut j = i;
         while let Some(p) = model.parents[j] {
-            f = data.x_parent[j].act_force(&f);
             j = p;
-            let h_ij = project(&model.kinds[j], &f);
+            let h_ij = data.subspace_world[j].dot(&f);
             data.mass_matrix[(i, j)] = h_ij;
             data.mass_matrix[(j, i)] = h_ij;
         }
         if let Some(p) = model.parents[i] {
-            let ic = data.composite[i].transformed(&data.x_parent[i]);
+            let ic = data.composite[i];
             data.composite[p] += ic;
         }
     }
@@ -45,6 +64,8 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
 ///
 /// Forward: `v_i = X_iP v_P + S q̇`, `a_i = X_iP a_P + S q̈ + v_i × S q̇` with `a_0 = -g`,
 /// `f_i = I_i a_i + v_i ×* I_i v_i`. Backward: `τ_i = S_iᵀ f_i`, `f_P += X_Pi* f_i`.
+///
+/// Fills `x_parent`, `velocity`, `acceleration` (including `-g`), `force` and `tau`.
 pub fn rnea<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -82,9 +103,9 @@ fn rnea_impl<'d>(
         let kind = &model.kinds[i];
         let x_PB = joint_placement(model, i, q[i]);
         let s_qd = subspace(kind, v[i]);
-        let (v_P, a_P, x_WP) = match model.parents[i] {
-            Some(p) => (data.velocity[p], data.acceleration[p], data.x_world[p]),
-            None => (Motion::zeros(), a_root, spatial::Transform::identity()),
+        let (v_P, a_P) = match model.parents[i] {
+            Some(p) => (data.velocity[p], data.acceleration[p]),
+            None => (Motion::zeros(), a_root),
         };
         let v_B = x_PB.act_inv_motion(&v_P) + s_qd;
         let mut a_B = x_PB.act_inv_motion(&a_P) + v_B.cross(&s_qd);
@@ -94,7 +115,6 @@ fn rnea_impl<'d>(
         let inertia = &model.inertias[i];
         data.force[i] = inertia.mul_motion(&a_B) + v_B.cross_force(&inertia.mul_motion(&v_B));
         data.x_parent[i] = x_PB;
-        data.x_world[i] = x_WP * x_PB;
         data.velocity[i] = v_B;
         data.acceleration[i] = a_B;
     }
@@ -109,21 +129,15 @@ fn rnea_impl<'d>(
     &data.tau
 }
 
-/// The 6-vector `I S` of an articulated inertia and a joint axis.
-#[inline]
-fn inertia_times_subspace(ia: &nalgebra::Matrix6<f64>, kind: &JointKind) -> Vector6<f64> {
-    match kind {
-        JointKind::Revolute { axis } => ia.fixed_view::<6, 3>(0, 0) * axis,
-        JointKind::Prismatic { axis } => ia.fixed_view::<6, 3>(0, 3) * axis,
-    }
-}
-
 /// Forward dynamics by the articulated-body algorithm: `q̈` from `τ`, into `data.ddq`.
 ///
-/// Pass 1: velocities, velocity-product accelerations `c_i = v_i × S q̇`, bias forces
-/// `p_i = v_i ×* I_i v_i`. Pass 2 (leaves to root): `U = I^A S`, `D = Sᵀ U`, `u = τ - Sᵀ p^A`,
-/// `I^a = I^A - U Uᵀ / D`, `p^a = p^A + I^a c + U u / D`, both carried to the parent. Pass 3:
-/// `a_i = X_iP a_P + c_i`, `q̈_i = (u_i - Uᵀ a_i) / D_i`, `a_i += S q̈_i`.
+/// In world coordinates, so articulated inertias add without transforms. With `s_i` the
+/// world motion subspace. Pass 1: `v_i = v_P + s q̇`, `c_i = v_i × s q̇`, `I^A_i = I_i`,
+/// `p^A_i = v_i ×* I_i v_i`. Pass 2 (leaves to root): `U = I^A s`, `D = sᵀ U`,
+/// `u = τ - sᵀ p^A`, `I^A_P += I^A - U Uᵀ / D`, `p^A_P += p^A + I^a c + U u / D`. Pass 3:
+/// `a_i = a_P + c_i` with `a_0 = -g`, `q̈_i = (u_i - Uᵀ a_i) / D_i`, `a_i += s q̈_i`.
+///
+/// Fills `x_parent`, `x_world`, `subspace_world`, the articulated quantities and `ddq`.
 pub fn aba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -132,29 +146,27 @@ pub fn aba<'d>(
     tau: &[f64],
     gravity: &Vector3<f64>,
 ) -> &'d DVector<f64> {
-    debug_assert!(q.len() == model.nq() && v.len() == model.nv() && tau.len() == model.nv());
+    debug_assert!(v.len() == model.nv() && tau.len() == model.nv());
+    world_kinematics(model, data, q);
     // Pass 1.
     for i in 0..model.nv() {
-        let x_PB = joint_placement(model, i, q[i]);
-        let s_qd = subspace(&model.kinds[i], v[i]);
-        let (v_B, x_WP) = match model.parents[i] {
-            Some(p) => (x_PB.act_inv_motion(&data.velocity[p]) + s_qd, data.x_world[p]),
-            None => (s_qd, spatial::Transform::identity()),
+        let s_qd = data.subspace_world[i] * v[i];
+        let v_i = match model.parents[i] {
+            Some(p) => data.aba_v[p] + s_qd,
+            None => s_qd,
         };
-        let inertia = &model.inertias[i];
-        data.aba_c[i] = v_B.cross(&s_qd);
+        let inertia = model.inertias[i].transformed(&data.x_world[i]);
+        data.aba_v[i] = v_i;
+        data.aba_c[i] = v_i.cross(&s_qd);
         data.articulated[i] = inertia.to_matrix6();
-        data.articulated_bias[i] = v_B.cross_force(&inertia.mul_motion(&v_B));
-        data.x_parent[i] = x_PB;
-        data.x_world[i] = x_WP * x_PB;
-        data.velocity[i] = v_B;
+        data.articulated_bias[i] = v_i.cross_force(&inertia.mul_motion(&v_i));
     }
     // Pass 2.
     for i in (0..model.nv()).rev() {
-        let kind = &model.kinds[i];
-        let u_vec = inertia_times_subspace(&data.articulated[i], kind);
-        let d = project(kind, &Force::from_vector6(&u_vec));
-        let u = tau[i] - project(kind, &data.articulated_bias[i]);
+        let s = data.subspace_world[i].to_vector6();
+        let u_vec = data.articulated[i] * s;
+        let d = s.dot(&u_vec);
+        let u = tau[i] - data.subspace_world[i].dot(&data.articulated_bias[i]);
         data.aba_u_vec[i] = u_vec;
         data.aba_d[i] = d;
         data.aba_u[i] = u;
@@ -163,24 +175,22 @@ pub fn aba<'d>(
             let pa = data.articulated_bias[i].to_vector6()
                 + ia * data.aba_c[i].to_vector6()
                 + u_vec * (u / d);
-            let x_PB = &data.x_parent[i];
-            data.articulated[p] += articulated::transformed(&ia, x_PB);
-            let pa_P = x_PB.act_force(&Force::from_vector6(&pa));
-            data.articulated_bias[p] += pa_P;
+            data.articulated[p] += ia;
+            data.articulated_bias[p] += Force::from_vector6(&pa);
         }
     }
     // Pass 3.
     let a_root = root_acceleration(gravity);
     for i in 0..model.nv() {
         let a_P = match model.parents[i] {
-            Some(p) => data.acceleration[p],
+            Some(p) => data.aba_a[p],
             None => a_root,
         };
-        let a_B = data.x_parent[i].act_inv_motion(&a_P) + data.aba_c[i];
+        let a_i = a_P + data.aba_c[i];
         let u_vec = Force::from_vector6(&data.aba_u_vec[i]);
-        let qdd = (data.aba_u[i] - a_B.dot(&u_vec)) / data.aba_d[i];
+        let qdd = (data.aba_u[i] - a_i.dot(&u_vec)) / data.aba_d[i];
         data.ddq[i] = qdd;
-        data.acceleration[i] = a_B + subspace(&model.kinds[i], qdd);
+        data.aba_a[i] = a_i + data.subspace_world[i] * qdd;
     }
     &data.ddq
 }

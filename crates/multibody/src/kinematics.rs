@@ -1,6 +1,7 @@
 //! Forward kinematics, body velocities and bias accelerations, and Jacobians of points fixed on
 //! links, all world-aligned (the paper's `x_0i`, `J_0i`, `J_Ωi` and `J̇ q̇`).
 
+use crate::model::JointMotion;
 use crate::{Data, FrameId, JointKind, Model};
 use nalgebra::{Matrix3, Matrix3xX, Vector3};
 use spatial::{Force, Motion, Transform};
@@ -27,16 +28,30 @@ pub(crate) fn project(kind: &JointKind, f: &Force) -> f64 {
 #[inline]
 pub(crate) fn joint_placement(model: &Model, i: usize, q_i: f64) -> Transform {
     let x_PJ = &model.x_parent_joint[i];
-    match &model.kinds[i] {
-        JointKind::Revolute { .. } => {
-            let (k, k2) = &model.axis_skew[i];
+    let r = &x_PJ.rotation;
+    let (a0, a1, a2) = (r.column(0), r.column(1), r.column(2));
+    let rotated =
+        |c0, c1, c2| Transform::new(Matrix3::from_columns(&[c0, c1, c2]), x_PJ.translation);
+    match &model.motions[i] {
+        // R_PJ Rx(q): columns (a0, c a1 + s a2, c a2 - s a1), and likewise about y and z.
+        JointMotion::RevoluteX => {
             let (s, c) = q_i.sin_cos();
-            let r_J = Matrix3::identity() + k * s + k2 * (1.0 - c);
-            Transform::new(x_PJ.rotation * r_J, x_PJ.translation)
+            rotated(a0.into(), a1 * c + a2 * s, a2 * c - a1 * s)
         }
-        JointKind::Prismatic { axis } => {
-            Transform::new(x_PJ.rotation, x_PJ.translation + x_PJ.rotation * (axis * q_i))
+        JointMotion::RevoluteY => {
+            let (s, c) = q_i.sin_cos();
+            rotated(a0 * c - a2 * s, a1.into(), a0 * s + a2 * c)
         }
+        JointMotion::RevoluteZ => {
+            let (s, c) = q_i.sin_cos();
+            rotated(a0 * c + a1 * s, a1 * c - a0 * s, a2.into())
+        }
+        // Rodrigues: R_J = 1 + s [a]x + (1 - c) [a]x².
+        JointMotion::Revolute { k, k2 } => {
+            let (s, c) = q_i.sin_cos();
+            Transform::new(r * (Matrix3::identity() + k * s + k2 * (1.0 - c)), x_PJ.translation)
+        }
+        JointMotion::Prismatic { axis } => Transform::new(*r, x_PJ.translation + r * (axis * q_i)),
     }
 }
 
@@ -162,7 +177,8 @@ pub fn point_bias_acceleration(
 }
 
 /// Forward kinematics and the world Jacobian of every joint into `data.joint_jacobian`:
-/// column `i` is `X_WB S_i`, the twist of body `i` per unit `q̇_i`, at the world origin.
+/// column `i` is `X_WB S_i`, the twist of body `i` per unit `q̇_i`, at the world origin,
+/// angular rows first.
 pub fn joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
     forward_kinematics(model, data, q);
     for i in 0..model.nv() {

@@ -12,6 +12,38 @@ pub enum JointKind {
     Prismatic { axis: Vector3<f64> },
 }
 
+/// A joint's motion in the form its placement is computed from: rotations about the joint
+/// frame's coordinate axes need no Rodrigues formula.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) enum JointMotion {
+    RevoluteX,
+    RevoluteY,
+    RevoluteZ,
+    /// Rotation about a general unit axis, with `[axis]x` and `[axis]x²`.
+    Revolute {
+        k: Matrix3<f64>,
+        k2: Matrix3<f64>,
+    },
+    Prismatic {
+        axis: Vector3<f64>,
+    },
+}
+
+impl JointMotion {
+    pub(crate) fn new(kind: &JointKind) -> Self {
+        match kind {
+            JointKind::Revolute { axis } if *axis == Vector3::x() => Self::RevoluteX,
+            JointKind::Revolute { axis } if *axis == Vector3::y() => Self::RevoluteY,
+            JointKind::Revolute { axis } if *axis == Vector3::z() => Self::RevoluteZ,
+            JointKind::Revolute { axis } => {
+                let k = spatial::so3::skew(axis);
+                Self::Revolute { k, k2: k * k }
+            }
+            JointKind::Prismatic { axis } => Self::Prismatic { axis: *axis },
+        }
+    }
+}
+
 /// Joint limits as given in the URDF; absent ones are infinite.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimits {
@@ -59,8 +91,8 @@ pub struct Model {
     /// Placement of each joint frame (= body frame at q = 0) in the parent body frame.
     pub x_parent_joint: Vec<Transform>,
     pub kinds: Vec<JointKind>,
-    /// `[axis]x` and `[axis]x²` of each joint, for Rodrigues' formula.
-    pub(crate) axis_skew: Vec<(Matrix3<f64>, Matrix3<f64>)>,
+    /// How each joint's placement is computed (specialized for coordinate axes).
+    pub(crate) motions: Vec<JointMotion>,
     /// Spatial inertia of each body in its own frame, fixed-joint children merged.
     pub inertias: Vec<Inertia>,
     pub joints: Vec<JointInfo>,

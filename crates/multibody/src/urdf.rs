@@ -1,7 +1,7 @@
 //! Loading a [`Model`] from URDF (via urdf-rs), with every unsupported feature refused.
 
 use crate::ModelError;
-use crate::model::{Frame, JointInfo, JointKind, JointLimits, Model};
+use crate::model::{Frame, JointInfo, JointKind, JointLimits, JointMotion, Model};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use spatial::{Inertia, Transform, so3};
 use std::collections::HashMap;
@@ -143,7 +143,7 @@ impl<'a> Builder<'a> {
             parents: Vec::new(),
             x_parent_joint: Vec::new(),
             kinds: Vec::new(),
-            axis_skew: Vec::new(),
+            motions: Vec::new(),
             inertias: Vec::new(),
             joints: Vec::new(),
             frames: Vec::new(),
@@ -168,13 +168,9 @@ impl<'a> Builder<'a> {
             let (child_body, x_child) = match self.joint_kind(joint)? {
                 None => (body, x_BJ),
                 Some(kind) => {
-                    let axis = match kind {
-                        JointKind::Revolute { axis } | JointKind::Prismatic { axis } => axis,
-                    };
-                    let s = so3::skew(&axis);
                     model.parents.push(body);
                     model.x_parent_joint.push(x_BJ);
-                    model.axis_skew.push((s, s * s));
+                    model.motions.push(JointMotion::new(&kind));
                     model.kinds.push(kind);
                     model.inertias.push(Inertia::zeros());
                     model.joints.push(self.joint_info(joint));

@@ -50,17 +50,20 @@ impl Inertia {
     }
 
     /// This inertia, given in B, expressed in A, where `x_AB` places B in A:
-    /// `h_A = R h + m p`, `I_A = R I_B Rᵀ - [Rh]x[p]x - [p]x[Rh]x - m [p]x²`.
+    /// `h_A = R h + m p`, `I_A = R I_B Rᵀ - [Rh]x[p]x - [p]x[Rh]x - m [p]x²`, the last three
+    /// terms expanded with `[a]x[b]x = b aᵀ - (a·b) 1` into outer products.
     #[inline]
     pub fn transformed(&self, x_AB: &Transform) -> Inertia {
-        let r = &x_AB.rotation;
+        let (r, p, m) = (&x_AB.rotation, &x_AB.translation, self.mass);
         let rh = r * self.first_moment;
-        let p = skew(&x_AB.translation);
-        let rh_x = skew(&rh);
+        let shift = Matrix3::from_diagonal_element(2.0 * rh.dot(p) + m * p.norm_squared())
+            - p * rh.transpose()
+            - rh * p.transpose()
+            - p * p.transpose() * m;
         Inertia {
-            mass: self.mass,
-            first_moment: rh + x_AB.translation * self.mass,
-            inertia_o: r * self.inertia_o * r.transpose() - rh_x * p - p * rh_x - p * p * self.mass,
+            mass: m,
+            first_moment: rh + p * m,
+            inertia_o: r * self.inertia_o * r.transpose() + shift,
         }
     }
 
