@@ -7,7 +7,6 @@
 //! - [`Transform`]: a rigid placement `(R_AB, p_AoBo_A)` and its actions on points, motions and
 //!   forces.
 //! - [`Inertia`]: a rigid-body spatial inertia about a frame origin, additive and transformable.
-//! - [`articulated`]: the congruence transform of a 6x6 articulated-body inertia.
 //!
 //! Vectors are ordered angular first (Featherstone's convention): a motion is `(ω, v)`, a force
 //! is `(n, f)`, where `v` is the velocity of the point at the frame origin and `n` the moment
@@ -28,7 +27,6 @@
 //! assert!(identity.translation.norm() < 1e-12);
 //! ```
 
-pub mod articulated;
 mod inertia;
 pub mod so3;
 mod spatial_vector;
