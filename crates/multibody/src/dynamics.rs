@@ -40,7 +40,7 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
         data.composite[i] = model.inertias[i].transformed(&data.x_world[i]);
     }
     // Entries of bodies on different branches stay zero.
-    data.mass_matrix.fill(0.0);
+    data.mass_matrix.as_mut_slice().fill(0.0);
     for i in (0..model.nv()).rev() {
         let f = data.composite[i].mul_motion(&data.subspace_world[i]);
         data.mass_matrix[(i, i)] = data.subspace_world[i].dot(&f);

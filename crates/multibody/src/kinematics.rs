@@ -122,8 +122,8 @@ pub fn point_jacobian(
     jac_linear: &mut Matrix3xX<f64>,
     jac_angular: &mut Matrix3xX<f64>,
 ) {
-    jac_linear.fill(0.0);
-    jac_angular.fill(0.0);
+    jac_linear.as_mut_slice().fill(0.0);
+    jac_angular.as_mut_slice().fill(0.0);
     let (body, p_BP) = point_on_body(model, frame, p_FP_F);
     let Some(b) = body else { return };
     let p_WP = data.x_world[b].act_point(&p_BP);
