@@ -1,1 +1,60 @@
-//! (being written)
+//! Sensory-feedback grasp and attitude control of a grasped object (Kawamura, Tahara, Kurazume
+//! and Hasegawa, eqs. 16-19).
+//!
+//! A [`Controller`] turns a [`ControlInput`] (joint state `q`, `q̇`, the fingertip kinematics
+//! [`contact::FingertipKinematics`] and the **measured object attitude `R` only**) into joint
+//! torques. It never sees the object's mass, shape, position or contact forces.
+//!
+//! [`PaperController`] is the paper's law `u = u_s + u_o`:
+//! - stable grasping (eqs. 16-17): `u_s = A_s Σ_j J_0jᵀ (x_d - x_0j) - C q̇`,
+//!   `x_d = (1/N) Σ_i x_0i`, `A_s = f_d / Σ_j r_j`;
+//! - attitude regulation (eq. 18): `u_o = K_o Σ_j J_Ωjᵀ Σ_k (r_k × r_kd)`,
+//!   with `Σ_k r_k × r_kd = -B` of eq. (23).
+//!
+//! Its three terms (grasp, damping, attitude) live in separate buffers and can be switched off
+//! with [`Terms`]. The potentials [`grasp_potential`] `V_s` and [`attitude_potential`] `V_o`, and
+//! the coupling power [`attitude_coupling_power`] `D`, serve the energy identity of the model
+//! notes §5: the grasping part of `u_s` is `-∂V_s/∂q`, and `q̇ᵀ u_o = -dV_o/dt - D`.
+//!
+//! ```
+//! use contact::FingertipKinematics;
+//! use nalgebra::{Matrix3, Matrix3xX, Vector3};
+//! use softgrasp_control::{ControlInput, Controller, PaperController, PaperGains, Terms};
+//!
+//! // Two fingers on one joint each (n = 2): fingertip centres 0.2 m apart along x, each moved
+//! // along x by its own joint.
+//! let mut gains = PaperGains::table_ii(Matrix3::identity());
+//! gains.fingertip_radii = vec![0.07; 2];
+//! gains.joint_damping = vec![0.01; 2];
+//! let mut controller = PaperController::new(gains, Terms::ALL)?;
+//!
+//! let mut tips = [FingertipKinematics::zeros(2), FingertipKinematics::zeros(2)];
+//! tips[0].p_W = Vector3::new(-0.1, 0.0, 0.0);
+//! tips[0].jacobian_linear = Matrix3xX::from_column_slice(&[1.0, 0.0, 0.0, 0.0, 0.0, 0.0]);
+//! tips[1].p_W = Vector3::new(0.1, 0.0, 0.0);
+//! tips[1].jacobian_linear = Matrix3xX::from_column_slice(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
+//!
+//! let input = ControlInput { q: &[0.0, 0.0], q_dot: &[0.0, 0.0], fingertips: &tips, R_WO: Matrix3::identity() };
+//! let mut u = [0.0; 2];
+//! controller.torques(&input, &mut u)?;
+//! // A_s = 10 N / 0.14 m; each fingertip is pushed 0.1 m toward the centroid: ±7.14 N.
+//! assert!((u[0] - 10.0 / 0.14 * 0.1).abs() < 1e-12);
+//! assert!((u[1] + 10.0 / 0.14 * 0.1).abs() < 1e-12);
+//! assert_eq!(controller.attitude_term().norm(), 0.0); // R = R_d
+//! # Ok::<(), softgrasp_control::ControlError>(())
+//! ```
+
+mod controller;
+mod error;
+mod potentials;
+
+pub use controller::{ControlInput, Controller, PaperController, PaperGains, Potentials, Terms};
+pub use error::ControlError;
+pub use potentials::{
+    attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
+};
+
+/// The README example, compiled and run as a doctest.
+#[cfg(doctest)]
+#[doc = include_str!("../README.md")]
+pub struct ReadmeDoctest;

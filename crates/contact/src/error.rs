@@ -1,0 +1,114 @@
+//! The one error type of this crate.
+
+use thiserror::Error;
+
+/// Everything that can go wrong when building an object or contact model, or evaluating
+/// contacts on a state.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ContactError {
+    /// A number that must be finite is not (NaN or infinite).
+    #[error("{what} is not finite")]
+    NonFinite {
+        /// What the number is.
+        what: &'static str,
+    },
+    /// A plane normal is (numerically) of zero length.
+    #[error("plane {plane} has a normal of zero length")]
+    ZeroNormal {
+        /// Index of the plane in the input.
+        plane: usize,
+    },
+    /// A face does not lie at a positive distance from the object origin (the centre of mass
+    /// must lie strictly inside the object).
+    #[error("face {face} has offset {offset} <= 0: the origin is not strictly inside the object")]
+    OriginNotInside {
+        /// Index of the face.
+        face: usize,
+        /// Its offset `Y_f` along the outward normal.
+        offset: f64,
+    },
+    /// The half-spaces do not bound a finite polyhedron.
+    #[error("the planes do not bound a finite polyhedron")]
+    Unbounded,
+    /// A plane does not touch the polyhedron in a face of positive area, or repeats another.
+    #[error("plane {plane} is redundant: it is not a face of positive area of the polyhedron")]
+    RedundantPlane {
+        /// Index of the plane in the input.
+        plane: usize,
+    },
+    /// The vertices do not span a solid (fewer than four, or all coplanar).
+    #[error("the vertex set does not span a solid (fewer than 4 points or all coplanar)")]
+    Degenerate,
+    /// A vertex is not a corner of the convex hull of the set (it lies inside the hull, on a
+    /// face or an edge, or repeats another vertex).
+    #[error("vertex {vertex} is not a corner of the convex hull: the set is not convex")]
+    NotConvex {
+        /// Index of the vertex in the input.
+        vertex: usize,
+    },
+    /// The external angles of a prism cross-section do not describe a convex polygon.
+    #[error("external angles must each lie in (0, pi) and sum to 2 pi (within 0.01); sum is {sum}")]
+    InvalidExternalAngles {
+        /// Their sum.
+        sum: f64,
+    },
+    /// A physical parameter is out of its range.
+    #[error("parameter {name} = {value} is out of range ({expected})")]
+    InvalidParameter {
+        /// Its name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The admissible range, in words.
+        expected: &'static str,
+    },
+    /// A finger refers to a face the object does not have.
+    #[error("finger {finger} presses face {face}, but the object has {faces} faces")]
+    NoSuchFace {
+        /// Index of the finger.
+        finger: usize,
+        /// The face it names.
+        face: usize,
+        /// How many faces the object has.
+        faces: usize,
+    },
+    /// An input has the wrong size.
+    #[error("{what}: expected {expected}, found {found}")]
+    DimensionMismatch {
+        /// Which input.
+        what: &'static str,
+        /// The size required.
+        expected: usize,
+        /// The size given.
+        found: usize,
+    },
+    /// `Δr_i ≥ r_i`: the fingertip no longer touches its face.
+    #[error("finger {finger} lost contact: delta_r = {delta_r} >= radius {radius}")]
+    ContactLost {
+        /// Index of the finger.
+        finger: usize,
+        /// Its `Δr_i`.
+        delta_r: f64,
+        /// Its radius `r_i`.
+        radius: f64,
+    },
+    /// `Δr_i ≤ 0`: the fingertip centre reached the face plane (the hemisphere is fully
+    /// compressed, outside the model's validity).
+    #[error("finger {finger} is compressed through: delta_r = {delta_r} <= 0")]
+    Overcompressed {
+        /// Index of the finger.
+        finger: usize,
+        /// Its `Δr_i`.
+        delta_r: f64,
+    },
+    /// The contact point left its face polygon (or came closer to an edge than the margin).
+    #[error("finger {finger}: contact point is {margin} from the edges of face {face} (< margin)")]
+    OutsideFace {
+        /// Index of the finger.
+        finger: usize,
+        /// The face it presses.
+        face: usize,
+        /// Distance inside the polygon's edges (negative outside).
+        margin: f64,
+    },
+}

@@ -1,0 +1,37 @@
+//! The one error type of this crate.
+
+use thiserror::Error;
+
+/// Invalid gains or inputs of a controller.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum ControlError {
+    /// A gain is out of its range.
+    #[error("gain {name} = {value} is out of range ({expected})")]
+    InvalidGain {
+        /// Its name.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The admissible range, in words.
+        expected: &'static str,
+    },
+    /// The desired attitude `R_d` is not a rotation matrix.
+    #[error("the desired attitude R_d is not a rotation matrix")]
+    NotARotation,
+    /// An input has the wrong size.
+    #[error("{what}: expected {expected}, found {found}")]
+    DimensionMismatch {
+        /// Which input.
+        what: &'static str,
+        /// The size required.
+        expected: usize,
+        /// The size given.
+        found: usize,
+    },
+    /// An input is not finite.
+    #[error("{what} is not finite")]
+    NonFinite {
+        /// Which input.
+        what: &'static str,
+    },
+}
