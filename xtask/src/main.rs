@@ -16,7 +16,8 @@ fn root() -> PathBuf {
 
 /// Run a command from the workspace root; its failure is ours.
 fn run(cmd: &mut Command) -> Result<(), String> {
-    let status = cmd.current_dir(root()).status().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
+    let status =
+        cmd.current_dir(root()).status().map_err(|e| format!("cannot start {cmd:?}: {e}"))?;
     if status.success() { Ok(()) } else { Err(format!("{cmd:?} failed ({status})")) }
 }
 
@@ -41,7 +42,9 @@ fn main() -> ExitCode {
     let result = match args.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
         ["crosscheck", rest @ ..] if rest.len() <= 1 => {
             let python = rest.first().copied().unwrap_or("/tmp/pinenv/bin/python");
-            build_release().and_then(|()| run(Command::new(python).arg("tools/pin_crosscheck.py").arg("robots/")))
+            build_release().and_then(|()| {
+                run(Command::new(python).arg("tools/pin_crosscheck.py").arg("robots/"))
+            })
         }
         ["pin-bench"] => build_release()
             .and_then(|()| robots())
