@@ -1,0 +1,260 @@
+//! One closed-loop evaluation: kinematics → contacts → control → constrained dynamics.
+
+use contact::{ContactData, FingertipKinematics, ObjectState, check_contacts, compute_contacts};
+use control::{ControlInput, Controller, PaperController};
+use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
+use faer::linalg::cholesky::llt;
+use faer::{MatMut, Par};
+use multibody::Data;
+use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+
+use crate::{KktBlock, SimError, State, System};
+
+/// Preallocated buffers for [`evaluate`], made once per [`System`]; after a call its public
+/// fields describe the evaluated state.
+pub struct Workspace {
+    /// Multibody scratch (placements, velocities, `H`, `h`).
+    pub multibody: Data,
+    /// Fingertip kinematics `x_0i`, `J_0i`, `J_Ωi`, biases.
+    pub fingertips: Vec<FingertipKinematics>,
+    /// Contact frames, forces, `A`, `Ȧ v`, generalized contact forces.
+    pub contact: ContactData,
+    /// The object part of the state.
+    pub object: ObjectState,
+    /// This workspace's copy of the controller, with its last terms (`u_s`, `u_o`, `x_d`).
+    pub controller: PaperController,
+    /// Control torque `u = u_s + u_o` (eq. 19), n.
+    pub control: DVector<f64>,
+    /// Generalized mass matrix `M = blockdiag(H, m I₃, R Ī Rᵀ)` (n+6)².
+    pub mass: DMatrix<f64>,
+    /// Bias `h`: `(½Ḣ + S) q̇` (+ gravity), `-m g`, `ω × I ω` (n+6).
+    pub bias: DVector<f64>,
+    /// Applied generalized force `τ = (u, 0, 0) - h - contact normal and twist terms` (n+6).
+    pub applied: DVector<f64>,
+    /// Accelerations `v̇ = (q̈, ẍ, ω̇)` (n+6).
+    pub accel: DVector<f64>,
+    /// Multipliers `λ = (λ_1X, λ_1Z, λ_2X, ...)` (2N), entering as `M v̇ = τ - Aᵀ λ`.
+    pub lambda: DVector<f64>,
+    /// Constraint residual `A v` (2N).
+    pub constraint_velocity: DVector<f64>,
+    /// Cholesky factor of `M` (lower triangle).
+    mass_factor: DMatrix<f64>,
+    /// `M⁻¹ Aᵀ` (n+6 × 2N).
+    minv_at: DMatrix<f64>,
+    /// `A M⁻¹ Aᵀ`, then its Cholesky factor.
+    schur: DMatrix<f64>,
+    /// faer scratch.
+    stack: MemBuffer,
+}
+
+impl std::fmt::Debug for Workspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Workspace")
+            .field("accel", &self.accel)
+            .field("lambda", &self.lambda)
+            .field("control", &self.control)
+            .finish_non_exhaustive()
+    }
+}
+
+impl Workspace {
+    /// Buffers for `system`.
+    pub fn new(system: &System) -> Self {
+        let n = system.n_joints();
+        let nv = n + 6;
+        let nc = 2 * system.contact().num_fingers();
+        let req = cholesky_scratch(nv).or(cholesky_scratch(nc)).or(solve_scratch(nv, nc));
+        Self {
+            multibody: Data::new(system.model()),
+            fingertips: vec![FingertipKinematics::zeros(n); system.fingers().len()],
+            contact: ContactData::new(system.contact(), n),
+            object: ObjectState::at_rest(Vector3::zeros(), Matrix3::identity()),
+            controller: system.controller().clone(),
+            control: DVector::zeros(n),
+            mass: DMatrix::zeros(nv, nv),
+            bias: DVector::zeros(nv),
+            applied: DVector::zeros(nv),
+            accel: DVector::zeros(nv),
+            lambda: DVector::zeros(nc),
+            constraint_velocity: DVector::zeros(nc),
+            mass_factor: DMatrix::zeros(nv, nv),
+            minv_at: DMatrix::zeros(nv, nc),
+            schur: DMatrix::zeros(nc, nc),
+            stack: MemBuffer::new(req),
+        }
+    }
+}
+
+fn cholesky_scratch(dim: usize) -> StackReq {
+    llt::factor::cholesky_in_place_scratch::<f64>(dim, Par::Seq, Default::default())
+}
+
+fn solve_scratch(dim: usize, cols: usize) -> StackReq {
+    llt::solve::solve_in_place_scratch::<f64>(dim, cols, Par::Seq)
+}
+
+/// A faer view of a column-major nalgebra matrix.
+fn view_mut(m: &mut DMatrix<f64>) -> MatMut<'_, f64> {
+    let (r, c) = m.shape();
+    MatMut::from_column_major_slice_mut(m.as_mut_slice(), r, c)
+}
+
+fn col_mut(v: &mut DVector<f64>) -> MatMut<'_, f64> {
+    let r = v.len();
+    MatMut::from_column_major_slice_mut(v.as_mut_slice(), r, 1)
+}
+
+/// In-place Cholesky `m = L Lᵀ` (lower triangle), with the pivot-ratio test.
+fn factor(
+    m: &mut DMatrix<f64>,
+    stack: &mut MemBuffer,
+    tol: f64,
+    t: f64,
+    block: KktBlock,
+) -> Result<(), SimError> {
+    let singular = |pivot_ratio| SimError::SingularKkt { t, block, pivot_ratio };
+    llt::factor::cholesky_in_place(
+        view_mut(m),
+        Default::default(),
+        Par::Seq,
+        MemStack::new(stack),
+        Default::default(),
+    )
+    .map_err(|_| singular(0.0))?;
+    let (lo, hi) = (0..m.nrows())
+        .map(|i| m[(i, i)] * m[(i, i)])
+        .fold((f64::INFINITY, 0.0_f64), |(lo, hi), p| (lo.min(p), hi.max(p)));
+    let ratio = lo / hi;
+    // NaN pivots fail the comparison too.
+    if ratio >= tol { Ok(()) } else { Err(singular(if ratio.is_nan() { 0.0 } else { ratio })) }
+}
+
+/// Solves `L Lᵀ x = b` in place for every column of `b`.
+fn solve(l: &DMatrix<f64>, b: MatMut<'_, f64>, stack: &mut MemBuffer) {
+    let (r, c) = l.shape();
+    let l = faer::MatRef::from_column_major_slice(l.as_slice(), r, c);
+    llt::solve::solve_in_place(l, b, Par::Seq, MemStack::new(stack));
+}
+
+/// Fills `ws.fingertips` from the multibody kinematics at `(q, q̇)`: `x_0i`, `ẋ_0i`, `ω_i`,
+/// `J_0i`, `J_Ωi`, `J̇_0i q̇`, `J̇_Ωi q̇` (model notes §1).
+fn fingertip_kinematics(system: &System, ws: &mut Workspace, q: &[f64], qd: &[f64]) {
+    let model = system.model();
+    multibody::forward_kinematics_velocity(model, &mut ws.multibody, q, qd);
+    for (finger, tip) in system.fingers().iter().zip(ws.fingertips.iter_mut()) {
+        let data = &ws.multibody;
+        tip.p_W = multibody::frame_placement(model, data, finger.frame).act_point(&finger.p_FC_F);
+        multibody::point_jacobian(
+            model,
+            data,
+            finger.frame,
+            &finger.p_FC_F,
+            &mut tip.jacobian_linear,
+            &mut tip.jacobian_angular,
+        );
+        (tip.v_W, tip.omega_W) =
+            multibody::point_velocity(model, data, finger.frame, &finger.p_FC_F);
+        (tip.bias_linear, tip.bias_angular) =
+            multibody::point_bias_acceleration(model, data, finger.frame, &finger.p_FC_F);
+    }
+}
+
+/// Evaluates the closed loop at `state` (time `t`, for fault reports) and returns the
+/// accelerations `v̇ = (q̈, ẍ, ω̇)`. Allocates nothing.
+///
+/// 1. multibody kinematics and the fingertip Jacobians and biases;
+/// 2. contacts (eqs. 2-10): frames, `Δr_i`, forces `f_i`, rolling rows `A` (eq. 8), `Ȧ v`,
+///    twist terms; checked against the model's validity (`0 < Δr_i < r_i`, contact point on
+///    its face);
+/// 3. the control torque of the workspace's controller (eqs. 16-19);
+/// 4. the constrained dynamics of eqs. (13)-(15), `M v̇ + h = τ - Aᵀ λ` (model notes §2), with
+///    `A v̇ = -Ȧ v - α A v`: Cholesky `M = L Lᵀ`, `Y = M⁻¹ Aᵀ`, the Schur complement
+///    `S = A Y`, `S λ = A M⁻¹ τ̃ + Ȧ v + α A v` and `v̇ = M⁻¹ τ̃ - Y λ`.
+///
+/// Errors (fault events at `t`): a non-finite state or result, a contact outside the model's
+/// validity, a singular `M` or `S`.
+pub fn evaluate<'w>(
+    system: &System,
+    ws: &'w mut Workspace,
+    state: &State,
+    t: f64,
+) -> Result<&'w DVector<f64>, SimError> {
+    let n = system.n_joints();
+    let nv = n + 6;
+    if state.q.len() != n || state.v.len() != nv {
+        return Err(SimError::DimensionMismatch {
+            what: "state",
+            expected: n,
+            found: state.q.len(),
+        });
+    }
+    if !state.is_finite() {
+        return Err(SimError::NonFinite { t, what: "state" });
+    }
+    let q = state.q.as_slice();
+    let qd = &state.v.as_slice()[..n];
+
+    fingertip_kinematics(system, ws, q, qd);
+    ws.object = state.object_state();
+    compute_contacts(system.contact(), &mut ws.contact, &ws.object, &ws.fingertips)
+        .map_err(|e| SimError::from_contact(t, e))?;
+    check_contacts(system.contact(), &ws.contact, system.face_margin())
+        .map_err(|e| SimError::from_contact(t, e))?;
+    let input = ControlInput { q, q_dot: qd, fingertips: &ws.fingertips, R_WO: state.R_WO };
+    ws.controller
+        .torques(&input, ws.control.as_mut_slice())
+        .map_err(|e| SimError::from_control(t, e))?;
+
+    // M = blockdiag(H, m I, R Ī Rᵀ) and h.
+    let model = system.model();
+    let h_q = multibody::crba(model, &mut ws.multibody, q);
+    ws.mass.fill(0.0);
+    ws.mass.view_mut((0, 0), (n, n)).copy_from(h_q);
+    let object = system.contact().object();
+    let m = object.mass();
+    let inertia_W = state.R_WO * object.inertia_O() * state.R_WO.transpose();
+    for k in 0..3 {
+        ws.mass[(n + k, n + k)] = m;
+    }
+    ws.mass.fixed_view_mut::<3, 3>(n + 3, n + 3).copy_from(&inertia_W);
+    let g = system.gravity();
+    let h_q = multibody::nonlinear_effects(model, &mut ws.multibody, q, qd, g);
+    ws.bias.rows_mut(0, n).copy_from(h_q);
+    let omega = state.omega_WO();
+    ws.bias.fixed_rows_mut::<3>(n).copy_from(&(-m * g));
+    ws.bias.fixed_rows_mut::<3>(n + 3).copy_from(&omega.cross(&(inertia_W * omega)));
+
+    // τ̃ = (u, 0, 0) - h - Σ(normal terms) - Σ ∂T/∂v.
+    for c in 0..nv {
+        let u = if c < n { ws.control[c] } else { 0.0 };
+        ws.applied[c] = u
+            - ws.bias[c]
+            - ws.contact.normal_generalized_force[c]
+            - ws.contact.twist_generalized_force[c];
+    }
+
+    // Unconstrained accelerations and Y = M⁻¹ Aᵀ.
+    let tol = system.pivot_tolerance();
+    ws.mass_factor.copy_from(&ws.mass);
+    factor(&mut ws.mass_factor, &mut ws.stack, tol, t, KktBlock::MassMatrix)?;
+    ws.accel.copy_from(&ws.applied);
+    solve(&ws.mass_factor, col_mut(&mut ws.accel), &mut ws.stack);
+    let a = &ws.contact.constraint_rows;
+    a.transpose_to(&mut ws.minv_at);
+    solve(&ws.mass_factor, view_mut(&mut ws.minv_at), &mut ws.stack);
+
+    // S λ = A v̇_free + Ȧ v + α A v.
+    a.mul_to(&ws.minv_at, &mut ws.schur);
+    a.mul_to(&state.v, &mut ws.constraint_velocity);
+    a.mul_to(&ws.accel, &mut ws.lambda);
+    ws.lambda += &ws.contact.constraint_rate;
+    ws.lambda.axpy(system.baumgarte(), &ws.constraint_velocity, 1.0);
+    factor(&mut ws.schur, &mut ws.stack, tol, t, KktBlock::SchurComplement)?;
+    solve(&ws.schur, col_mut(&mut ws.lambda), &mut ws.stack);
+    ws.accel.gemv(-1.0, &ws.minv_at, &ws.lambda, 1.0);
+
+    if !ws.accel.iter().chain(ws.lambda.iter()).all(|c| c.is_finite()) {
+        return Err(SimError::NonFinite { t, what: "accelerations" });
+    }
+    Ok(&ws.accel)
+}

@@ -1,0 +1,225 @@
+//! The immutable description of a closed-loop system: robot, fingertips, contact model, control
+//! gains and solver settings.
+
+use contact::ContactModel;
+use control::PaperController;
+use multibody::{FrameId, Model};
+use nalgebra::Vector3;
+
+use crate::SimError;
+
+/// Default Baumgarte-type drift gain `α` (1/s) of the constraint stabilization
+/// `A v̇ = -Ȧ v - α A v`.
+///
+/// The rolling constraints (eq. 8) are on velocities, so only the velocity residual `A v`
+/// drifts; with `α` it decays like `exp(-α t)` instead of growing. `α = 10/s` removes drift over
+/// a tenth of a second yet keeps `α Δt ≪ 1` for any step that resolves the ~40 Hz contact
+/// vibration (model notes §7); exactly admissible states (`A v = 0`) do not feel it.
+pub const DEFAULT_BAUMGARTE: f64 = 10.0;
+
+/// Default pivot-ratio tolerance below which a Cholesky factor of the KKT system counts as
+/// singular.
+pub const DEFAULT_PIVOT_TOLERANCE: f64 = 1e-14;
+
+/// Where finger `i`'s hemisphere centre `x_0i` sits: a point fixed on a robot frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Finger {
+    /// The frame (URDF link) carrying the fingertip.
+    pub frame: FrameId,
+    /// Hemisphere centre in that frame.
+    pub p_FC_F: Vector3<f64>,
+}
+
+/// Everything that does not change during a run: robot, fingertips, contact model, the paper's
+/// controller (eqs. 16-19, its gains) and solver settings. Pair it with a [`crate::Workspace`] made from it.
+#[derive(Debug, Clone)]
+pub struct System {
+    model: Model,
+    fingers: Vec<Finger>,
+    contact: ContactModel,
+    controller: PaperController,
+    gravity: Vector3<f64>,
+    baumgarte: f64,
+    face_margin: f64,
+    pivot_tolerance: f64,
+}
+
+impl System {
+    /// A system with gravity off (as in the paper), [`DEFAULT_BAUMGARTE`], a zero face margin
+    /// (the contact point may reach the face edges) and [`DEFAULT_PIVOT_TOLERANCE`].
+    ///
+    /// Errors: a finger count that differs from the contact model's, a controller made for
+    /// another number of joints or fingers, or with fingertip radii other than the contact
+    /// model's (its `A_s = f_d / Σ r_j` must use the real radii, errata 1).
+    pub fn new(
+        model: Model,
+        fingers: Vec<Finger>,
+        contact: ContactModel,
+        controller: PaperController,
+    ) -> Result<Self, SimError> {
+        if fingers.len() != contact.num_fingers() {
+            return Err(SimError::DimensionMismatch {
+                what: "fingers",
+                expected: contact.num_fingers(),
+                found: fingers.len(),
+            });
+        }
+        for (i, f) in fingers.iter().enumerate() {
+            if f.frame.0 >= model.frames.len() {
+                return Err(SimError::NoSuchFrame { finger: i, name: format!("#{}", f.frame.0) });
+            }
+        }
+        check_controller(&controller, &model, &contact)?;
+        Ok(Self {
+            model,
+            fingers,
+            contact,
+            controller,
+            gravity: Vector3::zeros(),
+            baumgarte: DEFAULT_BAUMGARTE,
+            face_margin: 0.0,
+            pivot_tolerance: DEFAULT_PIVOT_TOLERANCE,
+        })
+    }
+
+    /// Fingers whose hemisphere centres are the origins of the named links.
+    pub fn finger_frames(model: &Model, links: &[&str]) -> Result<Vec<Finger>, SimError> {
+        links
+            .iter()
+            .enumerate()
+            .map(|(i, name)| {
+                let frame = model
+                    .frame_id(name)
+                    .ok_or_else(|| SimError::NoSuchFrame { finger: i, name: (*name).to_owned() })?;
+                Ok(Finger { frame, p_FC_F: Vector3::zeros() })
+            })
+            .collect()
+    }
+
+    /// With gravity `g` (world frame) acting on robot and object.
+    pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
+        self.gravity = g;
+        self
+    }
+
+    /// With drift gain `α ≥ 0` (1/s) in `A v̇ = -Ȧ v - α A v`.
+    pub fn with_baumgarte(mut self, alpha: f64) -> Result<Self, SimError> {
+        if !(alpha.is_finite() && alpha >= 0.0) {
+            return Err(SimError::InvalidParameter {
+                name: "Baumgarte gain",
+                value: alpha,
+                expected: "finite, >= 0",
+            });
+        }
+        self.baumgarte = alpha;
+        Ok(self)
+    }
+
+    /// With the smallest distance (m) a contact point must keep from its face's edges; a
+    /// negative margin tolerates points just outside.
+    pub fn with_face_margin(mut self, margin: f64) -> Self {
+        self.face_margin = margin;
+        self
+    }
+
+    /// With the pivot-ratio tolerance `min L_ii² / max L_ii²` below which a KKT factor counts as
+    /// singular (in `[0, 1]`; 0 accepts any positive definite factor).
+    pub fn with_pivot_tolerance(mut self, tol: f64) -> Result<Self, SimError> {
+        if !(0.0..=1.0).contains(&tol) {
+            return Err(SimError::InvalidParameter {
+                name: "pivot tolerance",
+                value: tol,
+                expected: "in [0, 1]",
+            });
+        }
+        self.pivot_tolerance = tol;
+        Ok(self)
+    }
+
+    /// With another controller (same checks as [`System::new`]).
+    pub fn with_controller(mut self, controller: PaperController) -> Result<Self, SimError> {
+        check_controller(&controller, &self.model, &self.contact)?;
+        self.controller = controller;
+        Ok(self)
+    }
+
+    /// The robot.
+    pub fn model(&self) -> &Model {
+        &self.model
+    }
+
+    /// The fingers.
+    pub fn fingers(&self) -> &[Finger] {
+        &self.fingers
+    }
+
+    /// The contact model (object and fingertips).
+    pub fn contact(&self) -> &ContactModel {
+        &self.contact
+    }
+
+    /// The controller as configured (each [`crate::Workspace`] runs its own copy).
+    pub fn controller(&self) -> &PaperController {
+        &self.controller
+    }
+
+    /// Gravity, world frame.
+    pub fn gravity(&self) -> &Vector3<f64> {
+        &self.gravity
+    }
+
+    /// The drift gain `α`.
+    pub fn baumgarte(&self) -> f64 {
+        self.baumgarte
+    }
+
+    /// The face-edge margin of the contact check.
+    pub fn face_margin(&self) -> f64 {
+        self.face_margin
+    }
+
+    /// The pivot-ratio tolerance of the KKT factorizations.
+    pub fn pivot_tolerance(&self) -> f64 {
+        self.pivot_tolerance
+    }
+
+    /// Number of joints `n`.
+    pub fn n_joints(&self) -> usize {
+        self.model.nv()
+    }
+
+    /// Number of velocity coordinates `n + 6`.
+    pub fn nv(&self) -> usize {
+        self.model.nv() + 6
+    }
+
+    /// Grasp gain `A_s = f_d / Σ_j r_j` of eqs. (16), (23) (errata 1).
+    pub fn grasp_gain(&self) -> f64 {
+        self.controller.grasp_gain()
+    }
+}
+
+fn check_controller(
+    controller: &PaperController,
+    model: &Model,
+    contact: &ContactModel,
+) -> Result<(), SimError> {
+    let mismatch = |what, expected, found| SimError::DimensionMismatch { what, expected, found };
+    if controller.n_joints() != model.nv() {
+        return Err(mismatch("controller joints", model.nv(), controller.n_joints()));
+    }
+    if controller.n_fingers() != contact.num_fingers() {
+        return Err(mismatch("controller fingers", contact.num_fingers(), controller.n_fingers()));
+    }
+    let radii = controller.gains().fingertip_radii.iter();
+    for (r, tip) in radii.zip(contact.fingertips()) {
+        if (r - tip.radius).abs() > 1e-12 * tip.radius {
+            return Err(SimError::InvalidParameter {
+                name: "controller fingertip radius",
+                value: *r,
+                expected: "the contact model's fingertip radius",
+            });
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,128 @@
+//! Identities of the closed loop at random admissible states of a two-finger grasp: the exact
+//! power balance (model notes §5), the nominal external forces of eqs. (36)-(38), the
+//! constraint acceleration and the integrator's group structure.
+
+mod common;
+
+use common::*;
+use nalgebra::{Matrix3, Vector3};
+use softgrasp_sim::{diagnostics, evaluate, rk4_step};
+use spatial::so3;
+
+const FD_STEP: f64 = 1e-6;
+
+/// dE/dt by a central difference along the computed motion equals
+/// `-(q̇ᵀCq̇ + Σ b_i s_i² + Σ ξ_i Δṙ_i² + D)`, with the attitude term on (`D ≠ 0`), gravity on in half the cases.
+#[test]
+fn power_balance_at_random_admissible_states() {
+    let mut rng = Rng::new(7);
+    let mut worst: f64 = 0.0;
+    let mut checked = 0;
+    for case in 0..40 {
+        let r_d = so3::exp(&rng.vec3(0.4));
+        // Every other case with gravity, whose potential then belongs to E.
+        let g = if case % 2 == 0 { Vector3::zeros() } else { Vector3::new(0.0, 0.0, -9.81) };
+        let mut s = setup_with_gravity(10.0, 0.05, r_d, 0.02, 0.01, 0.05, g);
+        let Some(state) = random_admissible_state(&mut s, &mut rng, 0.3) else { continue };
+        diagnostics(&s.system, &mut s.ws, &state, 0.0, &mut s.diag).unwrap();
+        let d = s.diag.clone();
+        assert!(d.constraint_residual < 1e-12, "case {case}: |A v| = {}", d.constraint_residual);
+        assert!(d.attitude_cross_power.abs() > 0.0);
+        // Five-point central difference: the contact vibration (~45 Hz) makes E''' ~ 1e5 W/s²,
+        // so the three-point stencil's h²E'''/6 would be ~1e-5 of the rate at h = 1e-6.
+        let h = FD_STEP;
+        let fd = (8.0 * (energy_after(&mut s, &state, h) - energy_after(&mut s, &state, -h))
+            - (energy_after(&mut s, &state, 2.0 * h) - energy_after(&mut s, &state, -2.0 * h)))
+            / (12.0 * h);
+        let scale = d.joint_damping_power
+            + d.twist_power
+            + d.normal_damping_power
+            + d.attitude_cross_power.abs();
+        let rel = (fd - d.energy_rate).abs() / scale;
+        worst = worst.max(rel);
+        assert!(
+            rel < 1e-6,
+            "case {case}: dE/dt fd {fd:e} vs balance {:e} (rel {rel:e})",
+            d.energy_rate
+        );
+        checked += 1;
+    }
+    assert!(checked >= 30, "only {checked} admissible draws");
+    println!("power balance: {checked} states, worst relative residual {worst:e}");
+}
+
+/// Δλ from eqs. (36)-(38) (errata 1, 2) equals `-(M v̇ + h + C̃ v + Σ ∂T/∂v)`.
+#[test]
+fn nominal_forces_match_the_equations_of_motion() {
+    let mut rng = Rng::new(11);
+    let mut worst: f64 = 0.0;
+    let mut checked = 0;
+    for _ in 0..40 {
+        let r_d = so3::exp(&rng.vec3(0.4));
+        let mut s = setup(10.0, 0.05, r_d, 0.02, 0.01, 0.05);
+        let Some(state) = random_admissible_state(&mut s, &mut rng, 0.3) else { continue };
+        diagnostics(&s.system, &mut s.ws, &state, 0.0, &mut s.diag).unwrap();
+        let d = &s.diag;
+        let f_max = s.ws.contact.contacts.iter().map(|c| c.normal_force.abs()).fold(0.0, f64::max);
+        let scale = d.delta_lambda_dynamics.amax().max(f_max);
+        let rel = d.delta_lambda_mismatch() / scale;
+        worst = worst.max(rel);
+        assert!(
+            rel < 1e-10,
+            "Δλ mismatch {rel:e}\n{}\n{}",
+            d.delta_lambda_printed,
+            d.delta_lambda_dynamics
+        );
+        checked += 1;
+    }
+    assert!(checked >= 30);
+    println!("delta lambda: {checked} states, worst relative mismatch {worst:e}");
+}
+
+/// The solve meets `A v̇ = -Ȧ v - α A v`, also off the constraint manifold, and the
+/// equations of motion `M v̇ = τ̃ - Aᵀ λ`.
+#[test]
+fn kkt_solution_satisfies_constraints_and_dynamics() {
+    let mut rng = Rng::new(3);
+    let mut s = setup(10.0, 0.05, Matrix3::identity(), 0.02, 0.01, 0.05);
+    let mut state = random_admissible_state(&mut s, &mut rng, 0.3).unwrap();
+    state.v += rng.dvec(12, 1e-3); // A v ≠ 0
+    let acc = evaluate(&s.system, &mut s.ws, &state, 0.0).unwrap().clone();
+    let ws = &s.ws;
+    let a = &ws.contact.constraint_rows;
+    let lhs = a * &acc + &ws.contact.constraint_rate + s.system.baumgarte() * (a * &state.v);
+    assert!(lhs.amax() < 1e-10 * (1.0 + ws.contact.constraint_rate.amax()), "{lhs}");
+    let eom = &ws.mass * &acc - &ws.applied + a.transpose() * &ws.lambda;
+    assert!(eom.amax() < 1e-10 * (1.0 + ws.applied.amax()), "{eom}");
+}
+
+/// `A v = 0` is invariant (`d(Av)/dt = A v̇ + Ȧ v = 0` there): with the analytic `Ȧ v`, a step
+/// forward or back from an admissible state leaves the residual at round-off.
+#[test]
+fn constraint_is_invariant_along_the_motion() {
+    let mut rng = Rng::new(5);
+    let mut s = setup(10.0, 0.05, so3::exp(&Vector3::new(0.1, 0.2, -0.1)), 0.02, 0.01, 0.05);
+    let state = random_admissible_state(&mut s, &mut rng, 0.3).unwrap();
+    for h in [1e-4, -1e-4] {
+        let mut x = state.clone();
+        rk4_step(&s.system, &mut s.ws, &mut s.integ, &mut x, 0.0, h).unwrap();
+        evaluate(&s.system, &mut s.ws, &x, h).unwrap();
+        let r = s.ws.constraint_velocity.amax();
+        assert!(r < 1e-10, "|A v| = {r:e} after a step {h}");
+    }
+}
+
+/// The attitude stays on SO(3) and follows `Ṙ = [ω]× R`: over a tiny step it equals
+/// `exp(ω h) R₀` to first order.
+#[test]
+fn attitude_stays_a_rotation() {
+    let mut rng = Rng::new(9);
+    let mut s = setup(10.0, 0.05, Matrix3::identity(), 0.02, 0.01, 0.05);
+    let mut state = random_admissible_state(&mut s, &mut rng, 0.3).unwrap();
+    let (r0, w0) = (state.R_WO, state.omega_WO());
+    let h = 1e-6;
+    rk4_step(&s.system, &mut s.ws, &mut s.integ, &mut state, 0.0, h).unwrap();
+    assert!(so3::is_rotation(&state.R_WO, 1e-14));
+    let expected = so3::exp(&(w0 * h)) * r0;
+    assert!((state.R_WO - expected).amax() < 1e-9);
+}
