@@ -4,11 +4,23 @@
 //!   with a Python that has the `pin` wheel; default `/tmp/pinenv/bin/python`).
 //! - `pin-bench`: Pinocchio's C++ kernels and `softgrasp bench` side by side on the robots
 //!   (`tools/pin_bench.sh`, needs `/tmp/pin_timings`; see `tools/README.md`).
+//! - `figures CSV [OUT_DIR]`: the paper's Figs. 6–10 and the energy, attitude-error and force
+//!   plots of one run's `timeseries.csv` (`docs/outputs.md`) as SVG files in `OUT_DIR` (default:
+//!   `figures/` beside the CSV).
+//! - `reproduce`: `softgrasp run` on each of [`SCENARIOS`] into `out/<stem>`, its figures into
+//!   `out/<stem>/figures`, and a one-line summary of each run from `out/<stem>/summary.json`.
 
+mod figures;
+
+use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
-use std::process::{Command, ExitCode};
+use std::process::{Command, ExitCode, Stdio};
 
-const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-bench";
+const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-bench | \
+                     cargo xtask figures CSV [OUT_DIR] | cargo xtask reproduce";
+
+/// The scenarios `reproduce` runs, relative to the workspace root.
+const SCENARIOS: &[&str] = &["scenarios/paper.toml", "scenarios/paper_converging.toml"];
 
 fn root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
@@ -23,6 +35,123 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 
 fn build_release() -> Result<(), String> {
     run(Command::new(env!("CARGO")).args(["build", "--release", "--quiet", "-p", "softgrasp-cli"]))
+}
+
+/// Run a command in `dir`, passing its stderr through; on failure, one line with the command,
+/// its exit status and its last `error…` line on stderr (else its last non-empty one).
+fn run_reporting(cmd: &mut Command, dir: &Path) -> Result<(), String> {
+    let shown = std::iter::once(cmd.get_program())
+        .chain(cmd.get_args())
+        .map(|a| a.to_string_lossy())
+        .collect::<Vec<_>>()
+        .join(" ");
+    let mut child = cmd
+        .current_dir(dir)
+        .stderr(Stdio::piped())
+        .spawn()
+        .map_err(|e| format!("cannot start `{shown}`: {e}"))?;
+    let (mut last, mut last_error) = (String::new(), String::new());
+    if let Some(stderr) = child.stderr.take() {
+        for line in BufReader::new(stderr).split(b'\n') {
+            let Ok(line) = line else { break };
+            let line = String::from_utf8_lossy(&line).trim_end().to_string();
+            eprintln!("{line}");
+            let trimmed = line.trim();
+            if trimmed.to_ascii_lowercase().starts_with("error") {
+                last_error = trimmed.to_string();
+            }
+            if !trimmed.is_empty() {
+                last = trimmed.to_string();
+            }
+        }
+    }
+    let status = child.wait().map_err(|e| format!("`{shown}`: {e}"))?;
+    let reason = if last_error.is_empty() { last } else { last_error };
+    if status.success() {
+        Ok(())
+    } else if reason.is_empty() {
+        Err(format!("`{shown}` failed ({status})"))
+    } else {
+        Err(format!("`{shown}` failed ({status}): {reason}"))
+    }
+}
+
+/// `figures CSV [OUT_DIR]`: the title names the run's directory (`out/<stem>/timeseries.csv`).
+fn figures_task(csv: &Path, out: Option<&Path>) -> Result<(), String> {
+    let dir = csv.parent().unwrap_or(Path::new("."));
+    let out = out.map_or_else(|| dir.join("figures"), Path::to_path_buf);
+    let name = std::fs::canonicalize(dir)
+        .ok()
+        .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
+        .unwrap_or_else(|| csv.display().to_string());
+    for file in figures::plot_run(csv, &out, &name)? {
+        println!("{}", file.display());
+    }
+    Ok(())
+}
+
+/// A short account of one run from its `summary.json`.
+fn summarize(stem: &str, summary: &serde_json::Value) -> String {
+    let error = summary["final_attitude_error"]
+        .as_f64()
+        .map_or_else(|| "?".to_string(), |e| format!("{e:.3e} rad"));
+    let monotone = match summary["energy_non_increasing"].as_bool() {
+        Some(true) => "yes".to_string(),
+        Some(false) => match summary["max_energy_increase"].as_f64() {
+            Some(up) => format!("NO (max increase {up:.3e} J)"),
+            None => "NO".to_string(),
+        },
+        None => "?".to_string(),
+    };
+    let fault = match &summary["fault"] {
+        serde_json::Value::Null => "none".to_string(),
+        f => format!(
+            "{} at t = {} s, finger {}: {}",
+            f["kind"].as_str().unwrap_or("?"),
+            f["time"].as_f64().map_or_else(|| "?".to_string(), |t| t.to_string()),
+            f["finger"],
+            f["message"].as_str().unwrap_or("")
+        ),
+    };
+    format!(
+        "{stem}: final attitude error {error}, energy non-increasing: {monotone}, fault: {fault}"
+    )
+}
+
+fn reproduce() -> Result<(), String> {
+    if let Some(missing) = SCENARIOS.iter().find(|s| !root().join(s).is_file()) {
+        return Err(format!("reproduce: {missing}: no such scenario file"));
+    }
+    build_release()?;
+    reproduce_with(&root(), &root().join("target/release/softgrasp"), SCENARIOS)
+}
+
+/// `bin run SCENARIO --out out/<stem>` in `dir` for each scenario, then its figures and summary.
+fn reproduce_with(dir: &Path, bin: &Path, scenarios: &[&str]) -> Result<(), String> {
+    for scenario in scenarios {
+        let stem = Path::new(scenario).file_stem().unwrap_or_default().to_string_lossy();
+        let out = Path::new("out").join(&*stem);
+        run_reporting(Command::new(bin).arg("run").arg(scenario).arg("--out").arg(&out), dir)
+            .map_err(|e| format!("reproduce {scenario}: {e}"))?;
+        let figures_dir = out.join("figures");
+        let figures = figures::plot_run(
+            &dir.join(&out).join("timeseries.csv"),
+            &dir.join(&figures_dir),
+            &stem,
+        )?;
+        let summary_path = dir.join(&out).join("summary.json");
+        let summary: serde_json::Value = std::fs::read_to_string(&summary_path)
+            .map_err(|e| e.to_string())
+            .and_then(|s| serde_json::from_str(&s).map_err(|e| e.to_string()))
+            .map_err(|e| format!("{}: {e}", summary_path.display()))?;
+        println!(
+            "{}; {} figures in {}",
+            summarize(&stem, &summary),
+            figures.len(),
+            figures_dir.display()
+        );
+    }
+    Ok(())
 }
 
 fn robots() -> Result<Vec<String>, String> {
@@ -49,6 +178,10 @@ fn main() -> ExitCode {
         ["pin-bench"] => build_release()
             .and_then(|()| robots())
             .and_then(|files| run(Command::new("bash").arg("tools/pin_bench.sh").args(files))),
+        ["figures", csv, rest @ ..] if rest.len() <= 1 => {
+            figures_task(Path::new(csv), rest.first().map(Path::new))
+        }
+        ["reproduce"] => reproduce(),
         _ => Err(USAGE.to_string()),
     };
     match result {
@@ -57,5 +190,101 @@ fn main() -> ExitCode {
             eprintln!("xtask: {e}");
             ExitCode::from(2)
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn sh(script: &str) -> Command {
+        let mut cmd = Command::new("sh");
+        cmd.args(["-c", script]);
+        cmd
+    }
+
+    #[test]
+    fn failing_command_gives_one_line_with_its_error() {
+        let tmp = std::env::temp_dir();
+        let clap_like = "echo \"error: unrecognized subcommand 'run'\" >&2; echo >&2; \
+                         echo 'Usage: softgrasp <COMMAND>' >&2; exit 2";
+        let err = run_reporting(&mut sh(clap_like), &tmp).unwrap_err();
+        assert!(!err.contains('\n'), "{err}");
+        assert!(err.starts_with("`sh -c ") && err.contains("exit status: 2"), "{err}");
+        assert!(err.ends_with(": error: unrecognized subcommand 'run'"), "{err}");
+        let err =
+            run_reporting(&mut sh("echo noise >&2; echo 'scenario: bad mu' >&2; exit 3"), &tmp)
+                .unwrap_err();
+        assert!(err.ends_with("(exit status: 3): scenario: bad mu"), "{err}");
+        run_reporting(&mut sh("exit 0"), &tmp).unwrap();
+        let err = run_reporting(&mut Command::new("/nonexistent/softgrasp"), &tmp).unwrap_err();
+        assert!(
+            err.starts_with("cannot start `/nonexistent/softgrasp`") && !err.contains('\n'),
+            "{err}"
+        );
+    }
+
+    /// A stand-in for `softgrasp` that copies `csv` as the run's timeseries, or fails.
+    fn fake_softgrasp(dir: &Path, csv: &Path) -> PathBuf {
+        let bin = dir.join("softgrasp");
+        let script = format!(
+            "#!/bin/sh\n\
+             [ \"$1\" = run ] && [ \"$3\" = --out ] || {{ echo \"error: bad arguments $*\" >&2; exit 2; }}\n\
+             case \"$2\" in *fails*) echo \"error: $2: fault during settling\" >&2; exit 1;; esac\n\
+             mkdir -p \"$4\" && cp '{}' \"$4/timeseries.csv\"\n\
+             echo '{{\"final_attitude_error\": 0.001, \"energy_non_increasing\": true, \"fault\": null}}' > \"$4/summary.json\"\n",
+            csv.display()
+        );
+        std::fs::write(&bin, script).unwrap();
+        run(Command::new("chmod").arg("+x").arg(&bin)).unwrap();
+        bin
+    }
+
+    #[test]
+    fn reproduce_runs_plots_and_summarizes_each_scenario() {
+        let dir = std::env::temp_dir().join(format!("xtask-reproduce-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let csv = figures::tests::write_csv(&dir, &figures::tests::header(), 50);
+        let bin = fake_softgrasp(&dir, &csv);
+        reproduce_with(&dir, &bin, &["scenarios/a.toml", "scenarios/b.toml"]).unwrap();
+        for stem in ["a", "b"] {
+            let figs = dir.join("out").join(stem).join("figures");
+            assert_eq!(std::fs::read_dir(&figs).unwrap().count(), 8, "{}", figs.display());
+        }
+        let err = reproduce_with(&dir, &bin, &["scenarios/fails.toml"]).unwrap_err();
+        assert!(!err.contains('\n'), "{err}");
+        assert!(err.starts_with("reproduce scenarios/fails.toml: `"), "{err}");
+        assert!(err.ends_with("error: scenarios/fails.toml: fault during settling"), "{err}");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn summary_line() {
+        let ok = serde_json::json!({
+            "final_attitude_error": 1.25e-4, "energy_non_increasing": true, "fault": null,
+            "max_energy_increase": 0.0, "steps": 10
+        });
+        assert_eq!(
+            summarize("paper", &ok),
+            "paper: final attitude error 1.250e-4 rad, energy non-increasing: yes, fault: none"
+        );
+        let bad = serde_json::json!({
+            "final_attitude_error": 0.5, "energy_non_increasing": false, "max_energy_increase": 2e-3,
+            "fault": {"time": 0.25, "finger": 2, "kind": "separation", "message": "finger 2 left face"}
+        });
+        assert_eq!(
+            summarize("x", &bad),
+            "x: final attitude error 5.000e-1 rad, energy non-increasing: NO (max increase 2.000e-3 J), \
+             fault: separation at t = 0.25 s, finger 2: finger 2 left face"
+        );
+    }
+
+    #[test]
+    fn scenarios_are_toml_files_with_distinct_stems() {
+        let stems: std::collections::BTreeSet<_> =
+            SCENARIOS.iter().map(|s| Path::new(s).file_stem().unwrap()).collect();
+        assert_eq!(stems.len(), SCENARIOS.len());
+        assert!(SCENARIOS.iter().all(|s| s.starts_with("scenarios/") && s.ends_with(".toml")));
     }
 }

@@ -4,6 +4,8 @@
 mod bench;
 mod dynamics;
 mod input;
+mod output;
+mod run;
 
 use clap::{Parser, Subcommand};
 use std::io::Write;
@@ -36,6 +38,8 @@ enum Command {
     Dynamics(dynamics::Args),
     /// Time the dynamics kernels on a robot (median ns per call).
     Bench(bench::Args),
+    /// Run a scenario file: initial grasp, optional settling, attitude control; write the record.
+    Run(run::Args),
 }
 
 fn main() -> ExitCode {
@@ -43,6 +47,7 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Dynamics(args) => dynamics::run(&args),
         Command::Bench(args) => bench::run(&args),
+        Command::Run(args) => run::run(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -30,9 +30,9 @@ impl std::fmt::Display for KktBlock {
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum SimError {
     /// A URDF link named as a fingertip frame does not exist.
-    #[error("the robot has no link named {name:?} (fingertip frame of finger {finger})")]
+    #[error("the robot has no link named {name:?} (fingertip frame of finger {})", .finger + 1)]
     NoSuchFrame {
-        /// Index of the finger.
+        /// Index of the finger (from 0; messages count from 1, as the record's columns do).
         finger: usize,
         /// The link name given.
         name: String,
@@ -64,11 +64,11 @@ pub enum SimError {
     #[error("controller: {0}")]
     Control(#[from] ControlError),
     /// Fault: `Δr_i ≥ r_i`, fingertip `finger` no longer touches its face.
-    #[error("t = {t} s: finger {finger} lost contact (delta_r = {delta_r} >= radius {radius})")]
+    #[error("t = {t} s: finger {} lost contact (delta_r = {delta_r} >= radius {radius})", .finger + 1)]
     ContactLost {
         /// Time of the event.
         t: f64,
-        /// Index of the finger.
+        /// Index of the finger (from 0; messages count from 1, as the record's columns do).
         finger: usize,
         /// Its `Δr_i`.
         delta_r: f64,
@@ -76,22 +76,22 @@ pub enum SimError {
         radius: f64,
     },
     /// Fault: `Δr_i ≤ 0`, the fingertip centre reached the face plane.
-    #[error("t = {t} s: finger {finger} is compressed through (delta_r = {delta_r} <= 0)")]
+    #[error("t = {t} s: finger {} is compressed through (delta_r = {delta_r} <= 0)", .finger + 1)]
     Overcompressed {
         /// Time of the event.
         t: f64,
-        /// Index of the finger.
+        /// Index of the finger (from 0; messages count from 1, as the record's columns do).
         finger: usize,
         /// Its `Δr_i`.
         delta_r: f64,
     },
     /// Fault: the contact point of `finger` left the polygon of its face (or came closer to an
     /// edge than the configured margin).
-    #[error("t = {t} s: finger {finger} left face {face} (edge margin {margin} m)")]
+    #[error("t = {t} s: finger {} left face {face} (edge margin {margin} m)", .finger + 1)]
     OutsideFace {
         /// Time of the event.
         t: f64,
-        /// Index of the finger.
+        /// Index of the finger (from 0; messages count from 1, as the record's columns do).
         finger: usize,
         /// The face it presses.
         face: usize,

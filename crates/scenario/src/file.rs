@@ -1,0 +1,196 @@
+//! The scenario file as written: TOML, every table closed to unknown fields.
+
+use serde::{Deserialize, Serialize};
+use std::path::PathBuf;
+
+/// A whole scenario file.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScenarioFile {
+    /// A short name (default: the file stem).
+    #[serde(default)]
+    pub name: Option<String>,
+    #[serde(default)]
+    pub description: Option<String>,
+    pub robot: RobotSpec,
+    pub object: ObjectSpec,
+    /// One entry per finger, in the controller's finger order.
+    pub fingers: Vec<FingerSpec>,
+    pub control: ControlSpec,
+    #[serde(default)]
+    pub initial: InitialSpec,
+    pub simulation: SimulationSpec,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct RobotSpec {
+    /// The robot's URDF, relative to the scenario file.
+    pub urdf: PathBuf,
+    /// Gravity in the world frame, m/s² (default none, as in the paper).
+    #[serde(default)]
+    pub gravity: [f64; 3],
+}
+
+/// A rotation: `{ axis_angle = [x, y, z] }` (rad), `{ quaternion = [w, x, y, z] }` or
+/// `{ matrix = [[...], [...], [...]] }` (rows).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case", deny_unknown_fields)]
+pub enum AttitudeSpec {
+    AxisAngle([f64; 3]),
+    Quaternion([f64; 4]),
+    Matrix([[f64; 3]; 3]),
+}
+
+impl Default for AttitudeSpec {
+    fn default() -> Self {
+        AttitudeSpec::AxisAngle([0.0; 3])
+    }
+}
+
+/// The object's convex shape, in its frame (origin at the centre of mass).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum ShapeSpec {
+    /// The paper's prism: side faces `(Y_i, θ_ti)` (m, rad; Fig. 5) and the length along `y`.
+    Prism { cross_section: Vec<[f64; 2]>, length: f64 },
+    /// Faces `nᵀ p = offset` with outward normals.
+    Planes { normals: Vec<[f64; 3]>, offsets: Vec<f64> },
+    /// The convex hull of these vertices.
+    Vertices { vertices: Vec<[f64; 3]> },
+}
+
+/// Rotational inertia about the centre of mass: principal moments `[a, b, c]` (diagonal in the
+/// object frame) or a full symmetric matrix; absent for a uniform density.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(untagged)]
+pub enum InertiaSpec {
+    Diagonal([f64; 3]),
+    Full([[f64; 3]; 3]),
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ObjectSpec {
+    /// kg.
+    pub mass: f64,
+    #[serde(default)]
+    pub inertia: Option<InertiaSpec>,
+    pub shape: ShapeSpec,
+    /// Initial centre of mass, world, m.
+    pub position: [f64; 3],
+    /// Initial attitude (world from object).
+    #[serde(default)]
+    pub attitude: AttitudeSpec,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct FingerSpec {
+    /// The URDF link whose origin is the fingertip hemisphere centre `x_0i`.
+    pub link: String,
+    /// Index of the face this finger presses.
+    pub face: usize,
+    /// Where on the face: tangential coordinates `(t_Xᵀ p, t_Zᵀ p)` of the contact point in the
+    /// face's own axes (m); the face's foot point `Y n` is `(0, 0)`.
+    pub contact_point: [f64; 2],
+    /// Initial deformation `r - Δr`, m.
+    pub depth: f64,
+    /// Hemisphere radius `r`, m.
+    pub radius: f64,
+    /// `k` of `f = k (r - Δr)²`, N/m².
+    pub stiffness: f64,
+    /// `c_ξ` of `ξ = c_ξ π (r² - Δr²)`, N·s/m³.
+    pub damping_coefficient: f64,
+    /// Twist viscosity `b` of eq. (10), N·m·s/rad (default [`contact::DEFAULT_TWIST_VISCOSITY`]).
+    #[serde(default)]
+    pub twist_viscosity: Option<f64>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct TermsSpec {
+    pub grasp: bool,
+    pub damping: bool,
+    pub attitude: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ControlSpec {
+    /// `f_d`, N.
+    pub desired_force: f64,
+    /// Diagonal of `C`, one per joint in URDF joint order.
+    pub joint_damping: Vec<f64>,
+    /// `K_o`.
+    pub attitude_gain: f64,
+    /// `R_d`.
+    pub desired_attitude: AttitudeSpec,
+    /// Which terms of eqs. (16)-(18) act (default all).
+    #[serde(default)]
+    pub terms: Option<TermsSpec>,
+}
+
+/// How the initial state is found.
+#[derive(Debug, Clone, Default, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct InitialSpec {
+    /// The inverse kinematics' starting joint angles (default zeros).
+    #[serde(default)]
+    pub q_guess: Option<Vec<f64>>,
+    /// An optional settling phase before attitude control starts.
+    #[serde(default)]
+    pub settle: Option<SettleSpec>,
+}
+
+/// Grasp controller alone (attitude term off), damping optionally raised, until every velocity
+/// is below `velocity_tolerance` or `max_duration` has passed; that state is `t = 0`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SettleSpec {
+    /// s.
+    pub max_duration: f64,
+    /// Multiplies `C` while settling (default 1).
+    #[serde(default = "one")]
+    pub damping_scale: f64,
+    /// rad/s, m/s.
+    pub velocity_tolerance: f64,
+}
+
+fn one() -> f64 {
+    1.0
+}
+
+/// The integrator: `{ method = "rk4", step = ... }` or
+/// `{ method = "dormand_prince", rtol = ..., atol = ... }`.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
+pub enum IntegratorSpec {
+    Rk4 {
+        /// s.
+        step: f64,
+    },
+    DormandPrince {
+        rtol: f64,
+        atol: f64,
+        /// Largest step, s (default 1e-2).
+        #[serde(default)]
+        max_step: Option<f64>,
+    },
+}
+
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimulationSpec {
+    /// s.
+    pub duration: f64,
+    /// Rows per second in `timeseries.csv`.
+    pub record_rate: f64,
+    pub integrator: IntegratorSpec,
+    /// Drift correction `α` of `A v̇ = -Ȧv - α A v`, 1/s (default [`sim::DEFAULT_BAUMGARTE`]).
+    #[serde(default)]
+    pub baumgarte: Option<f64>,
+    /// How far inside its face polygon a contact point must stay, m (default 0).
+    #[serde(default)]
+    pub face_margin: Option<f64>,
+}
