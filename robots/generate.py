@@ -3,10 +3,11 @@
 
     python3 robots/generate.py            rewrite robots/*.urdf (deterministic output)
     python3 robots/generate.py --check    also parse every URDF back, check inertias, and
-                                          run forward kinematics of the paper hand-arm at the
-                                          documented grasp configuration (docs/robots.md)
+                                          run forward kinematics of the paper hand-arm and of
+                                          the four-fingered hand at their documented grasp
+                                          configurations (docs/robots.md)
 
-The three robots:
+The robots:
 
 * paper_hand_arm.urdf  Kawamura et al.'s triple-fingered hand-arm, Table I (5-DOF arm,
                        fingers of 5, 4, 4 DOF; 18 DOF). Joint axes and finger mounting are
@@ -15,6 +16,8 @@ The three robots:
                        inertia tensors (test robot, invented numbers).
 * mixed_tree.urdf      a branching test robot using every supported joint type, fixed joints
                        inside chains, massless frame links and an oddly named root.
+* four_finger_hand.urdf  a four-fingered hand-arm (3-DOF arm, palm, four 4-DOF fingers;
+                       19 DOF) for a box grasped on four faces (our design, invented numbers).
 
 Everything here is a pure function of the constants below, so the output is byte-for-byte
 reproducible.
@@ -409,10 +412,121 @@ def mixed_tree():
     return u
 
 
+# --------------------------------------------------------------------------------------------
+# 4. A four-fingered hand-arm for a box (our design; shows the method is not tied to N = 3)
+
+FF_ARM_LEN = (0.80, 0.60)            # upper arm, forearm [m]
+FF_ARM_MASS = (2.0, 1.2)             # [kg]
+FF_ARM_RADIUS = (0.040, 0.035)       # solid-cylinder radii used for the inertias [m]
+FF_PALM_DIMS = (0.14, 0.14, 0.03)    # palm plate (x, y, z) [m]; fingers mount on its face z = 0.03
+FF_PALM_MASS = 0.3
+FF_FINGER_LEN = (0.060, 0.045, 0.035)   # proximal, middle, distal (joint to tip centre) [m]
+FF_FINGER_MASS = (0.040, 0.030, 0.030)  # distal mass includes the soft hemisphere
+FF_FINGER_RADIUS = (0.010, 0.010, 0.015)  # cylinder radii for the inertias (distal: with tip)
+FF_FINGER_COM = (0.030, 0.0225, 0.030)  # along each link's z
+FF_DISTAL_BODY_LEN = 0.05            # distal inertia: cylinder r=0.015 enveloping link and tip
+FF_TIP_RADIUS = 0.025
+FF_MOUNT_RADIUS = 0.055              # finger mounts on the palm face, at (0, -+r) and (-+r, 0)
+FF_SPLAY = 0.2                       # outward splay of each finger base about its y_F [rad]
+# Finger i: mount on the palm face (palm frame) and yaw of its base frame F_i (x_F toward the
+# palm centre). The face each finger reaches at the documented grasp is in brackets.
+FF_FINGERS = [
+    ((0.0, -FF_MOUNT_RADIUS), math.pi / 2),    # finger 1 [object +x face]
+    ((0.0, FF_MOUNT_RADIUS), -math.pi / 2),    # finger 2 [object -x face]
+    ((-FF_MOUNT_RADIUS, 0.0), 0.0),            # finger 3 [object +z face]
+    ((FF_MOUNT_RADIUS, 0.0), math.pi),         # finger 4 [object -z face]
+]
+FF_ARM_LIMIT = {"arm_j1": (-3.0, 3.0), "arm_j2": (-2.5, 2.5), "arm_j3": (-2.6, 2.6)}
+FF_ARM_EFFORT, FF_ARM_VELOCITY = 80.0, 4.0
+FF_ABD_LIMIT = (-0.6, 0.6)
+FF_FLEX_LIMIT = (-1.2, 2.2)
+FF_FINGER_EFFORT, FF_FINGER_VELOCITY = 5.0, 10.0
+
+FOUR_FINGER_HEADER = """
+softgrasp: a four-fingered hand-arm (our design, not from the paper) for grasping a box with
+one fingertip on each of four faces. Numbers are invented but plausible; see docs/robots.md §5.
+
+19 DOF, one tree: 3-DOF arm (arm_j1 shoulder yaw, arm_j2 shoulder pitch, arm_j3 elbow pitch),
+a palm plate fixed to the forearm, four fingers of 4 DOF (fN_j1 abduction, fN_j2..fN_j4
+flexion), joints in the order q = (q_a, q_01, q_02, q_03, q_04).
+Every massive link has its axis along its local z from its proximal joint (z = 0); centres of
+mass on that axis; inertias of solid cylinders (arm, fingers) and a plate (palm). Links without
+<inertial> are massless frames where two joints share a point (shoulder, finger bases).
+tip1..tip4: centres x_0i of the fingertip hemispheres (radius 0.025 m), at the distal end of
+each last finger link; the hemisphere's pole points along that link's +z.
+No damping: the controller supplies it.
+"""
+
+
+def cylinder_inertia(m, radius, length):
+    """Principal moments of a uniform solid cylinder with its axis along z."""
+    t = m * (3 * radius * radius + length * length) / 12
+    return [t, t, m * radius * radius / 2]
+
+
+def four_finger_hand():
+    u = Urdf("four_finger_hand", FOUR_FINGER_HEADER)
+    lim = FF_ARM_LIMIT
+    arm = dict(effort=FF_ARM_EFFORT, velocity=FF_ARM_VELOCITY)
+    u.link("base_link", comment="fixed base, world frame (massless root)")
+    u.blank()
+    u.comment("===== arm: shoulder yaw (z) + shoulder pitch (y) at one point, elbow pitch (y) =====")
+    u.joint("arm_j1", "revolute", "base_link", "arm_shoulder_yaw_link", axis=(0, 0, 1),
+            limit=lim["arm_j1"], comment="shoulder yaw about world z", **arm)
+    u.link("arm_shoulder_yaw_link", comment="massless: shoulder yaw and pitch share one point")
+    u.joint("arm_j2", "revolute", "arm_shoulder_yaw_link", "arm_link1", axis=(0, 1, 0),
+            limit=lim["arm_j2"], comment="shoulder pitch", **arm)
+    u.link("arm_link1", FF_ARM_MASS[0], (0, 0, FF_ARM_LEN[0] / 2),
+           tensor=cylinder_inertia(FF_ARM_MASS[0], FF_ARM_RADIUS[0], FF_ARM_LEN[0]),
+           comment="upper arm: l=%s, m=%s, solid cylinder r=%s" % (
+               fmt(FF_ARM_LEN[0]), fmt(FF_ARM_MASS[0]), fmt(FF_ARM_RADIUS[0])))
+    u.joint("arm_j3", "revolute", "arm_link1", "arm_link2", xyz=(0, 0, FF_ARM_LEN[0]),
+            axis=(0, 1, 0), limit=lim["arm_j3"], comment="elbow pitch at the end of link 1",
+            **arm)
+    u.link("arm_link2", FF_ARM_MASS[1], (0, 0, FF_ARM_LEN[1] / 2),
+           tensor=cylinder_inertia(FF_ARM_MASS[1], FF_ARM_RADIUS[1], FF_ARM_LEN[1]),
+           comment="forearm: l=%s, m=%s, solid cylinder r=%s" % (
+               fmt(FF_ARM_LEN[1]), fmt(FF_ARM_MASS[1]), fmt(FF_ARM_RADIUS[1])))
+    u.joint("palm_joint", "fixed", "arm_link2", "palm", xyz=(0, 0, FF_ARM_LEN[1]),
+            comment="palm plate fixed to the end of the forearm")
+    px, py, pz = FF_PALM_DIMS
+    u.link("palm", FF_PALM_MASS, (0, 0, pz / 2), tensor=box_inertia(FF_PALM_MASS, px, py, pz),
+           comment="palm: plate %s x %s x %s, m=%s; fingers mount on its face z=%s" % (
+               fmt(px), fmt(py), fmt(pz), fmt(FF_PALM_MASS), fmt(pz)))
+    for i, ((mx, my), yaw) in enumerate(FF_FINGERS, start=1):
+        p = "f%d" % i
+        mount = (mx, my, pz)
+        u.blank()
+        u.comment("===== finger %d (4 DOF), base frame F%d at palm point (%s) =====" % (
+            i, i, vec(mount)))
+        fing = dict(effort=FF_FINGER_EFFORT, velocity=FF_FINGER_VELOCITY)
+        u.joint("%s_j1" % p, "revolute", "palm", "%s_abd_link" % p, xyz=mount,
+                rpy=(0.0, -FF_SPLAY, yaw), axis=(1, 0, 0), limit=FF_ABD_LIMIT,
+                comment="finger %d abduction about x_F" % i, **fing)
+        u.link("%s_abd_link" % p, comment="massless: abduction and flexion 1 share one point")
+        prev, offset = "%s_abd_link" % p, (0, 0, 0)
+        for k in range(3):
+            child = "%s_link%d" % (p, k + 1)
+            u.joint("%s_j%d" % (p, k + 2), "revolute", prev, child, xyz=offset, axis=(0, 1, 0),
+                    limit=FF_FLEX_LIMIT, comment="finger %d flexion %d about y" % (i, k + 1),
+                    **fing)
+            m, L = FF_FINGER_MASS[k], FF_FINGER_LEN[k]
+            u.link(child, m, (0, 0, FF_FINGER_COM[k]),
+                   tensor=cylinder_inertia(m, FF_FINGER_RADIUS[k], L if k < 2 else FF_DISTAL_BODY_LEN),
+                   comment="finger link %d: l=%s, lg=%s, m=%s" % (
+                       k + 1, fmt(L), fmt(FF_FINGER_COM[k]), fmt(m)))
+            prev, offset = child, (0, 0, L)
+        u.joint("%s_tip_joint" % p, "fixed", prev, "tip%d" % i, xyz=(0, 0, FF_FINGER_LEN[2]),
+                comment="fingertip hemisphere centre x_0%d (r = %s)" % (i, fmt(FF_TIP_RADIUS)))
+        u.link("tip%d" % i, comment="massless frame: hemisphere centre, pole along +z")
+    return u
+
+
 ROBOTS = {
     "paper_hand_arm.urdf": paper_hand_arm,
     "arm7.urdf": arm7,
     "mixed_tree.urdf": mixed_tree,
+    "four_finger_hand.urdf": four_finger_hand,
 }
 
 # --------------------------------------------------------------------------------------------
@@ -619,6 +733,143 @@ def check_grasp():
     return ok
 
 
+# The documented four-finger grasp (docs/robots.md §5.4). The arm puts the forearm and the palm
+# normal horizontal along world +y (yaw pi/2, shoulder pitch atan2(0.6, 0.8), elbow the rest of
+# pi/2); all four fingers have the same angles (abduction 0), found by damped least squares with
+# each tip centre at distance r - delta from its face on the face's normal through the face
+# centre and the hemisphere pole along C_iY, rounded to 1e-6 rad.
+FF_SHOULDER_PITCH = math.atan2(0.6, 0.8)
+FF_FINGER_GRASP = (0.0, -0.746753, 0.895428, 1.622122)   # fN_j1 (abduction), fN_j2..fN_j4
+FF_GRASP_Q = {"arm_j1": math.pi / 2, "arm_j2": FF_SHOULDER_PITCH,
+              "arm_j3": math.pi / 2 - FF_SHOULDER_PITCH}
+for _i in range(1, 5):
+    for _k, _v in enumerate(FF_FINGER_GRASP):
+        FF_GRASP_Q["f%d_j%d" % (_i, _k + 1)] = _v
+# the box: uniform density, edges along the object axes, centre of mass at its centre
+FF_BOX_DIMS = (0.10, 0.06, 0.10)      # x, y, z [m]
+FF_BOX_MASS = 0.1                     # [kg]
+FF_BOX_POS = (0.0, 1.19, 0.64)        # object centre of mass at the grasp (world) [m]
+FF_BOX_RPY = (0.0, 0.0, 0.0)          # attitude R = I
+# fingertip material law f = k (r - delta_r)^2 (eq. 9): with f_d = 3.2 N the deformation is
+# sqrt(f_d / k) = 4 mm (16 % of r), so each tip centre sits r - 0.004 = 0.021 m from its face.
+FF_TIP_K = 2.0e5                      # [N/m^2]
+FF_FD = 3.2                           # [N]
+# finger i -> outward face normal n_f (object frame) and the contact-area centre in the face's
+# tangential coordinates (X, Z) = (t_X . p_O, t_Z . p_O), t_X and t_Z as in softgrasp-contact
+# (t_X: the object axis least aligned with n_f, first on ties; t_Z = n_f x t_X)
+FF_GRASP_FACES = {1: ((1, 0, 0), (0.0, 0.0)), 2: ((-1, 0, 0), (0.0, 0.0)),
+                  3: ((0, 0, 1), (0.0, 0.0)), 4: ((0, 0, -1), (0.0, 0.0))}
+
+
+def face_tangents(n):
+    axis = 0
+    for k in (1, 2):
+        if abs(n[k]) < abs(n[axis]) - 1e-12:
+            axis = k
+    e = [1.0 if k == axis else 0.0 for k in range(3)]
+    d = sum(n[k] * e[k] for k in range(3))
+    tx = normalize([e[k] - d * n[k] for k in range(3)])
+    tz = [n[1] * tx[2] - n[2] * tx[1], n[2] * tx[0] - n[0] * tx[2], n[0] * tx[1] - n[1] * tx[0]]
+    return tx, tz
+
+
+def point_box_distance(p, centre, half):
+    """Distance from a world point to an axis-aligned box (negative inside)."""
+    d = [abs(p[k] - centre[k]) - half[k] for k in range(3)]
+    out = math.sqrt(sum(max(x, 0.0) ** 2 for x in d))
+    return out if out > 0 else max(d)
+
+
+def check_four_finger_grasp():
+    links, joints = load(os.path.join(HERE, "four_finger_hand.urdf"))
+    moving = [j["name"] for j in joints if j["type"] != "fixed"]
+    X = fk(links, joints, FF_GRASP_Q)
+    x = list(FF_BOX_POS)
+    R = rpy_matrix(*FF_BOX_RPY)
+    half = [a / 2 for a in FF_BOX_DIMS]
+    delta = math.sqrt(FF_FD / FF_TIP_K)
+    dr_goal = FF_TIP_RADIUS - delta
+    print("four_finger_hand grasp check: box %s m, centre (%s), R_WO = rpy(%s); "
+          "k = %g N/m^2, f_d = %g N: deformation %.4f m, tip-to-face goal %.4f m" % (
+              "x".join(fmt(a) for a in FF_BOX_DIMS), vec(x), vec(FF_BOX_RPY), FF_TIP_K, FF_FD,
+              delta, dr_goal))
+    ok = True
+    tips = []
+    for i, (n, XZ) in sorted(FF_GRASP_FACES.items()):
+        Rt, p = X["tip%d" % i]
+        tips.append(p)
+        Y = sum(abs(n[k]) * half[k] for k in range(3))
+        nW = mat_vec(R, n)
+        d = sum(nW[k] * (p[k] - x[k]) for k in range(3)) - Y       # delta r_i
+        cosang = -sum(Rt[k][2] * nW[k] for k in range(3))          # pole . C_iY
+        cO = mat_vec(mat_t(R), [p[k] - d * nW[k] - x[k] for k in range(3)])
+        tx, tz = face_tangents(n)
+        cX = sum(tx[k] * cO[k] for k in range(3))
+        cZ = sum(tz[k] * cO[k] for k in range(3))
+        hX = sum(abs(tx[k]) * half[k] for k in range(3))
+        hZ = sum(abs(tz[k]) * half[k] for k in range(3))
+        margin = min(hX - abs(cX), hZ - abs(cZ))
+        # tip Jacobian w.r.t. the finger's own joints (central differences), singular values
+        cols = []
+        for k in range(1, 5):
+            qp, qm = dict(FF_GRASP_Q), dict(FF_GRASP_Q)
+            qp["f%d_j%d" % (i, k)] += 1e-6
+            qm["f%d_j%d" % (i, k)] -= 1e-6
+            pp, pm = fk(links, joints, qp)["tip%d" % i][1], fk(links, joints, qm)["tip%d" % i][1]
+            cols.append([(pp[a] - pm[a]) / 2e-6 for a in range(3)])
+        JJt = [[sum(c[a] * c[b] for c in cols) for b in range(3)] for a in range(3)]
+        sv = [math.sqrt(max(e, 0.0)) for e in sorted(sym_eigenvalues(JJt), reverse=True)]
+        # finger links (capsules) against the box: links 1, 2 and link 3 up to the tip centre
+        pts = [X["f%d_link%d" % (i, k)][1] for k in (1, 2, 3)] + [p]
+        clear = []
+        for k in range(3):
+            a, b = pts[k], pts[k + 1]
+            dist = min(point_box_distance([a[c] + s / 100.0 * (b[c] - a[c]) for c in range(3)],
+                                          x, half) for s in range(101))
+            clear.append(dist - FF_FINGER_RADIUS[k])
+        print("  tip%d at (%s): face n_f = (%s), delta_r = %.6f m (deformation %.6f m), pole "
+              "%.3f deg from C_%dY, contact centre (X, Z) = (%.6f, %.6f), %.3f m from the "
+              "nearest edge; finger Jacobian singular values (%s); link clearances (%s) m" % (
+                  i, vec([round(v, 6) for v in p]), vec(n), d, FF_TIP_RADIUS - d,
+                  math.degrees(math.acos(max(-1, min(1, cosang)))), i, cX, cZ, margin,
+                  ", ".join("%.4f" % v for v in sv), ", ".join("%.4f" % v for v in clear)))
+        if not (abs(d - dr_goal) < 1e-5 and abs(cX - XZ[0]) < 1e-5 and abs(cZ - XZ[1]) < 1e-5
+                and cosang > math.cos(math.radians(1.0)) and margin > 0.02 and sv[2] > 0.02
+                and min(clear) > 0.0):
+            ok = False
+    for a in range(4):
+        for b in range(a + 1, 4):
+            dist = math.sqrt(sum((tips[a][k] - tips[b][k]) ** 2 for k in range(3)))
+            ok = ok and dist > 2 * FF_TIP_RADIUS
+    print("  tips at least %.4f m apart (2r = %g)" % (min(
+        math.sqrt(sum((tips[a][k] - tips[b][k]) ** 2 for k in range(3)))
+        for a in range(4) for b in range(a + 1, 4)), 2 * FF_TIP_RADIUS))
+    # no two joint axes on one line
+    by_name = {j["name"]: j for j in joints}
+    lines = []
+    for name in moving:
+        j = by_name[name]
+        Rj, pj = compose(X[j["parent"]], (rpy_matrix(*j["rpy"]), j["xyz"]))
+        lines.append((name, pj, normalize(mat_vec(Rj, j["axis"]))))
+    closest = (float("inf"), None, None)
+    for a in range(len(lines)):
+        for b in range(a + 1, len(lines)):
+            (na, pa, da), (nb, pb, db) = lines[a], lines[b]
+            cr = [da[1] * db[2] - da[2] * db[1], da[2] * db[0] - da[0] * db[2],
+                  da[0] * db[1] - da[1] * db[0]]
+            if math.sqrt(sum(c * c for c in cr)) > 1e-9:
+                continue                                           # not parallel
+            w = [pb[k] - pa[k] for k in range(3)]
+            t = sum(w[k] * da[k] for k in range(3))
+            dist = math.sqrt(sum((w[k] - t * da[k]) ** 2 for k in range(3)))
+            if dist < closest[0]:
+                closest = (dist, na, nb)
+    print("  closest parallel joint axes: %s and %s, %.4f m apart" % (
+        closest[1], closest[2], closest[0]))
+    ok = ok and closest[0] > 1e-6
+    return ok
+
+
 def main(argv):
     for name, build in ROBOTS.items():
         with open(os.path.join(HERE, name), "w") as f:
@@ -633,6 +884,9 @@ def main(argv):
         status |= bool(errors)
     if not check_grasp():
         print("grasp check FAILED")
+        status = 1
+    if not check_four_finger_grasp():
+        print("four-finger grasp check FAILED")
         status = 1
     return status
 
