@@ -39,6 +39,9 @@ fn build_release() -> Result<(), String> {
 
 /// Run a command in `dir`, passing its stderr through; on failure, one line with the command,
 /// its exit status and its last `error…` line on stderr (else its last non-empty one).
+/// The exit code of `softgrasp run` for a run stopped by a fault event.
+const FAULT_EXIT_CODE: i32 = 3;
+
 fn run_reporting(cmd: &mut Command, dir: &Path) -> Result<(), String> {
     let shown = std::iter::once(cmd.get_program())
         .chain(cmd.get_args())
@@ -67,7 +70,9 @@ fn run_reporting(cmd: &mut Command, dir: &Path) -> Result<(), String> {
     }
     let status = child.wait().map_err(|e| format!("`{shown}`: {e}"))?;
     let reason = if last_error.is_empty() { last } else { last_error };
-    if status.success() {
+    // `softgrasp run` exits with 3 when a fault event stopped the run: its files are complete
+    // up to the fault, and worth plotting.
+    if status.success() || status.code() == Some(FAULT_EXIT_CODE) {
         Ok(())
     } else if reason.is_empty() {
         Err(format!("`{shown}` failed ({status})"))

@@ -45,12 +45,15 @@ enum Command {
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match cli.command {
-        Command::Dynamics(args) => dynamics::run(&args),
-        Command::Bench(args) => bench::run(&args),
-        Command::Run(args) => run::run(&args),
+        Command::Dynamics(args) => dynamics::run(&args).map(|()| ExitCode::SUCCESS),
+        Command::Bench(args) => bench::run(&args).map(|()| ExitCode::SUCCESS),
+        // A run stopped by a fault event has written its files: exit code 3 says so.
+        Command::Run(args) => {
+            run::run(&args).map(|clean| if clean { ExitCode::SUCCESS } else { ExitCode::from(3) })
+        }
     };
     match result {
-        Ok(()) => ExitCode::SUCCESS,
+        Ok(code) => code,
         Err(message) => {
             eprintln!("softgrasp: {message}");
             ExitCode::from(2)

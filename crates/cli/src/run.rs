@@ -16,7 +16,7 @@ pub struct Args {
     #[arg(long)]
     out: Option<PathBuf>,
     /// Simulated seconds of attitude control, overriding the scenario's duration.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     duration: Option<f64>,
 }
 
@@ -24,7 +24,8 @@ pub struct Args {
 /// counts as energy-increasing (integration error, not physics).
 const ENERGY_TOLERANCE: f64 = 1e-9;
 
-pub fn run(args: &Args) -> Result<(), String> {
+/// Returns whether the run ended without a fault event.
+pub fn run(args: &Args) -> Result<bool, String> {
     // Validate everything before any file is written.
     let scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let duration = match args.duration {
@@ -67,7 +68,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         summary["final_attitude_error"].as_f64().unwrap_or(f64::NAN),
         out.display()
     );
-    Ok(())
+    Ok(outcome.fault.is_none())
 }
 
 /// The last value of a column iterator.

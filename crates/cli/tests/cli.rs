@@ -96,3 +96,76 @@ fn bench_reports_every_kernel_as_json() {
         assert!(json[k].as_f64().is_some_and(|t| t > 0.0), "{k}");
     }
 }
+
+fn scenario(name: &str) -> String {
+    format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn temp_dir(tag: &str) -> std::path::PathBuf {
+    let dir = std::env::temp_dir().join(format!("softgrasp-cli-{tag}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    dir
+}
+
+#[test]
+fn run_writes_the_three_files() {
+    let out = temp_dir("run");
+    let result = softgrasp(&[
+        "run",
+        &scenario("paper.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.03",
+    ]);
+    assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header[0], "t");
+    for col in ["q_arm_j1", "R_22", "f_3", "lambda_Z_3", "E", "D", "dlw_z", "constraint_residual"] {
+        assert!(header.contains(&col), "missing column {col}");
+    }
+    let rows: Vec<Vec<f64>> =
+        lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
+    assert_eq!(rows.len(), 4);
+    assert!(rows.iter().all(|r| r.len() == header.len()));
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["rows"], 4);
+    assert!(summary["fault"].is_null());
+    assert!(summary["final_attitude_error"].as_f64().unwrap() > 0.0);
+    let resolved: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("scenario.resolved.json")).unwrap())
+            .unwrap();
+    assert_eq!(resolved["joint_names"].as_array().unwrap().len(), 18);
+    assert!(resolved["grasp_ik"]["residual_m"].as_f64().unwrap() < 1e-9);
+    assert_eq!(resolved["parameters"]["fingers"][0]["twist_viscosity"], 1e-3);
+    // No temporary file is left behind.
+    assert!(
+        std::fs::read_dir(&out).unwrap().all(|e| !e
+            .unwrap()
+            .file_name()
+            .to_string_lossy()
+            .starts_with('.'))
+    );
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_refused_scenario_writes_nothing() {
+    let dir = temp_dir("bad");
+    std::fs::create_dir_all(&dir).unwrap();
+    let bad = dir.join("bad.toml");
+    let text = std::fs::read_to_string(scenario("paper.toml"))
+        .unwrap()
+        .replace("../robots/", &format!("{}/../../robots/", env!("CARGO_MANIFEST_DIR")));
+    std::fs::write(&bad, text.replace("depth = 0.01\nradius", "depth = 0.5\nradius")).unwrap();
+    let out = dir.join("out");
+    let e = one_line_error(&["run", bad.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(e.contains("fingers[0].depth: 0.5 m must be below the radius 0.07 m"), "{e}");
+    assert!(!out.exists());
+    let e = one_line_error(&["run", &scenario("paper.toml"), "--duration", "-1"]);
+    assert!(e.contains("--duration: -1 must be a finite number > 0"), "{e}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}

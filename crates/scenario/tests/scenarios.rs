@@ -1,0 +1,134 @@
+//! The project's scenario files load with an exact initial grasp; every kind of bad input is
+//! refused in one line naming the file and the field; a short run records consistent rows.
+
+use softgrasp_scenario::{IK_TOLERANCE, Record, Scenario};
+use std::path::PathBuf;
+
+fn path(name: &str) -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../scenarios").join(name)
+}
+
+fn paper_text() -> String {
+    std::fs::read_to_string(path("paper.toml")).unwrap()
+}
+
+/// Every fingertip sits on its face's normal through the requested point at the requested
+/// depth, checked through the contact model (not the IK's own residual).
+fn assert_grasp_exact(scenario: &Scenario) {
+    assert!(scenario.grasp.residual < IK_TOLERANCE, "IK residual {:e}", scenario.grasp.residual);
+    let system = &scenario.system;
+    let mut ws = sim::Workspace::new(system);
+    sim::evaluate(system, &mut ws, &scenario.initial, 0.0).unwrap();
+    for (i, (spec, c)) in scenario.spec.fingers.iter().zip(&ws.contact.contacts).enumerate() {
+        let want = spec.radius - spec.depth;
+        assert!((c.delta_r - want).abs() < 1e-9, "finger {i}: Δr {} vs {want}", c.delta_r);
+        let p = c.point_F;
+        assert!(
+            (p.x - spec.contact_point[0]).abs() < 1e-8
+                && (p.y - spec.contact_point[1]).abs() < 1e-8,
+            "finger {i}: {p:?}"
+        );
+    }
+}
+
+#[test]
+fn scenario_files_load_with_an_exact_grasp() {
+    for name in ["paper.toml", "paper_converging.toml", "four_finger_box.toml"] {
+        let scenario = Scenario::load(path(name)).unwrap_or_else(|e| panic!("{e}"));
+        assert_grasp_exact(&scenario);
+        let (s_min, s_max) = scenario.grasp.jacobian_singular_values;
+        assert!(s_min > 1e-3 * s_max, "{name}: singular values {s_min} {s_max}");
+    }
+}
+
+/// `paper.toml` with `from` replaced by `to` must be refused with a message containing `want`.
+fn refused(from: &str, to: &str, want: &str) {
+    let text = paper_text();
+    assert!(text.contains(from), "test setup: {from:?} not in paper.toml");
+    let err = Scenario::from_toml(&text.replacen(from, to, 1), &path("paper.toml"))
+        .expect_err(want)
+        .to_string();
+    let file = path("paper.toml").display().to_string();
+    assert!(err.starts_with(&format!("{file}: ")), "{err}");
+    assert!(!err.contains('\n'), "not one line: {err}");
+    assert!(err.contains(want), "{err}\n  should contain: {want}");
+}
+
+#[test]
+fn bad_fields_are_refused_in_one_line() {
+    refused("name = \"paper\"", "name = \"paper\"\ncolour = \"red\"", "unknown field `colour`");
+    refused(
+        "depth = 0.01\nradius = 0.070",
+        "depth = 0.08\nradius = 0.070",
+        "fingers[0].depth: 0.08 m must be below the radius 0.07 m",
+    );
+    refused(
+        "face = 2",
+        "face = 7",
+        "fingers[2].face: 7 is not a face index (the object has 5 faces)",
+    );
+    refused("link = \"tip2\"", "link = \"tip9\"", "fingers[1].link");
+    refused(
+        "contact_point = [0.0, 0.0]",
+        "contact_point = [0.5, 0.0]",
+        "fingers[0].contact_point: [0.5, 0.0] is not inside face 0",
+    );
+    refused(
+        "0.01065, 0.01300, 0.00530, 0.00165,",
+        "0.01065, 0.01300, 0.00530,",
+        "control.joint_damping: 17 values given, the robot has 18 joints",
+    );
+    refused(
+        "desired_attitude = { axis_angle = [0.1, 0.2, 0.2] }",
+        "desired_attitude = { quaternion = [1.0, 0.1, 0.0, 0.0] }",
+        "control.desired_attitude: quaternion [w, x, y, z] has norm",
+    );
+    refused(
+        "attitude = { axis_angle = [0.0, 0.0, 0.0] }",
+        "attitude = { matrix = [[1, 0, 0], [0, 1, 0], [0, 0, 2]] }",
+        "object.attitude: matrix is not a rotation",
+    );
+    refused("mass = 0.037", "mass = -0.037", "object.mass: -0.037 must be a finite number > 0");
+    refused("record_rate = 100.0", "record_rate = 300.0", "simulation.record_rate");
+    refused("desired_force = 10.0", "desired_force = 0.0", "control.desired_force");
+    refused(
+        "position = [0.0, -2.15762, 0.72471]",
+        "position = [0.0, -9.0, 0.72471]",
+        "fingers: the initial grasp is unreachable",
+    );
+    refused(
+        "urdf = \"../robots/paper_hand_arm.urdf\"",
+        "urdf = \"../robots/none.urdf\"",
+        "robot.urdf:",
+    );
+    refused("kind = \"prism\"", "kind = \"sphere\"", "unknown variant `sphere`");
+    refused("duration = 10.0", "duration = \"long\"", "invalid type");
+}
+
+#[test]
+fn a_short_run_records_consistent_rows() {
+    let scenario = Scenario::load(path("paper.toml")).unwrap();
+    let settled = softgrasp_scenario::settle(&scenario).unwrap();
+    let outcome = softgrasp_scenario::run(&scenario, &settled.state, 0.05, |_| {});
+    assert!(outcome.fault.is_none(), "{:?}", outcome.fault);
+    let record: &Record = &outcome.record;
+    assert_eq!(record.len(), 6);
+    assert_eq!(outcome.steps, 100);
+    let t: Vec<f64> = record.column("t").unwrap().collect();
+    for (k, t) in t.iter().enumerate() {
+        assert!((t - 0.01 * k as f64).abs() < 1e-12, "{t}");
+    }
+    let max = |name: &str| record.column(name).unwrap().fold(0.0, |m: f64, x| m.max(x.abs()));
+    assert!(max("constraint_residual") < 1e-9);
+    assert!(max("dl_mismatch") < 1e-9);
+    // The energy balance along the computed motion, at the step resolution: far below the
+    // size of the dissipation and D it balances.
+    let scale = max("D") + max("diss_joint") + max("diss_normal");
+    assert!(max("power_residual") < 1e-3 * scale, "{} vs {scale}", max("power_residual"));
+    // Initial attitude error: the scenario's 0.3 rad turn.
+    assert!(
+        (record.row(0)[record.header.iter().position(|h| h == "attitude_error").unwrap()] - 0.3)
+            .abs()
+            < 1e-12
+    );
+}
