@@ -218,10 +218,12 @@ mod tests {
         assert!(err.starts_with("`sh -c ") && err.contains("exit status: 2"), "{err}");
         assert!(err.ends_with(": error: unrecognized subcommand 'run'"), "{err}");
         let err =
-            run_reporting(&mut sh("echo noise >&2; echo 'scenario: bad mu' >&2; exit 3"), &tmp)
+            run_reporting(&mut sh("echo noise >&2; echo 'scenario: bad mu' >&2; exit 4"), &tmp)
                 .unwrap_err();
-        assert!(err.ends_with("(exit status: 3): scenario: bad mu"), "{err}");
+        assert!(err.ends_with("(exit status: 4): scenario: bad mu"), "{err}");
         run_reporting(&mut sh("exit 0"), &tmp).unwrap();
+        // A run stopped by a fault event (exit 3) wrote its files: not a failure.
+        run_reporting(&mut sh("echo 'stopped by a fault' >&2; exit 3"), &tmp).unwrap();
         let err = run_reporting(&mut Command::new("/nonexistent/softgrasp"), &tmp).unwrap_err();
         assert!(
             err.starts_with("cannot start `/nonexistent/softgrasp`") && !err.contains('\n'),
