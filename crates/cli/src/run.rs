@@ -115,7 +115,8 @@ fn summary(record: &Record, outcome: &scenario::RunOutcome, settled: &Settled, w
     let fault = outcome.fault.as_ref().map(|e| {
         let debug = format!("{e:?}");
         let kind: String = debug.chars().take_while(|c| c.is_alphanumeric()).collect();
-        json!({ "time": e.time(), "kind": kind, "message": e.to_string() })
+        // Fingers count from 1, as in the record's columns and the messages.
+        json!({ "time": e.time(), "kind": kind, "finger": e.finger().map(|f| f + 1), "message": e.to_string() })
     });
     json!({
         "final_attitude_error": last("attitude_error"),

@@ -141,6 +141,16 @@ impl SimError {
         }
     }
 
+    /// The finger a fault event concerns (index from 0), `None` for events of the whole system.
+    pub fn finger(&self) -> Option<usize> {
+        match self {
+            Self::ContactLost { finger, .. }
+            | Self::Overcompressed { finger, .. }
+            | Self::OutsideFace { finger, .. } => Some(*finger),
+            _ => None,
+        }
+    }
+
     /// Turns a contact error found while evaluating a state at time `t` into a fault event.
     pub(crate) fn from_contact(t: f64, e: ContactError) -> Self {
         match e {
