@@ -113,7 +113,7 @@ fn a_short_run_records_consistent_rows() {
     assert!(outcome.fault.is_none(), "{:?}", outcome.fault);
     let record: &Record = &outcome.record;
     assert_eq!(record.len(), 6);
-    assert_eq!(outcome.steps, 100);
+    assert_eq!(outcome.steps, 50);
     let t: Vec<f64> = record.column("t").unwrap().collect();
     for (k, t) in t.iter().enumerate() {
         assert!((t - 0.01 * k as f64).abs() < 1e-12, "{t}");
