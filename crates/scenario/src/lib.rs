@@ -8,9 +8,16 @@
 //! - [`run`]: the optional settling phase, then attitude control, recorded into a
 //!   [`Record`] (the columns of `docs/outputs.md`).
 //!
-//! ```no_run
-//! let scenario = softgrasp_scenario::Scenario::load("scenarios/paper.toml")?;
-//! println!("IK residual {:e} m", scenario.grasp.residual);
+//! ```
+//! use softgrasp_scenario::{IK_TOLERANCE, Scenario, run, settle};
+//!
+//! // The paper's scenario (doctests run in crates/scenario).
+//! let scenario = Scenario::load("../../scenarios/paper.toml")?;
+//! assert!(scenario.grasp.residual < IK_TOLERANCE);
+//! let start = settle(&scenario)?;
+//! let outcome = run(&scenario, &start.state, 0.02, |_t| {});
+//! assert_eq!(outcome.record.len(), 3); // t = 0, 0.01, 0.02 at 100 rows per second
+//! assert!(outcome.fault.is_none());
 //! # Ok::<(), softgrasp_scenario::ScenarioError>(())
 //! ```
 
