@@ -58,28 +58,23 @@ pub fn run(args: &Args) -> Result<bool, String> {
         pretty(&resolved(&scenario, &settled)).as_bytes(),
     )?;
 
-    let fault =
-        outcome.fault.as_ref().map(|e| format!(", stopped by a fault: {e}")).unwrap_or_default();
-    eprintln!(
-        "{}: {} s simulated in {wall:.2} s, {} rows, final attitude error {:.3e} rad{fault}; wrote {}",
-        scenario.name,
-        record.column("t").and_then(|mut t| t.next_back_value()).unwrap_or(0.0),
-        record.len(),
-        summary["final_attitude_error"].as_f64().unwrap_or(f64::NAN),
-        out.display()
-    );
-    Ok(outcome.fault.is_none())
-}
-
-/// The last value of a column iterator.
-trait LastValue {
-    fn next_back_value(&mut self) -> Option<f64>;
-}
-
-impl<I: Iterator<Item = f64>> LastValue for I {
-    fn next_back_value(&mut self) -> Option<f64> {
-        self.last()
+    // On a terminal, one closing line; scripts read summary.json and the exit code.
+    if std::io::stderr().is_terminal() {
+        let fault = outcome
+            .fault
+            .as_ref()
+            .map(|e| format!(", stopped by a fault: {e}"))
+            .unwrap_or_default();
+        eprintln!(
+            "{}: IK residual {:.1e} m, {} s simulated in {wall:.2} s, final attitude error {:.3e} rad{fault}; wrote {}",
+            scenario.name,
+            scenario.grasp.residual,
+            summary["simulated_time"],
+            summary["final_attitude_error"].as_f64().unwrap_or(f64::NAN),
+            out.display()
+        );
     }
+    Ok(outcome.fault.is_none())
 }
 
 /// A progress bar on a terminal, nothing otherwise.
