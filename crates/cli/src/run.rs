@@ -33,11 +33,16 @@ pub fn run(args: &Args) -> Result<bool, String> {
         Some(d) => return Err(format!("--duration: {d} must be a finite number > 0")),
         None => scenario.duration,
     };
-    let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(&scenario.name));
-    std::fs::create_dir_all(&out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+    // Default output: out/<scenario file stem> (a name from the file could leave out/).
+    let stem = args
+        .scenario
+        .file_stem()
+        .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
+    let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(stem));
 
     let started = Instant::now();
     let settled = scenario::settle(&scenario).map_err(|e| e.to_string())?;
+    std::fs::create_dir_all(&out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
     let progress = progress_bar(duration);
     let outcome = scenario::run(&scenario, &settled.state, duration, |t| {
         if let Some(bar) = &progress {
@@ -55,11 +60,12 @@ pub fn run(args: &Args) -> Result<bool, String> {
     write_atomically(&out.join("summary.json"), pretty(&summary).as_bytes())?;
     write_atomically(
         &out.join("scenario.resolved.json"),
-        pretty(&resolved(&scenario, &settled)).as_bytes(),
+        pretty(&resolved(&scenario, &settled, duration)).as_bytes(),
     )?;
 
-    // On a terminal, one closing line; scripts read summary.json and the exit code.
-    if std::io::stderr().is_terminal() {
+    // On a terminal, one closing line; elsewhere only a fault is worth a line (scripts read
+    // summary.json and the exit code).
+    if std::io::stderr().is_terminal() || outcome.fault.is_some() {
         let fault = outcome
             .fault
             .as_ref()
@@ -127,21 +133,25 @@ fn summary(record: &Record, outcome: &scenario::RunOutcome, settled: &Settled, w
         "rows": record.len(),
         "steps": outcome.steps,
         "wall_time_s": wall,
-        "realtime_ratio": simulated / wall.max(f64::MIN_POSITIVE),
+        // Settling and attitude control, both simulated, over the wall time of both.
+        "realtime_ratio": (settled.duration + simulated) / wall.max(f64::MIN_POSITIVE),
         "settling": { "duration": settled.duration, "max_velocity": settled.max_velocity, "converged": settled.converged },
         "fault": fault,
     })
 }
 
-fn resolved(scenario: &Scenario, settled: &Settled) -> Value {
+fn resolved(scenario: &Scenario, settled: &Settled, duration: f64) -> Value {
     let s = &settled.state;
+    // The duration actually run (`--duration` overrides the file's).
+    let mut parameters = scenario.resolved_spec();
+    parameters["simulation"]["duration"] = json!(duration);
     let rows = |m: &nalgebra::Matrix3<f64>| -> Vec<[f64; 3]> {
         (0..3).map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]).collect()
     };
     json!({
         "scenario_file": scenario.path.display().to_string(),
-        "urdf": scenario.urdf.display().to_string(),
-        "parameters": scenario.resolved_spec(),
+        "urdf": std::fs::canonicalize(&scenario.urdf).unwrap_or_else(|_| scenario.urdf.clone()).display().to_string(),
+        "parameters": parameters,
         "joint_names": scenario.system.model().joint_names().collect::<Vec<_>>(),
         "grasp_ik": {
             "q": scenario.grasp.q.as_slice(),

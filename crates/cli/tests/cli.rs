@@ -169,3 +169,55 @@ fn a_refused_scenario_writes_nothing() {
     assert!(e.contains("--duration: -1 must be a finite number > 0"), "{e}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+#[test]
+fn a_fault_stops_the_run_with_exit_code_3_and_complete_files() {
+    let out = temp_dir("fault");
+    let result = softgrasp(&[
+        "run",
+        &scenario("paper.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "1.0",
+    ]);
+    assert_eq!(result.status.code(), Some(3));
+    let err = String::from_utf8(result.stderr).unwrap();
+    assert!(err.contains("stopped by a fault") && err.contains("lost contact"), "{err}");
+    let summary: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    assert_eq!(summary["fault"]["kind"], "ContactLost");
+    assert_eq!(summary["fault"]["finger"], 2);
+    let t = summary["fault"]["time"].as_f64().unwrap();
+    assert!(t > 0.5 && t < 0.6, "{t}");
+    // The record reaches the last row before the fault.
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let last_t: f64 = csv.lines().last().unwrap().split(',').next().unwrap().parse().unwrap();
+    assert!(last_t <= t && t - last_t < 0.01 + 1e-9, "{last_t} vs {t}");
+    std::fs::remove_dir_all(&out).unwrap();
+}
+
+#[test]
+fn a_run_ending_between_rows_records_its_end_and_its_duration() {
+    let out = temp_dir("end");
+    let result = softgrasp(&[
+        "run",
+        &scenario("paper.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.015",
+    ]);
+    assert!(result.status.success());
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    let times: Vec<f64> =
+        csv.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
+    assert_eq!(times.len(), 3);
+    assert!((times[2] - 0.015).abs() < 1e-12, "{times:?}");
+    let resolved: Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("scenario.resolved.json")).unwrap())
+            .unwrap();
+    assert_eq!(resolved["parameters"]["simulation"]["duration"], 0.015);
+    assert!(std::path::Path::new(resolved["urdf"].as_str().unwrap()).is_absolute());
+    std::fs::remove_dir_all(&out).unwrap();
+}

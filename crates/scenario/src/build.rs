@@ -216,6 +216,9 @@ impl Builder {
         let model =
             Model::from_urdf_file(&urdf).map_err(|e| self.err("robot.urdf", e.to_string()))?;
         let n = model.nv();
+        if n == 0 {
+            return Err(self.err("robot.urdf", format!("{} has no moving joints", urdf.display())));
+        }
         let gravity = self.finite3("robot.gravity", spec.robot.gravity)?;
 
         // Object and its initial pose.
@@ -319,7 +322,7 @@ impl Builder {
                 if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
                     return Err(self.err(
                         "simulation.record_rate",
-                        format!("1 / record_rate = {record_interval} s must be a whole number of steps of {step} s"),
+                        format!("1 / record_rate = {record_interval:e} s must be a whole number of steps of {step:e} s"),
                     ));
                 }
                 Integration::Rk4 { step }

@@ -43,7 +43,8 @@ pub fn solve_grasp(
                     j.view_mut((3 * i, 0), (3, n)).copy_from(&jl);
                 }
             }
-            err.amax()
+            // The largest distance of a tip centre from its target.
+            (0..tips.len()).map(|i| err.fixed_rows::<3>(3 * i).norm()).fold(0.0, f64::max)
         };
     let clamp = |q: &mut DVector<f64>| {
         for (qi, j) in q.iter_mut().zip(&model.joints) {
@@ -75,6 +76,7 @@ pub fn solve_grasp(
         }
     }
     residuals(&q, Some(&mut jac), &mut err);
-    let sv = jac.singular_values();
+    // The caller refuses robots without joints; an empty Jacobian has no singular values.
+    let sv = if n == 0 { DVector::zeros(1) } else { jac.singular_values() };
     GraspSolution { q, residual: norm, iterations, jacobian_singular_values: (sv.min(), sv.max()) }
 }

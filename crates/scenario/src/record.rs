@@ -120,5 +120,6 @@ impl Record {
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         v.extend([mismatch, power_residual, diag.constraint_residual]);
+        debug_assert_eq!(v.len() % self.header.len(), 0, "a row must fill every column");
     }
 }

@@ -60,12 +60,15 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, ScenarioError> {
         .map_err(fail)?;
     let (mut ws, mut integ) = (Workspace::new(&system), Integrator::new(&system));
     let mut state = scenario.initial.clone();
-    // Check every 10 ms.
-    let chunk = 0.01;
+    // Check about every 10 ms, a whole number of fixed steps.
+    let chunk = match scenario.integration {
+        Integration::Rk4 { step } => step * (0.01 / step).ceil(),
+        Integration::Adaptive(_) => 0.01,
+    };
     let mut t = 0.0;
     while t < spec.max_duration {
         let t1 = (t + chunk).min(spec.max_duration);
-        advance(
+        let steps = advance(
             &system,
             &scenario.integration,
             (&mut ws, &mut integ),
@@ -74,7 +77,11 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, ScenarioError> {
             |_, _, _| {},
         )
         .map_err(fail)?;
-        t = t1;
+        // Fixed steps end on the step grid, which may pass t1 by less than a step.
+        t = match scenario.integration {
+            Integration::Rk4 { step } => t + steps as f64 * step,
+            Integration::Adaptive(_) => t1,
+        };
         if state.v.amax() < spec.velocity_tolerance {
             break;
         }
@@ -108,13 +115,16 @@ pub fn run(
 ) -> RunOutcome {
     let system = &scenario.system;
     let (mut ws, mut integ) = (Workspace::new(system), Integrator::new(system));
-    let rows = (duration / scenario.record_interval).ceil() as usize + 2;
+    // Room for the rows up front (bounded: a longer record grows as it goes).
+    let rows =
+        ((duration / scenario.record_interval).ceil() as usize).saturating_add(2).min(1 << 20);
     let mut record = Record::new(system, rows);
     let mut diag = Diagnostics::new(system);
     let mut state = start.clone();
-    // Rows at multiples of the record interval (to rounding), energy balance at every step.
+    // Rows at multiples of the record interval and at the end; energy balance at every step.
     let interval = scenario.record_interval;
-    let (mut next_row, mut observed) = (0.0, 0usize);
+    let (mut rows_done, mut observed) = (0usize, 0usize);
+    let eps = 1e-9 * interval;
     let result = advance(
         system,
         &scenario.integration,
@@ -125,9 +135,9 @@ pub fn run(
             sim::compute_diagnostics(system, ws, s, t, &mut diag);
             record.observe(&diag);
             observed += 1;
-            if t >= next_row - 1e-9 * interval {
+            if t >= rows_done as f64 * interval - eps || t >= duration - eps {
                 record.push(system, s, ws, &diag);
-                next_row += interval;
+                rows_done = (t / interval + 1e-9).floor() as usize + 1;
                 progress(t);
             }
         },

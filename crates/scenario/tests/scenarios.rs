@@ -102,6 +102,11 @@ fn bad_fields_are_refused_in_one_line() {
         "robot.urdf:",
     );
     refused("kind = \"prism\"", "kind = \"sphere\"", "unknown variant `sphere`");
+    refused(
+        "step = 1.0e-3",
+        "step = 3.0e-3",
+        "simulation.record_rate: 1 / record_rate = 1e-2 s must be a whole number of steps of 3e-3 s",
+    );
     refused("duration = 10.0", "duration = \"long\"", "invalid type");
 }
 
@@ -115,6 +120,7 @@ fn a_short_run_records_consistent_rows() {
     assert!(outcome.fault.is_none(), "{:?}", outcome.fault);
     let record: &Record = &outcome.record;
     assert_eq!(record.len(), 6);
+    assert_eq!(record.values.len(), record.len() * record.width());
     assert_eq!(outcome.steps, 100);
     let t: Vec<f64> = record.column("t").unwrap().collect();
     for (k, t) in t.iter().enumerate() {
@@ -133,4 +139,21 @@ fn a_short_run_records_consistent_rows() {
             .abs()
             < 1e-12
     );
+}
+
+#[test]
+fn a_robot_without_joints_is_refused() {
+    let dir = std::env::temp_dir().join(format!("softgrasp-nojoint-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(
+        dir.join("r.urdf"),
+        r#"<robot name="r"><link name="base"/><link name="tip1"/>
+        <joint name="f" type="fixed"><parent link="base"/><child link="tip1"/></joint></robot>"#,
+    )
+    .unwrap();
+    let text =
+        paper_text().replace("../robots/paper_hand_arm.urdf", dir.join("r.urdf").to_str().unwrap());
+    let err = Scenario::from_toml(&text, &dir.join("s.toml")).unwrap_err().to_string();
+    assert!(err.contains("robot.urdf:") && err.contains("has no moving joints"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -3,18 +3,25 @@
 mod common;
 
 use std::alloc::{GlobalAlloc, Layout, System as SystemAlloc};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
 use common::*;
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_sim::{AdaptiveSettings, State, evaluate, rk4_step, simulate, simulate_adaptive};
 
 struct Counting;
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    // Per thread, so that tests running in parallel do not count each other's allocations.
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
         unsafe { SystemAlloc.alloc(layout) }
     }
     unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
@@ -32,13 +39,13 @@ fn evaluate_and_rk4_step_do_not_allocate() {
     let mut rng = Rng::new(1);
     let mut state = random_admissible_state(&mut s, &mut rng, 0.1).unwrap();
     evaluate(&s.system, &mut s.ws, &state, 0.0).unwrap();
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for k in 0..20 {
         evaluate(&s.system, &mut s.ws, &state, 0.0).unwrap();
         rk4_step(&s.system, &mut s.ws, &mut s.integ, &mut state, k as f64 * 1e-4, 1e-4).unwrap();
         softgrasp_sim::diagnostics(&s.system, &mut s.ws, &state, 0.0, &mut s.diag).unwrap();
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(after - before, 0, "allocations in evaluate/rk4_step/diagnostics");
 }
 
