@@ -1,6 +1,8 @@
 //! Joint-space dynamics: CRBA, RNEA, ABA and energies (Featherstone, RBDA ch. 5-7).
 
-use crate::kinematics::{forward_kinematics, joint_placement, project, subspace};
+use crate::kinematics::{
+    forward_kinematics, joint_placement, place_body, project, propagate_velocity, subspace,
+};
 use crate::{Data, Model};
 use nalgebra::{DMatrix, DVector, Vector3};
 use spatial::{Force, Motion};
@@ -16,15 +18,15 @@ fn root_acceleration(gravity: &Vector3<f64>) -> Motion {
 fn world_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     debug_assert_eq!(q.len(), model.nq());
     for i in 0..model.nv() {
-        let x_PB = joint_placement(model, i, q[i]);
-        let x_WB = match model.parents[i] {
-            Some(p) => data.x_world[p] * x_PB,
-            None => x_PB,
-        };
-        data.subspace_world[i] = x_WB.act_motion(&subspace(&model.kinds[i], 1.0));
-        data.x_parent[i] = x_PB;
-        data.x_world[i] = x_WB;
+        place_body(model, data, i, q[i]);
+        world_subspace(model, data, i);
     }
+}
+
+/// `s_i = X_WB S_i`; needs `X_WB`.
+#[inline]
+fn world_subspace(model: &Model, data: &mut Data, i: usize) {
+    data.subspace_world[i] = data.x_world[i].act_motion(&subspace(&model.kinds[i], 1.0));
 }
 
 /// Mass matrix `H(q)` by the composite-rigid-body algorithm, both triangles filled.
@@ -36,6 +38,12 @@ fn world_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
 /// Fills `x_parent`, `x_world`, `subspace_world`, `composite` and `mass_matrix`.
 pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
     world_kinematics(model, data, q);
+    composite_mass_matrix(model, data);
+    &data.mass_matrix
+}
+
+/// The CRBA passes of [`crba`] on the placements and world subspaces already in `data`.
+fn composite_mass_matrix(model: &Model, data: &mut Data) {
     for i in 0..model.nv() {
         data.composite[i] = model.inertias[i].transformed(&data.x_world[i]);
     }
@@ -56,7 +64,6 @@ pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64
             data.composite[p] += ic;
         }
     }
-    &data.mass_matrix
 }
 
 /// Inverse dynamics by the recursive Newton-Euler algorithm: `τ = H q̈ + h(q, q̇)`, with
@@ -118,7 +125,13 @@ fn rnea_impl<'d>(
         data.velocity[i] = v_B;
         data.acceleration[i] = a_B;
     }
-    // Backward pass: joint torques, forces carried to the parents.
+    joint_torques(model, data);
+    &data.tau
+}
+
+/// RNEA's backward pass on the body forces in `data.force`: `τ_i = S_iᵀ f_i`,
+/// `f_P += X_Pi* f_i`.
+fn joint_torques(model: &Model, data: &mut Data) {
     for i in (0..model.nv()).rev() {
         data.tau[i] = project(&model.kinds[i], &data.force[i]);
         if let Some(p) = model.parents[i] {
@@ -126,7 +139,39 @@ fn rnea_impl<'d>(
             data.force[p] += f_P;
         }
     }
-    &data.tau
+}
+
+/// Kinematics and joint-space dynamics at `(q, q̇)` on one set of placements (like
+/// Pinocchio's `computeAllTerms`): what [`forward_kinematics_velocity`](crate::forward_kinematics_velocity),
+/// [`crba`] and [`nonlinear_effects`] compute, with one forward pass instead of three.
+///
+/// Forward: `X_PB`, `X_WB`, `s_i = X_WB S_i`, `v_i`, the bias acceleration `a_i` (without
+/// gravity, as `forward_kinematics_velocity`) and `f_i = I_i (a_i + X_BW a_0) + v_i ×* I_i v_i`,
+/// where gravity enters linearly through `X_BW a_0 = (0, -R_WBᵀ g)` (RNEA's `a_0 = -g`).
+/// Backward: RNEA's `τ = h(q, q̇)` and CRBA's `H(q)`.
+///
+/// Fills everything those three functions fill except `acceleration` holds the bias without
+/// gravity; returns `(H, h)`.
+pub fn kinematics_and_dynamics<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+    v: &[f64],
+    gravity: &Vector3<f64>,
+) -> (&'d DMatrix<f64>, &'d DVector<f64>) {
+    debug_assert!(q.len() == model.nq() && v.len() == model.nv());
+    for i in 0..model.nv() {
+        place_body(model, data, i, q[i]);
+        world_subspace(model, data, i);
+        propagate_velocity(model, data, i, v[i]);
+        let gravity_B = Motion::new(Vector3::zeros(), -(data.x_world[i].rotation.tr_mul(gravity)));
+        let (v_B, inertia) = (&data.velocity[i], &model.inertias[i]);
+        data.force[i] = inertia.mul_motion(&(data.acceleration[i] + gravity_B))
+            + v_B.cross_force(&inertia.mul_motion(v_B));
+    }
+    joint_torques(model, data);
+    composite_mass_matrix(model, data);
+    (&data.mass_matrix, &data.tau)
 }
 
 /// Forward dynamics by the articulated-body algorithm: `q̈` from `τ`, into `data.ddq`.

@@ -59,13 +59,36 @@ pub(crate) fn joint_placement(model: &Model, i: usize, q_i: f64) -> Transform {
 pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
     debug_assert_eq!(q.len(), model.nq());
     for i in 0..model.nv() {
-        let x_PB = joint_placement(model, i, q[i]);
-        data.x_parent[i] = x_PB;
-        data.x_world[i] = match model.parents[i] {
-            Some(p) => data.x_world[p] * x_PB,
-            None => x_PB,
-        };
+        place_body(model, data, i, q[i]);
     }
+}
+
+/// Body `i`'s placements `X_PB(q_i)` and `X_WB = X_WP X_PB`; needs its parent's `X_WP`.
+#[inline]
+pub(crate) fn place_body(model: &Model, data: &mut Data, i: usize, q_i: f64) {
+    let x_PB = joint_placement(model, i, q_i);
+    data.x_parent[i] = x_PB;
+    data.x_world[i] = match model.parents[i] {
+        Some(p) => data.x_world[p] * x_PB,
+        None => x_PB,
+    };
+}
+
+/// Body `i`'s velocity `v_B = X_BP v_P + S q̇_i` and bias acceleration
+/// `a_B = X_BP a_P + v_B × S q̇_i` (`q̈ = 0`, no gravity); needs `X_PB` and its parent's.
+#[inline]
+pub(crate) fn propagate_velocity(model: &Model, data: &mut Data, i: usize, qd_i: f64) {
+    let s_qd = subspace(&model.kinds[i], qd_i);
+    let x_PB = &data.x_parent[i];
+    let (v_B, a_B) = match model.parents[i] {
+        Some(p) => {
+            let v_B = x_PB.act_inv_motion(&data.velocity[p]) + s_qd;
+            (v_B, x_PB.act_inv_motion(&data.acceleration[p]) + v_B.cross(&s_qd))
+        }
+        None => (s_qd, Motion::zeros()),
+    };
+    data.velocity[i] = v_B;
+    data.acceleration[i] = a_B;
 }
 
 /// Placements, body velocities `v_B` and bias accelerations `a_B` (the spatial acceleration
@@ -75,17 +98,7 @@ pub fn forward_kinematics_velocity(model: &Model, data: &mut Data, q: &[f64], v:
     debug_assert_eq!(v.len(), model.nv());
     forward_kinematics(model, data, q);
     for i in 0..model.nv() {
-        let s_qd = subspace(&model.kinds[i], v[i]);
-        let x_PB = &data.x_parent[i];
-        let (v_B, a_B) = match model.parents[i] {
-            Some(p) => {
-                let v_B = x_PB.act_inv_motion(&data.velocity[p]) + s_qd;
-                (v_B, x_PB.act_inv_motion(&data.acceleration[p]) + v_B.cross(&s_qd))
-            }
-            None => (s_qd, Motion::zeros()),
-        };
-        data.velocity[i] = v_B;
-        data.acceleration[i] = a_B;
+        propagate_velocity(model, data, i, v[i]);
     }
 }
 

@@ -14,6 +14,7 @@
 //! | [`crba`] | the joint-space mass matrix `H(q)` |
 //! | [`rnea`], [`nonlinear_effects`] | inverse dynamics `τ = H q̈ + h(q, q̇)` and the bias `h` |
 //! | [`aba`] | forward dynamics `q̈ = H⁻¹ (τ - h)` |
+//! | [`kinematics_and_dynamics`] | `forward_kinematics_velocity`, `H` and `h` on one set of placements |
 //! | [`kinetic_energy`], [`potential_energy`] | energies |
 //!
 //! Joints: revolute, continuous and prismatic ones are degrees of freedom (one coordinate
@@ -52,7 +53,9 @@ mod model;
 mod urdf;
 
 pub use data::Data;
-pub use dynamics::{aba, crba, kinetic_energy, nonlinear_effects, potential_energy, rnea};
+pub use dynamics::{
+    aba, crba, kinematics_and_dynamics, kinetic_energy, nonlinear_effects, potential_energy, rnea,
+};
 pub use error::ModelError;
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, frame_placement, joint_jacobians,

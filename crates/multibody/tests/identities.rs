@@ -341,3 +341,43 @@ fn free_motion_conserves_energy_to_integrator_accuracy() {
         }
     }
 }
+
+#[test]
+fn kinematics_and_dynamics_equals_the_separate_algorithms() {
+    let g = Vector3::new(0.3, -0.5, -9.81);
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut fused = Data::new(&model);
+        let mut rng = Rng::new(23);
+        for _ in 0..SAMPLES {
+            let (q, v, _) = state(&mut rng, nv);
+            let (h, bias) = mb::kinematics_and_dynamics(&model, &mut fused, &q, &v, &g);
+            let err = max_abs_diff(h.iter(), mb::crba(&model, &mut data, &q).iter());
+            assert!(err < 1e-12, "{name}: H {err:e}");
+            let expected = mb::nonlinear_effects(&model, &mut data, &q, &v, &g);
+            let err = max_abs_diff(bias.iter(), expected.iter());
+            assert!(err < 1e-12, "{name}: h {err:e}");
+            mb::forward_kinematics_velocity(&model, &mut data, &q, &v);
+            for i in 0..nv {
+                let pairs = [
+                    (data.x_world[i].rotation, fused.x_world[i].rotation),
+                    (data.x_parent[i].rotation, fused.x_parent[i].rotation),
+                ];
+                for (a, b) in pairs {
+                    assert!(max_abs_diff(a.iter(), b.iter()) < 1e-12, "{name}: rotation {i}");
+                }
+                let vectors = [
+                    (data.x_world[i].translation, fused.x_world[i].translation),
+                    (data.x_parent[i].translation, fused.x_parent[i].translation),
+                    (data.velocity[i].angular, fused.velocity[i].angular),
+                    (data.velocity[i].linear, fused.velocity[i].linear),
+                    (data.acceleration[i].angular, fused.acceleration[i].angular),
+                    (data.acceleration[i].linear, fused.acceleration[i].linear),
+                ];
+                for (a, b) in vectors {
+                    assert!(max_abs_diff(a.iter(), b.iter()) < 1e-12, "{name}: body {i}");
+                }
+            }
+        }
+    }
+}

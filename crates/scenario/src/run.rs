@@ -66,7 +66,8 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, ScenarioError> {
         Integration::Adaptive(_) => 0.01,
     };
     let mut t = 0.0;
-    while t < spec.max_duration {
+    // Up to the maximum duration, to rounding of the step grid.
+    while t < spec.max_duration - 1e-9 * chunk {
         let t1 = (t + chunk).min(spec.max_duration);
         let steps = advance(
             &system,

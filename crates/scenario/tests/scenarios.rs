@@ -157,3 +157,15 @@ fn a_robot_without_joints_is_refused() {
     assert!(err.contains("robot.urdf:") && err.contains("has no moving joints"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
 }
+
+/// The settling phase ends at its maximum duration (to within a step) when the velocities
+/// stay above the tolerance, as the contact vibration of the paper's grasp keeps them.
+#[test]
+fn settling_ends_at_its_maximum_duration() {
+    let scenario = Scenario::load(path("paper_converging.toml")).unwrap();
+    let settled = softgrasp_scenario::settle(&scenario).unwrap();
+    let max = scenario.settle().unwrap().max_duration;
+    assert!((settled.duration - max).abs() < 1e-3, "{}", settled.duration);
+    assert!(!settled.converged && settled.max_velocity >= 1e-3);
+    assert_eq!(settled.state.v.amax(), settled.max_velocity);
+}

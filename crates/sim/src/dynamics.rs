@@ -6,7 +6,7 @@ use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt;
 use faer::{MatMut, Par};
 use multibody::Data;
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, U3, Vector3};
 
 use crate::{KktBlock, SimError, State, System};
 
@@ -37,8 +37,8 @@ pub struct Workspace {
     pub lambda: DVector<f64>,
     /// Constraint residual `A v` (2N).
     pub constraint_velocity: DVector<f64>,
-    /// Cholesky factor of `M` (lower triangle).
-    mass_factor: DMatrix<f64>,
+    /// Cholesky factor of `M`, block by block.
+    mass_factor: MassFactor,
     /// `M⁻¹ Aᵀ` (n+6 × 2N).
     minv_at: DMatrix<f64>,
     /// `A M⁻¹ Aᵀ`, then its Cholesky factor.
@@ -63,7 +63,7 @@ impl Workspace {
         let n = system.n_joints();
         let nv = n + 6;
         let nc = 2 * system.contact().num_fingers();
-        let req = cholesky_scratch(nv).or(cholesky_scratch(nc)).or(solve_scratch(nv, nc));
+        let req = cholesky_scratch(n).or(cholesky_scratch(nc)).or(solve_scratch(n.max(nc), nc));
         Self {
             multibody: Data::new(system.model()),
             fingertips: vec![FingertipKinematics::zeros(n); system.fingers().len()],
@@ -77,7 +77,11 @@ impl Workspace {
             accel: DVector::zeros(nv),
             lambda: DVector::zeros(nc),
             constraint_velocity: DVector::zeros(nc),
-            mass_factor: DMatrix::zeros(nv, nv),
+            mass_factor: MassFactor {
+                joint: DMatrix::zeros(n, n),
+                mass: 1.0,
+                inertia: Cholesky::new_unchecked(Matrix3::identity()),
+            },
             minv_at: DMatrix::zeros(nv, nc),
             schur: DMatrix::zeros(nc, nc),
             stack: MemBuffer::new(req),
@@ -104,15 +108,8 @@ fn col_mut(v: &mut DVector<f64>) -> MatMut<'_, f64> {
     MatMut::from_column_major_slice_mut(v.as_mut_slice(), r, 1)
 }
 
-/// In-place Cholesky `m = L Lᵀ` (lower triangle), with the pivot-ratio test.
-fn factor(
-    m: &mut DMatrix<f64>,
-    stack: &mut MemBuffer,
-    tol: f64,
-    t: f64,
-    block: KktBlock,
-) -> Result<(), SimError> {
-    let singular = |pivot_ratio| SimError::SingularKkt { t, block, pivot_ratio };
+/// In-place Cholesky `m = L Lᵀ` (lower triangle); `Err(())` if not positive definite.
+fn factor(m: &mut DMatrix<f64>, stack: &mut MemBuffer) -> Result<(), ()> {
     llt::factor::cholesky_in_place(
         view_mut(m),
         Default::default(),
@@ -120,13 +117,82 @@ fn factor(
         MemStack::new(stack),
         Default::default(),
     )
-    .map_err(|_| singular(0.0))?;
-    let (lo, hi) = (0..m.nrows())
-        .map(|i| m[(i, i)] * m[(i, i)])
-        .fold((f64::INFINITY, 0.0_f64), |(lo, hi), p| (lo.min(p), hi.max(p)));
+    .map(|_| ())
+    .map_err(|_| ())
+}
+
+/// The pivot-ratio test on the squared pivots `l_ii²` of a Cholesky factor `L`: their
+/// smallest over largest must reach `tol`.
+fn check_pivots(
+    pivots: impl Iterator<Item = f64>,
+    tol: f64,
+    t: f64,
+    block: KktBlock,
+) -> Result<(), SimError> {
+    let (lo, hi) =
+        pivots.map(|l| l * l).fold((f64::INFINITY, 0.0_f64), |(lo, hi), p| (lo.min(p), hi.max(p)));
     let ratio = lo / hi;
     // NaN pivots fail the comparison too.
-    if ratio >= tol { Ok(()) } else { Err(singular(if ratio.is_nan() { 0.0 } else { ratio })) }
+    if ratio >= tol {
+        Ok(())
+    } else {
+        Err(SimError::SingularKkt {
+            t,
+            block,
+            pivot_ratio: if ratio.is_nan() { 0.0 } else { ratio },
+        })
+    }
+}
+
+/// The diagonal of a square matrix.
+fn diagonal(l: &DMatrix<f64>) -> impl Iterator<Item = f64> + '_ {
+    (0..l.nrows()).map(|i| l[(i, i)])
+}
+
+/// Cholesky factor `L = blockdiag(L_H, √m I₃, L_I)` of the block-diagonal
+/// `M = blockdiag(H, m I₃, R Ī Rᵀ)` (model notes §2): `H` by faer, the 3 × 3 blocks in
+/// closed form.
+struct MassFactor {
+    /// `L_H` (lower triangle), n × n.
+    joint: DMatrix<f64>,
+    /// The object's mass `m`.
+    mass: f64,
+    /// `L_I L_Iᵀ = R Ī Rᵀ`.
+    inertia: Cholesky<f64, U3>,
+}
+
+impl MassFactor {
+    /// Factors `M`, with the pivot-ratio test over all the pivots of `L`.
+    fn factor(
+        &mut self,
+        h: &DMatrix<f64>,
+        mass: f64,
+        inertia_W: &Matrix3<f64>,
+        stack: &mut MemBuffer,
+        (tol, t): (f64, f64),
+    ) -> Result<(), SimError> {
+        let singular = SimError::SingularKkt { t, block: KktBlock::MassMatrix, pivot_ratio: 0.0 };
+        self.joint.copy_from(h);
+        factor(&mut self.joint, stack).map_err(|()| singular.clone())?;
+        self.mass = mass;
+        self.inertia = Cholesky::new(*inertia_W).ok_or(singular)?;
+        let l_i = self.inertia.l_dirty();
+        let object = [mass.sqrt(); 3].into_iter().chain((0..3).map(|k| l_i[(k, k)]));
+        check_pivots(diagonal(&self.joint).chain(object), tol, t, KktBlock::MassMatrix)
+    }
+
+    /// `B ← M⁻¹ B` in place for every column of the column-major `(n+6) × c` matrix `b`.
+    fn solve_in_place(&self, b: &mut [f64], stack: &mut MemBuffer) {
+        let n = self.joint.nrows();
+        let nv = n + 6;
+        let cols = b.len() / nv;
+        solve(&self.joint, MatMut::from_column_major_slice_with_stride_mut(b, n, cols, nv), stack);
+        for col in b.chunks_exact_mut(nv) {
+            col[n..n + 3].iter_mut().for_each(|x| *x /= self.mass);
+            let w = self.inertia.solve(&Vector3::from_column_slice(&col[n + 3..]));
+            col[n + 3..].copy_from_slice(w.as_slice());
+        }
+    }
 }
 
 /// Solves `L Lᵀ x = b` in place for every column of `b`.
@@ -136,11 +202,12 @@ fn solve(l: &DMatrix<f64>, b: MatMut<'_, f64>, stack: &mut MemBuffer) {
     llt::solve::solve_in_place(l, b, Par::Seq, MemStack::new(stack));
 }
 
-/// Fills `ws.fingertips` from the multibody kinematics at `(q, q̇)`: `x_0i`, `ẋ_0i`, `ω_i`,
+/// Fills `ws.fingertips` from the multibody kinematics: `x_0i`, `ẋ_0i`, `ω_i`,
 /// `J_0i`, `J_Ωi`, `J̇_0i q̇`, `J̇_Ωi q̇` (model notes §1).
-fn fingertip_kinematics(system: &System, ws: &mut Workspace, q: &[f64], qd: &[f64]) {
+/// Needs [`multibody::forward_kinematics_velocity`] (or the fused
+/// [`multibody::kinematics_and_dynamics`]) at `(q, q̇)` in `ws.multibody`.
+fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
     let model = system.model();
-    multibody::forward_kinematics_velocity(model, &mut ws.multibody, q, qd);
     for (finger, tip) in system.fingers().iter().zip(ws.fingertips.iter_mut()) {
         let data = &ws.multibody;
         tip.p_W = multibody::frame_placement(model, data, finger.frame).act_point(&finger.p_FC_F);
@@ -194,7 +261,11 @@ pub fn evaluate<'w>(
     let q = state.q.as_slice();
     let qd = &state.v.as_slice()[..n];
 
-    fingertip_kinematics(system, ws, q, qd);
+    // H, h and the kinematics on one set of placements.
+    let model = system.model();
+    let g = system.gravity();
+    multibody::kinematics_and_dynamics(model, &mut ws.multibody, q, qd, g);
+    fingertip_kinematics(system, ws);
     ws.object = state.object_state();
     compute_contacts(system.contact(), &mut ws.contact, &ws.object, &ws.fingertips)
         .map_err(|e| SimError::from_contact(t, e))?;
@@ -205,11 +276,8 @@ pub fn evaluate<'w>(
         .torques(&input, ws.control.as_mut_slice())
         .map_err(|e| SimError::from_control(t, e))?;
 
-    // M = blockdiag(H, m I, R Ī Rᵀ) and h.
-    let model = system.model();
-    let h_q = multibody::crba(model, &mut ws.multibody, q);
-    ws.mass.fill(0.0);
-    ws.mass.view_mut((0, 0), (n, n)).copy_from(h_q);
+    // M = blockdiag(H, m I, R Ī Rᵀ) (off-diagonal blocks stay zero) and h.
+    ws.mass.view_mut((0, 0), (n, n)).copy_from(&ws.multibody.mass_matrix);
     let object = system.contact().object();
     let m = object.mass();
     let inertia_W = state.R_WO * object.inertia_O() * state.R_WO.transpose();
@@ -217,9 +285,7 @@ pub fn evaluate<'w>(
         ws.mass[(n + k, n + k)] = m;
     }
     ws.mass.fixed_view_mut::<3, 3>(n + 3, n + 3).copy_from(&inertia_W);
-    let g = system.gravity();
-    let h_q = multibody::nonlinear_effects(model, &mut ws.multibody, q, qd, g);
-    ws.bias.rows_mut(0, n).copy_from(h_q);
+    ws.bias.rows_mut(0, n).copy_from(&ws.multibody.tau);
     let omega = state.omega_WO();
     ws.bias.fixed_rows_mut::<3>(n).copy_from(&(-m * g));
     ws.bias.fixed_rows_mut::<3>(n + 3).copy_from(&omega.cross(&(inertia_W * omega)));
@@ -235,13 +301,13 @@ pub fn evaluate<'w>(
 
     // Unconstrained accelerations and Y = M⁻¹ Aᵀ.
     let tol = system.pivot_tolerance();
-    ws.mass_factor.copy_from(&ws.mass);
-    factor(&mut ws.mass_factor, &mut ws.stack, tol, t, KktBlock::MassMatrix)?;
+    let mf = &mut ws.mass_factor;
+    mf.factor(&ws.multibody.mass_matrix, m, &inertia_W, &mut ws.stack, (tol, t))?;
     ws.accel.copy_from(&ws.applied);
-    solve(&ws.mass_factor, col_mut(&mut ws.accel), &mut ws.stack);
+    mf.solve_in_place(ws.accel.as_mut_slice(), &mut ws.stack);
     let a = &ws.contact.constraint_rows;
     a.transpose_to(&mut ws.minv_at);
-    solve(&ws.mass_factor, view_mut(&mut ws.minv_at), &mut ws.stack);
+    mf.solve_in_place(ws.minv_at.as_mut_slice(), &mut ws.stack);
 
     // S λ = A v̇_free + Ȧ v + α A v.
     a.mul_to(&ws.minv_at, &mut ws.schur);
@@ -249,7 +315,9 @@ pub fn evaluate<'w>(
     a.mul_to(&ws.accel, &mut ws.lambda);
     ws.lambda += &ws.contact.constraint_rate;
     ws.lambda.axpy(system.baumgarte(), &ws.constraint_velocity, 1.0);
-    factor(&mut ws.schur, &mut ws.stack, tol, t, KktBlock::SchurComplement)?;
+    let singular = SimError::SingularKkt { t, block: KktBlock::SchurComplement, pivot_ratio: 0.0 };
+    factor(&mut ws.schur, &mut ws.stack).map_err(|()| singular)?;
+    check_pivots(diagonal(&ws.schur), tol, t, KktBlock::SchurComplement)?;
     solve(&ws.schur, col_mut(&mut ws.lambda), &mut ws.stack);
     ws.accel.gemv(-1.0, &ws.minv_at, &ws.lambda, 1.0);
 

@@ -117,6 +117,9 @@ fn retract(base: &State, delta: &DVector<f64>, out: &mut State) {
 /// One step of `tableau` from `(t, state)` with step `h` (negative to go back), in place.
 /// Returns the embedded error vector's scaled RMS norm for `(rtol, atol)` if the tableau has
 /// one, else 0. On error `state` is left unchanged.
+///
+/// With `start_evaluated`, `ws` already holds [`evaluate`] at `(t, state)`: the first stage
+/// (`c_1 = 0`, `δ = 0`, so exactly that state) reuses its accelerations.
 #[allow(clippy::too_many_arguments)]
 fn rk_step(
     system: &System,
@@ -127,6 +130,7 @@ fn rk_step(
     t: f64,
     h: f64,
     tol: (f64, f64),
+    start_evaluated: bool,
 ) -> Result<f64, SimError> {
     let n = system.n_joints();
     let nv = n + 6;
@@ -138,7 +142,11 @@ fn rk_step(
             }
         }
         retract(state, &integ.delta, &mut integ.stage);
-        let accel = evaluate(system, ws, &integ.stage, t + tableau.c[s] * h)?;
+        let accel = if s == 0 && start_evaluated {
+            &ws.accel
+        } else {
+            evaluate(system, ws, &integ.stage, t + tableau.c[s] * h)?
+        };
         let theta: Vector3<f64> = integ.delta.fixed_rows::<3>(n + 3).into_owned();
         let k = &mut integ.k[s];
         k.rows_mut(0, n + 3).copy_from(&integ.stage.v.rows(0, n + 3));
@@ -190,7 +198,7 @@ pub fn rk4_step(
     t: f64,
     h: f64,
 ) -> Result<(), SimError> {
-    rk_step(system, ws, integ, &RK4, state, t, h, (0.0, 1.0)).map(|_| ())
+    rk_step(system, ws, integ, &RK4, state, t, h, (0.0, 1.0), false).map(|_| ())
 }
 
 /// Fixed-step RK4 from `t0` to `t_end` with step `dt`, calling `record(t, state, ws)` at the
@@ -221,11 +229,12 @@ where
     let steps = ((t_end - t0) / dt - 1e-9).ceil().max(0.0) as usize;
     let mut t = t0;
     for step in 0..steps {
+        // RK4's first stage, and the workspace of a record.
+        evaluate(system, ws, state, t)?;
         if step.is_multiple_of(every) {
-            evaluate(system, ws, state, t)?;
             record(t, state, ws);
         }
-        rk4_step(system, ws, integ, state, t, dt)?;
+        rk_step(system, ws, integ, &RK4, state, t, dt, (0.0, 1.0), true)?;
         t = t0 + (step + 1) as f64 * dt;
     }
     if steps.is_multiple_of(every) {
@@ -301,7 +310,17 @@ where
         }
         let h_try = h.min(next_record.min(t_end) - t);
         trial.clone_from(state);
-        match rk_step(system, ws, integ, &DORMAND_PRINCE, &mut trial, t, h_try, (s.rtol, s.atol)) {
+        match rk_step(
+            system,
+            ws,
+            integ,
+            &DORMAND_PRINCE,
+            &mut trial,
+            t,
+            h_try,
+            (s.rtol, s.atol),
+            false,
+        ) {
             Ok(err) if err <= 1.0 => {
                 std::mem::swap(state, &mut trial);
                 t += h_try;
