@@ -20,6 +20,9 @@ pub struct Args {
     duration: Option<f64>,
 }
 
+/// The files a run writes.
+const OUTPUTS: [&str; 3] = ["timeseries.csv", "summary.json", "scenario.resolved.json"];
+
 /// `E` may rise by this fraction of its largest magnitude between records before the run
 /// counts as energy-increasing (integration error, not physics).
 const ENERGY_TOLERANCE: f64 = 1e-9;
@@ -43,6 +46,15 @@ pub fn run(args: &Args) -> Result<bool, String> {
     let started = Instant::now();
     let settled = scenario::settle(&scenario).map_err(|e| e.to_string())?;
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
+    // The three files belong together: an earlier run's must not outlive a failed write.
+    for name in OUTPUTS {
+        match std::fs::remove_file(out.join(name)) {
+            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
+                return Err(format!("{}: cannot replace: {e}", out.join(name).display()));
+            }
+            _ => {}
+        }
+    }
     let progress = progress_bar(duration);
     let outcome = scenario::run(&scenario, &settled.state, duration, |t| {
         if let Some(bar) = &progress {
@@ -55,11 +67,11 @@ pub fn run(args: &Args) -> Result<bool, String> {
     let wall = started.elapsed().as_secs_f64();
 
     let record = &outcome.record;
-    write_atomically(&out.join("timeseries.csv"), csv(&record.header, &record.values).as_bytes())?;
+    write_atomically(&out.join(OUTPUTS[0]), csv(&record.header, &record.values).as_bytes())?;
     let summary = summary(record, &outcome, &settled, wall);
-    write_atomically(&out.join("summary.json"), pretty(&summary).as_bytes())?;
+    write_atomically(&out.join(OUTPUTS[1]), pretty(&summary).as_bytes())?;
     write_atomically(
-        &out.join("scenario.resolved.json"),
+        &out.join(OUTPUTS[2]),
         pretty(&resolved(&scenario, &settled, duration)).as_bytes(),
     )?;
 
@@ -114,8 +126,7 @@ fn summary(record: &Record, outcome: &scenario::RunOutcome, settled: &Settled, w
     let last = |name: &str| record.column(name).and_then(|c| c.last());
     let simulated = last("t").unwrap_or(0.0);
     let fault = outcome.fault.as_ref().map(|e| {
-        let debug = format!("{e:?}");
-        let kind: String = debug.chars().take_while(|c| c.is_alphanumeric()).collect();
+        let kind = e.kind();
         // Fingers count from 1, as in the record's columns and the messages.
         json!({ "time": e.time(), "kind": kind, "finger": e.finger().map(|f| f + 1), "message": e.to_string() })
     });

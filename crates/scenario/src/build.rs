@@ -234,6 +234,11 @@ impl Builder {
         let mut targets = Vec::new();
         for (i, f) in spec.fingers.iter().enumerate() {
             let field = |name: &str| format!("fingers[{i}].{name}");
+            if let Some(j) = spec.fingers[..i].iter().position(|g| g.link == f.link) {
+                return Err(
+                    self.err(field("link"), format!("'{}' already carries fingers[{j}]", f.link))
+                );
+            }
             let frame = model.frame_id(&f.link).ok_or_else(|| {
                 self.err(field("link"), format!("{} has no link '{}'", urdf.display(), f.link))
             })?;

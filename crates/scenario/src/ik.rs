@@ -16,8 +16,8 @@ pub struct GraspSolution {
 
 /// Damped least squares (Levenberg-Marquardt) on `Σ_i |x_0i(q) - p_i|²`: the step
 /// `Δq = Jᵀ (J Jᵀ + μ² 1)⁻¹ e` is the minimum-norm one, so the redundant joints stay near the
-/// guess; `μ` shrinks after a successful step and grows after a failed one. Joints with finite
-/// limits are kept inside them.
+/// guess; `μ` shrinks after a successful step and grows after a failed one. Joints with a
+/// non-empty range of limits are kept inside it.
 pub fn solve_grasp(
     model: &Model,
     tips: &[(FrameId, Vector3<f64>)],
@@ -46,9 +46,12 @@ pub fn solve_grasp(
             // The largest distance of a tip centre from its target.
             (0..tips.len()).map(|i| err.fixed_rows::<3>(3 * i).norm()).fold(0.0, f64::max)
         };
+    // An empty range (a URDF `<limit>` without bounds reads as 0..0) is no limit.
     let clamp = |q: &mut DVector<f64>| {
         for (qi, j) in q.iter_mut().zip(&model.joints) {
-            *qi = qi.clamp(j.limits.lower.min(j.limits.upper), j.limits.upper.max(j.limits.lower));
+            if j.limits.lower < j.limits.upper {
+                *qi = qi.clamp(j.limits.lower, j.limits.upper);
+            }
         }
     };
     let mut q = q_guess.clone();

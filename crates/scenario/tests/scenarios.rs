@@ -69,6 +69,11 @@ fn bad_fields_are_refused_in_one_line() {
     );
     refused("link = \"tip2\"", "link = \"tip9\"", "fingers[1].link");
     refused(
+        "link = \"tip2\"",
+        "link = \"tip1\"",
+        "fingers[1].link: 'tip1' already carries fingers[0]",
+    );
+    refused(
         "contact_point = [0.0, 0.0]",
         "contact_point = [0.5, 0.0]",
         "fingers[0].contact_point: [0.5, 0.0] is not inside face 0",

@@ -141,6 +141,23 @@ impl SimError {
         }
     }
 
+    /// The variant's name, e.g. `"ContactLost"`, for machine-readable reports.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::NoSuchFrame { .. } => "NoSuchFrame",
+            Self::DimensionMismatch { .. } => "DimensionMismatch",
+            Self::InvalidParameter { .. } => "InvalidParameter",
+            Self::Contact(_) => "Contact",
+            Self::Control(_) => "Control",
+            Self::ContactLost { .. } => "ContactLost",
+            Self::Overcompressed { .. } => "Overcompressed",
+            Self::OutsideFace { .. } => "OutsideFace",
+            Self::SingularKkt { .. } => "SingularKkt",
+            Self::NonFinite { .. } => "NonFinite",
+            Self::StepSizeUnderflow { .. } => "StepSizeUnderflow",
+        }
+    }
+
     /// The finger a fault event concerns (index from 0), `None` for events of the whole system.
     pub fn finger(&self) -> Option<usize> {
         match self {
