@@ -107,17 +107,22 @@ fn temp_dir(tag: &str) -> std::path::PathBuf {
     dir
 }
 
+/// `softgrasp run scenarios/paper.toml --duration DURATION` into a fresh directory.
+fn run_paper(tag: &str, duration: &str) -> (std::path::PathBuf, Output) {
+    let out = temp_dir(tag);
+    let args =
+        ["run", &scenario("paper.toml"), "--out", out.to_str().unwrap(), "--duration", duration];
+    let result = softgrasp(&args);
+    (out, result)
+}
+
+fn read_json(path: &std::path::Path) -> Value {
+    serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap()
+}
+
 #[test]
 fn run_writes_the_three_files() {
-    let out = temp_dir("run");
-    let result = softgrasp(&[
-        "run",
-        &scenario("paper.toml"),
-        "--out",
-        out.to_str().unwrap(),
-        "--duration",
-        "0.03",
-    ]);
+    let (out, result) = run_paper("run", "0.03");
     assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
@@ -130,14 +135,11 @@ fn run_writes_the_three_files() {
         lines.map(|l| l.split(',').map(|x| x.parse().unwrap()).collect()).collect();
     assert_eq!(rows.len(), 4);
     assert!(rows.iter().all(|r| r.len() == header.len()));
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary: Value = read_json(&out.join("summary.json"));
     assert_eq!(summary["rows"], 4);
     assert!(summary["fault"].is_null());
     assert!(summary["final_attitude_error"].as_f64().unwrap() > 0.0);
-    let resolved: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("scenario.resolved.json")).unwrap())
-            .unwrap();
+    let resolved: Value = read_json(&out.join("scenario.resolved.json"));
     assert_eq!(resolved["joint_names"].as_array().unwrap().len(), 18);
     assert!(resolved["grasp_ik"]["residual_m"].as_f64().unwrap() < 1e-9);
     assert_eq!(resolved["parameters"]["fingers"][0]["twist_viscosity"], 1e-3);
@@ -172,20 +174,11 @@ fn a_refused_scenario_writes_nothing() {
 
 #[test]
 fn a_fault_stops_the_run_with_exit_code_3_and_complete_files() {
-    let out = temp_dir("fault");
-    let result = softgrasp(&[
-        "run",
-        &scenario("paper.toml"),
-        "--out",
-        out.to_str().unwrap(),
-        "--duration",
-        "1.0",
-    ]);
+    let (out, result) = run_paper("fault", "1.0");
     assert_eq!(result.status.code(), Some(3));
     let err = String::from_utf8(result.stderr).unwrap();
     assert!(err.contains("stopped by a fault") && err.contains("lost contact"), "{err}");
-    let summary: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("summary.json")).unwrap()).unwrap();
+    let summary = read_json(&out.join("summary.json"));
     assert_eq!(summary["fault"]["kind"], "ContactLost");
     assert_eq!(summary["fault"]["finger"], 2);
     let t = summary["fault"]["time"].as_f64().unwrap();
@@ -199,24 +192,14 @@ fn a_fault_stops_the_run_with_exit_code_3_and_complete_files() {
 
 #[test]
 fn a_run_ending_between_rows_records_its_end_and_its_duration() {
-    let out = temp_dir("end");
-    let result = softgrasp(&[
-        "run",
-        &scenario("paper.toml"),
-        "--out",
-        out.to_str().unwrap(),
-        "--duration",
-        "0.015",
-    ]);
+    let (out, result) = run_paper("end", "0.015");
     assert!(result.status.success());
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let times: Vec<f64> =
         csv.lines().skip(1).map(|l| l.split(',').next().unwrap().parse().unwrap()).collect();
     assert_eq!(times.len(), 3);
     assert!((times[2] - 0.015).abs() < 1e-12, "{times:?}");
-    let resolved: Value =
-        serde_json::from_str(&std::fs::read_to_string(out.join("scenario.resolved.json")).unwrap())
-            .unwrap();
+    let resolved: Value = read_json(&out.join("scenario.resolved.json"));
     assert_eq!(resolved["parameters"]["simulation"]["duration"], 0.015);
     assert!(std::path::Path::new(resolved["urdf"].as_str().unwrap()).is_absolute());
     std::fs::remove_dir_all(&out).unwrap();
