@@ -11,23 +11,29 @@ use spatial::so3;
 
 const FD_STEP: f64 = 1e-6;
 
-/// dE/dt by a central difference along the computed motion equals
-/// `-(q̇ᵀCq̇ + Σ b_i s_i² + Σ ξ_i Δṙ_i² + D)`, with the attitude term on (`D ≠ 0`), gravity on in half the cases.
-#[test]
-fn power_balance_at_random_admissible_states() {
-    let mut rng = Rng::new(7);
-    let mut worst: f64 = 0.0;
-    let mut checked = 0;
-    for case in 0..40 {
+proptest::proptest! {
+    #![proptest_config(proptest::prelude::ProptestConfig::with_cases(40))]
+
+    /// dE/dt by a central difference along the computed motion equals
+    /// `-(q̇ᵀCq̇ + Σ b_i s_i² + Σ ξ_i Δṙ_i² + D)` at random admissible states (random `R_d`,
+    /// attitude term on so `D ≠ 0`, gravity on or off).
+    #[test]
+    fn power_balance_at_random_admissible_states(
+        seed in proptest::prelude::any::<u64>(),
+        gravity in proptest::prelude::any::<bool>(),
+    ) {
+        let mut rng = Rng::new(seed);
         let r_d = so3::exp(&rng.vec3(0.4));
-        // Every other case with gravity, whose potential then belongs to E.
-        let g = if case % 2 == 0 { Vector3::zeros() } else { Vector3::new(0.0, 0.0, -9.81) };
+        // With gravity, its potential belongs to E.
+        let g = if gravity { Vector3::new(0.0, 0.0, -9.81) } else { Vector3::zeros() };
         let mut s = setup_with_gravity(10.0, 0.05, r_d, 0.02, 0.01, 0.05, g);
-        let Some(state) = random_admissible_state(&mut s, &mut rng, 0.3) else { continue };
+        let state = random_admissible_state(&mut s, &mut rng, 0.3);
+        proptest::prop_assume!(state.is_some());
+        let state = state.unwrap();
         diagnostics(&s.system, &mut s.ws, &state, 0.0, &mut s.diag).unwrap();
         let d = s.diag.clone();
-        assert!(d.constraint_residual < 1e-12, "case {case}: |A v| = {}", d.constraint_residual);
-        assert!(d.attitude_cross_power.abs() > 0.0);
+        proptest::prop_assert!(d.constraint_residual < 1e-12, "|A v| = {}", d.constraint_residual);
+        proptest::prop_assert!(d.attitude_cross_power.abs() > 0.0);
         // Five-point central difference: the contact vibration (~45 Hz) makes E''' ~ 1e5 W/s²,
         // so the three-point stencil's h²E'''/6 would be ~1e-5 of the rate at h = 1e-6.
         let h = FD_STEP;
@@ -39,16 +45,8 @@ fn power_balance_at_random_admissible_states() {
             + d.normal_damping_power
             + d.attitude_cross_power.abs();
         let rel = (fd - d.energy_rate).abs() / scale;
-        worst = worst.max(rel);
-        assert!(
-            rel < 1e-6,
-            "case {case}: dE/dt fd {fd:e} vs balance {:e} (rel {rel:e})",
-            d.energy_rate
-        );
-        checked += 1;
+        proptest::prop_assert!(rel < 1e-6, "dE/dt fd {fd:e} vs balance {:e} (rel {rel:e})", d.energy_rate);
     }
-    assert!(checked >= 30, "only {checked} admissible draws");
-    println!("power balance: {checked} states, worst relative residual {worst:e}");
 }
 
 /// Δλ from eqs. (36)-(38) (errata 1, 2) equals `-(M v̇ + h + C̃ v + Σ ∂T/∂v)`.
