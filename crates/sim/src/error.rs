@@ -64,7 +64,7 @@ pub enum SimError {
     #[error("controller: {0}")]
     Control(#[from] ControlError),
     /// Fault: `Δr_i ≥ r_i`, fingertip `finger` no longer touches its face.
-    #[error("t = {t} s: finger {} lost contact (delta_r = {delta_r} >= radius {radius})", .finger + 1)]
+    #[error("t = {} s: finger {} lost contact (delta_r = {delta_r} >= radius {radius})", time(.t), .finger + 1)]
     ContactLost {
         /// Time of the event.
         t: f64,
@@ -76,7 +76,7 @@ pub enum SimError {
         radius: f64,
     },
     /// Fault: `Δr_i ≤ 0`, the fingertip centre reached the face plane.
-    #[error("t = {t} s: finger {} is compressed through (delta_r = {delta_r} <= 0)", .finger + 1)]
+    #[error("t = {} s: finger {} is compressed through (delta_r = {delta_r} <= 0)", time(.t), .finger + 1)]
     Overcompressed {
         /// Time of the event.
         t: f64,
@@ -87,7 +87,7 @@ pub enum SimError {
     },
     /// Fault: the contact point of `finger` left the polygon of its face (or came closer to an
     /// edge than the configured margin).
-    #[error("t = {t} s: finger {} left face {face} (edge margin {margin} m)", .finger + 1)]
+    #[error("t = {} s: finger {} left face {face} (edge margin {margin} m)", time(.t), .finger + 1)]
     OutsideFace {
         /// Time of the event.
         t: f64,
@@ -100,7 +100,7 @@ pub enum SimError {
     },
     /// Fault: a block of the KKT system is singular (not positive definite, or its pivot ratio
     /// `min L_ii² / max L_ii²` fell below the tolerance).
-    #[error("t = {t} s: singular {block} (pivot ratio {pivot_ratio:e})")]
+    #[error("t = {} s: singular {block} (pivot ratio {pivot_ratio:e})", time(.t))]
     SingularKkt {
         /// Time of the event.
         t: f64,
@@ -110,7 +110,7 @@ pub enum SimError {
         pivot_ratio: f64,
     },
     /// Fault: the adaptive integrator needed a step below its minimum.
-    #[error("t = {t} s: step size {h:e} s fell below the minimum")]
+    #[error("t = {} s: step size {h:e} s fell below the minimum", time(.t))]
     StepSizeUnderflow {
         /// Time of the event.
         t: f64,
@@ -118,13 +118,19 @@ pub enum SimError {
         h: f64,
     },
     /// Fault: a state component, a force or an acceleration is NaN or infinite.
-    #[error("t = {t} s: {what} is not finite")]
+    #[error("t = {} s: {what} is not finite", time(.t))]
     NonFinite {
         /// Time of the event.
         t: f64,
         /// What is not finite.
         what: &'static str,
     },
+}
+
+/// A time for messages: to the picosecond, without the step grid's rounding noise
+/// (`0.563`, not `0.5630000000000001`).
+fn time(t: &f64) -> f64 {
+    (t * 1e12).round() / 1e12
 }
 
 impl SimError {
