@@ -1,7 +1,6 @@
 //! The time series of a run: one row per recorded state, columns as in `docs/outputs.md`.
 
 use sim::{Diagnostics, State, System, Workspace};
-use spatial::so3;
 
 /// Recorded rows, all numbers, row-major; `header` names each column.
 #[derive(Debug, Clone, PartialEq)]
@@ -101,7 +100,7 @@ impl Record {
             v.extend((0..3).flat_map(|i| (0..3).map(move |j| m[(i, j)])));
         }
         v.extend(state.v.rows(n + 3, 3).iter());
-        v.push(so3::log(&(state.R_WO * r_d.transpose())).norm());
+        v.push(diag.attitude_error);
         v.extend(ws.contact.contacts.iter().map(|c| c.normal_force));
         v.extend(ws.lambda.iter());
         v.extend(ws.contact.contacts.iter().map(|c| c.delta_r));
@@ -113,13 +112,7 @@ impl Record {
             diag.attitude_cross_power,
         ]);
         v.extend(diag.delta_lambda_printed.iter());
-        let mismatch = diag
-            .delta_lambda_printed
-            .iter()
-            .zip(diag.delta_lambda_dynamics.iter())
-            .map(|(a, b)| (a - b).abs())
-            .fold(0.0, f64::max);
-        v.extend([mismatch, power_residual, diag.constraint_residual]);
+        v.extend([diag.delta_lambda_mismatch(), power_residual, diag.constraint_residual]);
         debug_assert_eq!(v.len() % self.header.len(), 0, "a row must fill every column");
     }
 }

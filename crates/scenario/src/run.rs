@@ -133,10 +133,12 @@ pub fn run(
         &mut state,
         (0.0, duration, interval),
         |t, s, ws| {
-            sim::compute_diagnostics(system, ws, s, t, &mut diag);
+            // The energy balance at every step; Δλ and the rest only for rows.
+            sim::compute_energy(system, ws, s, t, &mut diag);
             record.observe(&diag);
             observed += 1;
             if t >= rows_done as f64 * interval - eps || t >= duration - eps {
+                sim::compute_diagnostics(system, ws, s, t, &mut diag);
                 record.push(system, s, ws, &diag);
                 rows_done = (t / interval + 1e-9).floor() as usize + 1;
                 progress(t);

@@ -91,9 +91,11 @@ pub fn diagnostics(
     Ok(())
 }
 
-/// Fills `out` from a workspace that [`evaluate`] has just filled at the same `state` (as the
-/// recorder of [`crate::simulate`] receives it). Allocates nothing.
-pub fn compute_diagnostics(
+/// Fills the energies, the dissipation terms, `D` and the predicted `dE/dt` of `out` (not Δλ,
+/// the constraint residual or the attitude error) from a workspace that [`evaluate`] has just
+/// filled at `state`: the part of [`compute_diagnostics`] an energy balance needs at every
+/// step. Allocates nothing.
+pub fn compute_energy(
     system: &System,
     ws: &Workspace,
     state: &State,
@@ -101,12 +103,9 @@ pub fn compute_diagnostics(
     out: &mut Diagnostics,
 ) {
     let n = system.n_joints();
-    let nv = n + 6;
     let gains = system.controller().gains();
     let (a_s, k_o) = (system.grasp_gain(), gains.attitude_gain);
     let tips = ws.fingertips.as_slice();
-    let x_d = control::fingertip_centroid(tips);
-    let b = -spatial::so3::attitude_error(&state.R_WO, &gains.R_d);
     let omega = state.omega_WO();
     out.t = t;
 
@@ -143,6 +142,25 @@ pub fn compute_diagnostics(
         + out.twist_power
         + out.normal_damping_power
         + out.attitude_cross_power);
+}
+
+/// Fills `out` from a workspace that [`evaluate`] has just filled at the same `state` (as the
+/// recorder of [`crate::simulate`] receives it). Allocates nothing.
+pub fn compute_diagnostics(
+    system: &System,
+    ws: &Workspace,
+    state: &State,
+    t: f64,
+    out: &mut Diagnostics,
+) {
+    compute_energy(system, ws, state, t, out);
+    let n = system.n_joints();
+    let nv = n + 6;
+    let gains = system.controller().gains();
+    let (a_s, k_o) = (system.grasp_gain(), gains.attitude_gain);
+    let tips = ws.fingertips.as_slice();
+    let x_d = control::fingertip_centroid(tips);
+    let b = -spatial::so3::attitude_error(&state.R_WO, &gains.R_d);
 
     // Δλ from the dynamics: -(M v̇ + h + C̃ v + Σ ∂T/∂v).
     out.scratch.gemv(1.0, &ws.mass, &ws.accel, 0.0);

@@ -74,7 +74,7 @@ mod integrate;
 mod state;
 mod system;
 
-pub use diagnostics::{Diagnostics, compute_diagnostics, diagnostics};
+pub use diagnostics::{Diagnostics, compute_diagnostics, compute_energy, diagnostics};
 pub use dynamics::{Workspace, evaluate};
 pub use error::{KktBlock, SimError};
 pub use integrate::{
