@@ -170,8 +170,10 @@ impl Polyhedron {
         let scale = unit.iter().fold(0.0_f64, |s, (_, y)| s.max(*y));
         let tol = Tol::for_scale(scale);
 
-        // Vertices: feasible intersections of three planes.
-        let mut vertices: Vec<Vector3<f64>> = Vec::new();
+        // Vertices: feasible intersections of three planes. Where more than three planes meet,
+        // keep the intersection of the best-conditioned triple (largest |det|): the first one
+        // found may be nearly singular and carry round-off of order ε / |det|.
+        let mut candidates: Vec<(Vector3<f64>, f64)> = Vec::new();
         for i in 0..unit.len() {
             for j in i + 1..unit.len() {
                 for k in j + 1..unit.len() {
@@ -184,13 +186,18 @@ impl Polyhedron {
                         + nk.cross(&ni) * unit[j].1
                         + ni.cross(&nj) * unit[k].1)
                         / det;
-                    let feasible = unit.iter().all(|(n, y)| n.dot(&p) <= y + tol.len);
-                    if feasible && vertices.iter().all(|v| (v - p).norm() > 10.0 * tol.len) {
-                        vertices.push(p);
+                    if !unit.iter().all(|(n, y)| n.dot(&p) <= y + tol.len) {
+                        continue;
+                    }
+                    match candidates.iter_mut().find(|(v, _)| (*v - p).norm() <= 10.0 * tol.len) {
+                        Some(best) if best.1 < det.abs() => *best = (p, det.abs()),
+                        Some(_) => {}
+                        None => candidates.push((p, det.abs())),
                     }
                 }
             }
         }
+        let vertices: Vec<Vector3<f64>> = candidates.into_iter().map(|(p, _)| p).collect();
         // Bounded iff every face of the hull of the vertices is one of the planes.
         let hull = hull_planes(&vertices, tol).map_err(|_| ContactError::Unbounded)?;
         let on_some_plane = |(n, y): &(Vector3<f64>, f64)| {
