@@ -9,7 +9,11 @@ use nalgebra::{Matrix3, Vector3};
 use softgrasp_sim::{diagnostics, evaluate, rk4_step};
 use spatial::so3;
 
-const FD_STEP: f64 = 1e-6;
+/// Step of the five-point difference of `E`. `E` sums terms of order 1 J, so it carries
+/// round-off near 1e-14 J, which the difference divides by `12 h`: at `h = 1e-6` that is ~1e-9 W,
+/// up to 1e-6 of the smallest dissipation drawn. Its truncation error, `h⁴ E⁽⁵⁾ / 30` with the
+/// ~45 Hz contact vibration, stays below 1e-13 W at `h = 1e-5`, where round-off is ~1e-10 W.
+const FD_STEP: f64 = 1e-5;
 
 proptest::proptest! {
     #![proptest_config(proptest::prelude::ProptestConfig::with_cases(40))]
@@ -35,7 +39,7 @@ proptest::proptest! {
         proptest::prop_assert!(d.constraint_residual < 1e-12, "|A v| = {}", d.constraint_residual);
         proptest::prop_assert!(d.attitude_cross_power.abs() > 0.0);
         // Five-point central difference: the contact vibration (~45 Hz) makes E''' ~ 1e5 W/s²,
-        // so the three-point stencil's h²E'''/6 would be ~1e-5 of the rate at h = 1e-6.
+        // so a three-point stencil's h²E'''/6 would be far too large (see FD_STEP).
         let h = FD_STEP;
         let fd = (8.0 * (energy_after(&mut s, &state, h) - energy_after(&mut s, &state, -h))
             - (energy_after(&mut s, &state, 2.0 * h) - energy_after(&mut s, &state, -2.0 * h)))
