@@ -1,30 +1,12 @@
 //! `PaperController::torques` allocates nothing: counted by a global allocator.
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
-
 use contact::FingertipKinematics;
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_control::{ControlInput, Controller, PaperController, PaperGains, Terms};
-
-struct Counting;
-
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
-
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
-        // SAFETY: forwarded unchanged to the system allocator.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: `ptr` came from `System.alloc` with this layout.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
+use testkit::{CountingAllocator, allocations};
 
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn torques_do_not_allocate() {
@@ -39,10 +21,10 @@ fn torques_do_not_allocate() {
     let (q, q_dot, mut u) = (vec![0.1; 18], vec![0.2; 18], vec![0.0; 18]);
     let attitude = spatial::so3::exp(&Vector3::new(0.3, -0.2, 0.1));
     let input = ControlInput { q: &q, q_dot: &q_dot, fingertips: &tips, R_WO: attitude };
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for _ in 0..10 {
         controller.torques(&input, &mut u).expect("torques");
     }
-    assert_eq!(ALLOCATIONS.load(Ordering::SeqCst) - before, 0);
+    assert_eq!(allocations() - before, 0);
     assert!(u.iter().any(|x| *x != 0.0));
 }

@@ -13,33 +13,7 @@ const H: f64 = 1e-6;
 const TOL: f64 = 1e-6;
 const SEEDS: u64 = 64;
 
-/// xorshift64*: deterministic, dependency-free.
-struct Rng(u64);
-
-impl Rng {
-    fn new(seed: u64) -> Self {
-        Self(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11;
-        2.0 * (x as f64 / (1u64 << 53) as f64) - 1.0
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * 0.5 * (self.uniform() + 1.0)
-    }
-    fn vec3(&mut self, s: f64) -> Vector3<f64> {
-        Vector3::new(self.uniform(), self.uniform(), self.uniform()) * s
-    }
-    fn dvec(&mut self, n: usize, s: f64) -> DVector<f64> {
-        DVector::from_fn(n, |_, _| self.uniform() * s)
-    }
-    fn mat3x(&mut self, n: usize, s: f64) -> Matrix3xX<f64> {
-        Matrix3xX::from_fn(n, |_, _| self.uniform() * s)
-    }
-}
+use testkit::Rng;
 
 /// `x_0(q)_a = a_a + B_a q + c_a sin(w_a·q)`; `J_Ω` constant.
 struct Finger {

@@ -16,11 +16,7 @@ fn frame_points(model: &Model, rng: &mut Rng) -> Vec<(FrameId, Vector3<f64>)> {
         .map(|f| {
             (
                 FrameId(f),
-                Vector3::new(
-                    rng.uniform(-0.2, 0.2),
-                    rng.uniform(-0.2, 0.2),
-                    rng.uniform(-0.2, 0.2),
-                ),
+                Vector3::new(rng.range(-0.2, 0.2), rng.range(-0.2, 0.2), rng.range(-0.2, 0.2)),
             )
         })
         .collect()

@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Vector3};
+use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 use softgrasp_contact::{
     ContactData, ContactModel, Fingertip, FingertipKinematics, ObjectState, Polyhedron,
     RigidObject, compute_contacts,
@@ -13,40 +13,7 @@ use spatial::so3;
 /// Finite-difference step.
 pub const H: f64 = 1e-6;
 
-/// xorshift64*: deterministic, dependency-free.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Self(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    /// Uniform in [-1, 1).
-    pub fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11;
-        2.0 * (x as f64 / (1u64 << 53) as f64) - 1.0
-    }
-    pub fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * 0.5 * (self.uniform() + 1.0)
-    }
-    pub fn index(&mut self, n: usize) -> usize {
-        (((self.uniform() + 1.0) * 0.5 * n as f64) as usize).min(n - 1)
-    }
-    pub fn vec3(&mut self, s: f64) -> Vector3<f64> {
-        Vector3::new(self.uniform(), self.uniform(), self.uniform()) * s
-    }
-    pub fn dvec(&mut self, n: usize, s: f64) -> DVector<f64> {
-        DVector::from_fn(n, |_, _| self.uniform() * s)
-    }
-    pub fn mat3x(&mut self, n: usize, s: f64) -> Matrix3xX<f64> {
-        Matrix3xX::from_fn(n, |_, _| self.uniform() * s)
-    }
-    pub fn rotation(&mut self) -> Matrix3<f64> {
-        so3::exp(&self.vec3(2.0))
-    }
-}
+pub use testkit::Rng;
 
 /// A fingertip whose centre and link rotation rate are analytic functions of `q`:
 /// `x_0(q)_a = a_a + B_a q + c_a sin(w_a·q)`, `J_Ω(q)_a = G_a + e_a cos(u_a·q) s_aᵀ`.
@@ -135,13 +102,13 @@ pub struct Scenario {
 impl Scenario {
     pub fn random(seed: u64) -> Self {
         let mut rng = Rng::new(seed);
-        let n = 3 + rng.index(5);
-        let n_fingers = 1 + rng.index(4);
+        let n = 3 + rng.below(5);
+        let n_fingers = 1 + rng.below(4);
         let object = paper_object();
         let n_faces = object.shape().faces().len();
         let mut tips = Vec::new();
         for _ in 0..n_fingers {
-            let mut tip = Fingertip::paper(rng.index(n_faces));
+            let mut tip = Fingertip::paper(rng.below(n_faces));
             tip.damping_coefficient = rng.range(0.5, 2.0);
             tip.twist_viscosity = rng.range(1e-3, 1e-2);
             tips.push(tip);

@@ -123,28 +123,7 @@ pub fn setup_with_gravity(
     Setup { system, ws, integ, diag }
 }
 
-/// xorshift64*: deterministic, dependency-free.
-pub struct Rng(u64);
-
-impl Rng {
-    pub fn new(seed: u64) -> Self {
-        Self(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
-    }
-    /// Uniform in [-1, 1).
-    pub fn uniform(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        let x = self.0.wrapping_mul(0x2545_F491_4F6C_DD1D) >> 11;
-        2.0 * (x as f64 / (1u64 << 53) as f64) - 1.0
-    }
-    pub fn vec3(&mut self, s: f64) -> Vector3<f64> {
-        Vector3::new(self.uniform(), self.uniform(), self.uniform()) * s
-    }
-    pub fn dvec(&mut self, n: usize, s: f64) -> DVector<f64> {
-        DVector::from_fn(n, |_, _| self.uniform() * s)
-    }
-}
+pub use testkit::Rng;
 
 /// Projects `v` onto the null space of `A`: `v - Aᵀ (A Aᵀ)⁻¹ A v`.
 pub fn project_admissible(a: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {

@@ -1,0 +1,16 @@
+//! Test support shared by the softgrasp crates' tests (a dev-dependency only, never
+//! published):
+//!
+//! - [`Rng`]: a small deterministic generator (xorshift64*), so every test case is
+//!   reproducible from its seed;
+//! - [`CountingAllocator`] and [`allocations`]: a global allocator that counts heap
+//!   allocations per thread, for tests that assert a hot path allocates nothing;
+//! - [`random_urdf`]: random kinematic trees with every supported joint type.
+
+mod alloc;
+mod rng;
+mod urdf;
+
+pub use alloc::{CountingAllocator, allocations};
+pub use rng::Rng;
+pub use urdf::random_urdf;
