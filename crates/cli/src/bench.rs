@@ -4,8 +4,8 @@
 //! 31 batches of 2000 calls, the median batch's time per call, at one fixed state.
 
 use crate::input::load_model;
-use multibody::{self as mb, Data};
 use nalgebra::Vector3;
+use softgrasp_multibody::{self as mb, Data};
 use std::hint::black_box;
 use std::path::PathBuf;
 use std::time::Instant;

@@ -1,9 +1,9 @@
 //! `softgrasp dynamics`: a robot's dynamics at one state, as one JSON object on stdout.
 
 use crate::input::{joint_vector, load_model, vector3};
-use multibody::{self as mb, Data, Model};
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 use serde::Serialize;
+use softgrasp_multibody::{self as mb, Data, Model};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
 
@@ -93,7 +93,7 @@ fn evaluate(
     v: &[f64],
     a: Option<&[f64]>,
     gravity: &Vector3<f64>,
-    frames: &[(String, multibody::FrameId)],
+    frames: &[(String, softgrasp_multibody::FrameId)],
 ) -> Output {
     let mut data = Data::new(model);
     let nv = model.nv();

@@ -1,7 +1,7 @@
 //! Parsing and checking command-line inputs, with one-line errors naming the option.
 
-use multibody::Model;
 use nalgebra::Vector3;
+use softgrasp_multibody::Model;
 use std::path::Path;
 
 /// Load a URDF, or say in one line why not.

@@ -47,10 +47,13 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Dynamics(args) => dynamics::run(&args).map(|()| ExitCode::SUCCESS),
         Command::Bench(args) => bench::run(&args).map(|()| ExitCode::SUCCESS),
-        // A run stopped by a fault event has written its files: exit code 3 says so.
-        Command::Run(args) => {
-            run::run(&args).map(|clean| if clean { ExitCode::SUCCESS } else { ExitCode::from(3) })
-        }
+        // A run stopped by a fault event has written its files: exit code 3 says so; one
+        // stopped by a signal too: 128 + the signal's number, as a shell reports it.
+        Command::Run(args) => run::run(&args).map(|ended| match ended {
+            run::Ended::Finished => ExitCode::SUCCESS,
+            run::Ended::Fault => ExitCode::from(3),
+            run::Ended::Interrupted { signal } => ExitCode::from(128 + signal as u8),
+        }),
     };
     match result {
         Ok(code) => code,

@@ -1,71 +1,179 @@
-//! Output files written atomically: to a temporary name beside the target, then renamed, so
-//! a file that exists is complete.
+//! A run's output directory, written as one set: the files go into a fresh temporary directory
+//! beside the target, which replaces the target only when every file is complete. Until then
+//! the previous set stays as it was; a run that fails or is killed leaves at most a hidden
+//! temporary directory behind, never a mixed or half-written set. A lock beside the target
+//! refuses a second run into the same directory while one is writing.
 
+use std::fs::{File, OpenOptions};
 use std::io::Write;
-use std::path::Path;
+use std::path::{Path, PathBuf};
+use std::time::{SystemTime, UNIX_EPOCH};
 
-/// Write `contents` to `path` atomically.
-pub fn write_atomically(path: &Path, contents: &[u8]) -> Result<(), String> {
-    let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
-    let tmp = path.with_file_name(format!(".{name}.partial"));
-    let result = std::fs::File::create(&tmp)
-        .and_then(|mut f| f.write_all(contents).and_then(|()| f.sync_all()))
-        .and_then(|()| std::fs::rename(&tmp, path));
-    result.map_err(|e| {
-        let _ = std::fs::remove_file(&tmp);
-        format!("{}: cannot write: {e}", path.display())
-    })
+/// The temporary directory of one run and the target it will replace.
+pub struct RunDir {
+    target: PathBuf,
+    tmp: PathBuf,
+    /// Held (locked) while the run writes; the OS releases the lock if the process dies.
+    _lock: File,
+    committed: bool,
 }
 
-/// A CSV document: the header line, then one line per row, numbers in their shortest
-/// round-trip form.
-pub fn csv(header: &[String], values: &[f64]) -> String {
-    use std::fmt::Write as _;
-    let width = header.len().max(1);
-    let mut s = header.join(",");
-    s.push('\n');
-    for row in values.chunks(width) {
-        for (i, x) in row.iter().enumerate() {
-            if i > 0 {
-                s.push(',');
-            }
-            // Shortest round-trip digits; scientific notation outside [1e-4, 1e15).
-            let a = x.abs();
-            let _ = if a == 0.0 || (1e-4..1e15).contains(&a) || !a.is_finite() {
-                write!(s, "{x}")
-            } else {
-                write!(s, "{x:e}")
-            };
+impl RunDir {
+    /// Takes the lock of `target` and makes the temporary directory beside it.
+    pub fn create(target: &Path) -> Result<Self, String> {
+        let shown = target.display();
+        let name = target
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .filter(|n| n != "." && n != "..")
+            .ok_or_else(|| format!("{shown}: not a directory name a run can write to"))?;
+        let parent = match target.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
+            _ => PathBuf::from("."),
+        };
+        std::fs::create_dir_all(&parent)
+            .map_err(|e| format!("{}: cannot create: {e}", parent.display()))?;
+        if target.exists() && !target.is_dir() {
+            return Err(format!("{shown}: exists and is not a directory"));
         }
-        s.push('\n');
+        let lock_path = parent.join(format!(".{name}.lock"));
+        let lock = OpenOptions::new()
+            .create(true)
+            .truncate(false)
+            .write(true)
+            .open(&lock_path)
+            .map_err(|e| format!("{}: cannot create: {e}", lock_path.display()))?;
+        lock.try_lock().map_err(|_| {
+            format!(
+                "{shown}: another softgrasp run is writing this directory (it holds {})",
+                lock_path.display()
+            )
+        })?;
+        let tmp = parent.join(format!(".{name}.tmp-{}", unique()));
+        std::fs::create_dir(&tmp).map_err(|e| format!("{}: cannot create: {e}", tmp.display()))?;
+        Ok(Self { target: target.to_path_buf(), tmp, _lock: lock, committed: false })
     }
-    s
+
+    /// A new file `name` in the temporary directory, created exclusively (never through an
+    /// existing file or link).
+    pub fn create_file(&self, name: &str) -> Result<File, String> {
+        let path = self.tmp.join(name);
+        File::create_new(&path).map_err(|e| format!("{}: cannot create: {e}", self.shown(name)))
+    }
+
+    /// Writes the file `name` in the temporary directory and syncs it.
+    pub fn write(&self, name: &str, contents: &str) -> Result<(), String> {
+        let mut file = self.create_file(name)?;
+        file.write_all(contents.as_bytes())
+            .and_then(|()| file.sync_all())
+            .map_err(|e| format!("{}: cannot write: {e}", self.shown(name)))
+    }
+
+    /// Replaces the target with the temporary directory: the previous set is moved aside,
+    /// the new one renamed into place, the previous one removed.
+    pub fn commit(mut self) -> Result<(), String> {
+        let fail = |e: std::io::Error| format!("{}: cannot replace: {e}", self.target.display());
+        // Every file of the set reaches the disk before it becomes visible.
+        for entry in std::fs::read_dir(&self.tmp).map_err(fail)? {
+            File::open(entry.map_err(fail)?.path()).and_then(|f| f.sync_all()).map_err(fail)?;
+        }
+        let old = self.tmp.with_file_name(format!(
+            ".{}.old-{}",
+            self.target.file_name().map(|n| n.to_string_lossy()).unwrap_or_default(),
+            unique()
+        ));
+        let had_old = match std::fs::rename(&self.target, &old) {
+            Ok(()) => true,
+            Err(e) if e.kind() == std::io::ErrorKind::NotFound => false,
+            Err(e) => return Err(fail(e)),
+        };
+        if let Err(e) = std::fs::rename(&self.tmp, &self.target) {
+            // Put the previous set back.
+            if had_old {
+                let _ = std::fs::rename(&old, &self.target);
+            }
+            return Err(fail(e));
+        }
+        self.committed = true;
+        if had_old {
+            let _ = std::fs::remove_dir_all(&old);
+        }
+        Ok(())
+    }
+
+    /// How a file of the set is named in messages: by its final path.
+    fn shown(&self, name: &str) -> String {
+        self.target.join(name).display().to_string()
+    }
+}
+
+impl Drop for RunDir {
+    /// A set that was not committed is removed.
+    fn drop(&mut self) {
+        if !self.committed {
+            let _ = std::fs::remove_dir_all(&self.tmp);
+        }
+    }
+}
+
+/// A name no other run uses: the process id and the time in nanoseconds.
+fn unique() -> String {
+    let nanos = SystemTime::now().duration_since(UNIX_EPOCH).map_or(0, |d| d.as_nanos());
+    format!("{}-{nanos}", std::process::id())
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
 
-    #[test]
-    fn csv_round_trips_numbers() {
-        let text = csv(&["a".into(), "b".into()], &[0.1, -2.5e-17, 3.0, f64::MAX]);
-        assert_eq!(text, "a,b\n0.1,-2.5e-17\n3,1.7976931348623157e308\n");
-        let back: Vec<f64> =
-            text.lines().skip(1).flat_map(|l| l.split(',')).map(|x| x.parse().unwrap()).collect();
-        assert_eq!(back, [0.1, -2.5e-17, 3.0, f64::MAX]);
+    fn scratch(name: &str) -> PathBuf {
+        let dir = std::env::temp_dir().join(format!("softgrasp-out-{name}-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        dir
     }
 
     #[test]
-    fn atomic_write_leaves_no_partial_file() {
-        let dir = std::env::temp_dir().join(format!("softgrasp-out-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let path = dir.join("x.json");
-        write_atomically(&path, b"{}").unwrap();
-        assert_eq!(std::fs::read(&path).unwrap(), b"{}");
-        assert!(!dir.join(".x.json.partial").exists());
-        // A target in a missing directory fails with the path in the message.
-        let err = write_atomically(&dir.join("missing/y.json"), b"{}").unwrap_err();
-        assert!(err.contains("missing/y.json: cannot write"), "{err}");
+    fn a_set_replaces_the_previous_one_only_when_committed() {
+        let dir = scratch("commit");
+        let target = dir.join("run");
+        std::fs::create_dir_all(&target).unwrap();
+        std::fs::write(target.join("summary.json"), "old").unwrap();
+        // An uncommitted set leaves the old one and no temporary directory.
+        let run = RunDir::create(&target).unwrap();
+        run.write("summary.json", "new").unwrap();
+        drop(run);
+        assert_eq!(std::fs::read_to_string(target.join("summary.json")).unwrap(), "old");
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 2, "run/ and the lock file only");
+        // A committed one replaces it whole.
+        let run = RunDir::create(&target).unwrap();
+        run.write("summary.json", "new").unwrap();
+        run.commit().unwrap();
+        assert_eq!(std::fs::read_to_string(target.join("summary.json")).unwrap(), "new");
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn a_second_run_into_the_same_directory_is_refused_while_one_writes() {
+        let dir = scratch("lock");
+        let target = dir.join("run");
+        let first = RunDir::create(&target).unwrap();
+        let err = RunDir::create(&target).err().expect("second run refused");
+        assert!(err.contains("another softgrasp run is writing"), "{err}");
+        drop(first);
+        assert!(RunDir::create(&target).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn files_are_created_exclusively() {
+        let dir = scratch("excl");
+        let run = RunDir::create(&dir.join("run")).unwrap();
+        run.write("a.json", "{}").unwrap();
+        let err = run.write("a.json", "{}").unwrap_err();
+        assert!(err.contains("run/a.json: cannot create"), "{err}");
+        assert!(RunDir::create(&dir.join("..")).is_err());
+        drop(run);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }

@@ -1,11 +1,13 @@
 //! `softgrasp run`: a scenario file in; `timeseries.csv`, `summary.json` and
-//! `scenario.resolved.json` out (`docs/outputs.md`).
+//! `scenario.resolved.json` out (`docs/outputs.md`), as one set.
 
-use crate::output::{csv, write_atomically};
-use scenario::{Record, Scenario, Settled};
-use serde_json::{Value, json};
+use crate::output::RunDir;
+use softgrasp_scenario::{Record, Scenario, Summary};
 use std::io::IsTerminal;
+use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 #[derive(clap::Args)]
@@ -20,79 +22,136 @@ pub struct Args {
     duration: Option<f64>,
 }
 
-/// The files a run writes.
-const OUTPUTS: [&str; 3] = ["timeseries.csv", "summary.json", "scenario.resolved.json"];
+/// How a run ended, for the exit code.
+pub enum Ended {
+    /// It reached its end.
+    Finished,
+    /// A fault event stopped it (its record is written).
+    Fault,
+    /// SIGINT or SIGTERM stopped it (its record so far is written, marked interrupted).
+    Interrupted { signal: i32 },
+}
 
-/// `E` may rise by this fraction of its largest magnitude between records before the run
-/// counts as energy-increasing (integration error, not physics).
-const ENERGY_TOLERANCE: f64 = 1e-9;
+/// SIGINT and SIGTERM set a flag each; the run stops at its next row.
+struct Signals {
+    interrupt: Arc<AtomicBool>,
+    terminate: Arc<AtomicBool>,
+}
 
-/// Returns whether the run ended without a fault event.
-pub fn run(args: &Args) -> Result<bool, String> {
+impl Signals {
+    fn register() -> Result<Self, String> {
+        let s = Self {
+            interrupt: Arc::new(AtomicBool::new(false)),
+            terminate: Arc::new(AtomicBool::new(false)),
+        };
+        for (signal, flag) in [
+            (signal_hook::consts::SIGINT, &s.interrupt),
+            (signal_hook::consts::SIGTERM, &s.terminate),
+        ] {
+            signal_hook::flag::register(signal, Arc::clone(flag))
+                .map_err(|e| format!("cannot handle signal {signal}: {e}"))?;
+        }
+        Ok(s)
+    }
+
+    /// The signal received, if any.
+    fn received(&self) -> Option<i32> {
+        if self.interrupt.load(Ordering::Relaxed) {
+            Some(signal_hook::consts::SIGINT)
+        } else if self.terminate.load(Ordering::Relaxed) {
+            Some(signal_hook::consts::SIGTERM)
+        } else {
+            None
+        }
+    }
+}
+
+pub fn run(args: &Args) -> Result<Ended, String> {
     // Validate everything before any file is written.
     let scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let duration = match args.duration {
         Some(d) if d.is_finite() && d > 0.0 => d,
-        Some(d) => return Err(format!("--duration: {d} must be a finite number > 0")),
+        Some(d) => {
+            return Err(format!(
+                "--duration: {} must be a finite number > 0",
+                softgrasp_message::Num(d)
+            ));
+        }
         None => scenario.duration,
     };
     // Default output: out/<scenario file stem> (a name from the file could leave out/).
-    let stem = args
-        .scenario
-        .file_stem()
-        .map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned());
-    let out = args.out.clone().unwrap_or_else(|| Path::new("out").join(stem));
+    let out = match &args.out {
+        Some(out) => out.clone(),
+        None => Path::new("out").join(default_stem(&args.scenario)),
+    };
+    let signals = Signals::register()?;
+    let dir = RunDir::create(&out)?;
 
     let started = Instant::now();
-    let settled = scenario::settle(&scenario).map_err(|e| e.to_string())?;
-    std::fs::create_dir_all(&out).map_err(|e| format!("{}: cannot create: {e}", out.display()))?;
-    // The three files belong together: an earlier run's must not outlive a failed write.
-    for name in OUTPUTS {
-        match std::fs::remove_file(out.join(name)) {
-            Err(e) if e.kind() != std::io::ErrorKind::NotFound => {
-                return Err(format!("{}: cannot replace: {e}", out.join(name).display()));
-            }
-            _ => {}
-        }
-    }
     let progress = progress_bar(duration);
-    let outcome = scenario::run(&scenario, &settled.state, duration, |t| {
+    let record = Record::streaming(
+        &scenario.system,
+        &scenario.controller,
+        Box::new(dir.create_file("timeseries.csv")?),
+    );
+    let mut outcome = softgrasp_scenario::run(&scenario, duration, record, |t| {
         if let Some(bar) = &progress {
             bar.set_position((t * 1000.0) as u64);
+        }
+        if signals.received().is_some() {
+            ControlFlow::Break(())
+        } else {
+            ControlFlow::Continue(())
         }
     });
     if let Some(bar) = &progress {
         bar.finish_and_clear();
     }
     let wall = started.elapsed().as_secs_f64();
+    outcome
+        .record
+        .finish()
+        .map_err(|e| format!("{}: cannot write: {e}", out.join("timeseries.csv").display()))?;
+    let summary = Summary::new(&outcome, wall);
+    dir.write("summary.json", &pretty(&summary)?)?;
+    let resolved = softgrasp_scenario::resolved(&scenario, &outcome.settled, duration);
+    dir.write("scenario.resolved.json", &pretty(&resolved)?)?;
+    dir.commit()?;
 
-    let record = &outcome.record;
-    write_atomically(&out.join(OUTPUTS[0]), csv(&record.header, &record.values).as_bytes())?;
-    let summary = summary(record, &outcome, &settled, wall);
-    write_atomically(&out.join(OUTPUTS[1]), pretty(&summary).as_bytes())?;
-    write_atomically(
-        &out.join(OUTPUTS[2]),
-        pretty(&resolved(&scenario, &settled, duration)).as_bytes(),
-    )?;
-
-    // On a terminal, one closing line; elsewhere only a fault is worth a line (scripts read
-    // summary.json and the exit code).
-    if std::io::stderr().is_terminal() || outcome.fault.is_some() {
-        let fault = outcome
-            .fault
-            .as_ref()
-            .map(|e| format!(", stopped by a fault: {e}"))
-            .unwrap_or_default();
+    let signal = signals.received().filter(|_| outcome.interrupted);
+    // On a terminal, one closing line; elsewhere only a fault or a signal is worth a line
+    // (scripts read summary.json and the exit code).
+    if std::io::stderr().is_terminal() || outcome.fault.is_some() || signal.is_some() {
+        let how = match (&outcome.fault, signal) {
+            (Some((phase, e)), _) => format!(", stopped by a fault during {}: {e}", phase.name()),
+            (None, Some(_)) => ", interrupted".to_string(),
+            (None, None) => String::new(),
+        };
+        let error = summary
+            .final_attitude_error
+            .map_or_else(|| "-".to_string(), |e| format!("{e:.3e} rad"));
         eprintln!(
-            "{}: IK residual {:.1e} m, {} s simulated in {wall:.2} s, final attitude error {:.3e} rad{fault}; wrote {}",
+            "{}: IK residual {:.1e} m, {} s simulated in {wall:.2} s, final attitude error {error}{how}; wrote {}",
             scenario.name,
             scenario.grasp.residual,
-            summary["simulated_time"],
-            summary["final_attitude_error"].as_f64().unwrap_or(f64::NAN),
+            summary.simulated_time,
             out.display()
         );
     }
-    Ok(outcome.fault.is_none())
+    Ok(match (outcome.fault, signal) {
+        (Some(_), _) => Ended::Fault,
+        (None, Some(signal)) => Ended::Interrupted { signal },
+        (None, None) => Ended::Finished,
+    })
+}
+
+/// The scenario file's stem, or `scenario` when it has none a directory could be named after
+/// (`...toml` has the stem `..`).
+fn default_stem(path: &Path) -> String {
+    match path.file_stem().map(|s| s.to_string_lossy().into_owned()) {
+        Some(stem) if !stem.is_empty() && stem.chars().any(|c| c != '.') => stem,
+        _ => "scenario".to_string(),
+    }
 }
 
 /// A progress bar on a terminal, nothing otherwise.
@@ -111,71 +170,23 @@ fn progress_bar(duration: f64) -> Option<indicatif::ProgressBar> {
     Some(bar)
 }
 
-fn pretty(v: &Value) -> String {
-    serde_json::to_string_pretty(v).unwrap_or_else(|_| v.to_string()) + "\n"
+fn pretty(v: &impl serde::Serialize) -> Result<String, String> {
+    // Through a JSON value: its object keys come out sorted, as they always have.
+    let value = serde_json::to_value(v).map_err(|e| format!("cannot write JSON: {e}"))?;
+    serde_json::to_string_pretty(&value)
+        .map(|s| s + "\n")
+        .map_err(|e| format!("cannot write JSON: {e}"))
 }
 
-fn column_max_abs(record: &Record, name: &str) -> f64 {
-    record.column(name).map_or(0.0, |c| c.fold(0.0, |m, x: f64| m.max(x.abs())))
-}
+#[cfg(test)]
+mod tests {
+    use super::*;
 
-fn summary(record: &Record, outcome: &scenario::RunOutcome, settled: &Settled, wall: f64) -> Value {
-    let energy: Vec<f64> = record.column("E").map(|c| c.collect()).unwrap_or_default();
-    let max_increase = energy.windows(2).map(|w| w[1] - w[0]).fold(0.0, f64::max);
-    let scale = energy.iter().fold(0.0, |m: f64, e| m.max(e.abs())).max(f64::MIN_POSITIVE);
-    let last = |name: &str| record.column(name).and_then(|c| c.last());
-    let simulated = last("t").unwrap_or(0.0);
-    let fault = outcome.fault.as_ref().map(|e| {
-        let kind = e.kind();
-        // Fingers count from 1, as in the record's columns and the messages.
-        json!({ "time": e.time(), "kind": kind, "finger": e.finger().map(|f| f + 1), "message": e.to_string() })
-    });
-    json!({
-        "final_attitude_error": last("attitude_error"),
-        "initial_attitude_error": record.column("attitude_error").and_then(|mut c| c.next()),
-        "final_energy": energy.last(),
-        "initial_energy": energy.first(),
-        "energy_non_increasing": max_increase <= ENERGY_TOLERANCE * scale,
-        "max_energy_increase": max_increase,
-        "max_constraint_residual": column_max_abs(record, "constraint_residual"),
-        "max_power_residual": column_max_abs(record, "power_residual"),
-        "max_delta_lambda_mismatch": column_max_abs(record, "dl_mismatch"),
-        "simulated_time": simulated,
-        "rows": record.len(),
-        "steps": outcome.steps,
-        "wall_time_s": wall,
-        // Settling and attitude control, both simulated, over the wall time of both.
-        "realtime_ratio": (settled.duration + simulated) / wall.max(f64::MIN_POSITIVE),
-        "settling": { "duration": settled.duration, "max_velocity": settled.max_velocity, "converged": settled.converged },
-        "fault": fault,
-    })
-}
-
-fn resolved(scenario: &Scenario, settled: &Settled, duration: f64) -> Value {
-    let s = &settled.state;
-    // The duration actually run (`--duration` overrides the file's).
-    let mut parameters = scenario.resolved_spec();
-    parameters["simulation"]["duration"] = json!(duration);
-    let rows = |m: &nalgebra::Matrix3<f64>| -> Vec<[f64; 3]> {
-        (0..3).map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]).collect()
-    };
-    json!({
-        "scenario_file": scenario.path.display().to_string(),
-        "urdf": std::fs::canonicalize(&scenario.urdf).unwrap_or_else(|_| scenario.urdf.clone()).display().to_string(),
-        "parameters": parameters,
-        "joint_names": scenario.system.model().joint_names().collect::<Vec<_>>(),
-        "grasp_ik": {
-            "q": scenario.grasp.q.as_slice(),
-            "residual_m": scenario.grasp.residual,
-            "iterations": scenario.grasp.iterations,
-            "jacobian_singular_values": [scenario.grasp.jacobian_singular_values.0, scenario.grasp.jacobian_singular_values.1],
-        },
-        "initial_state": {
-            "q": s.q.as_slice(),
-            "v": s.v.as_slice(),
-            "object_position": s.p_WO.as_slice(),
-            "object_attitude": rows(&s.R_WO),
-            "settling_duration": settled.duration,
-        },
-    })
+    #[test]
+    fn default_output_stays_inside_out() {
+        assert_eq!(default_stem(Path::new("scenarios/paper.toml")), "paper");
+        assert_eq!(default_stem(Path::new("...toml")), "scenario");
+        assert_eq!(default_stem(Path::new("..")), "scenario");
+        assert_eq!(default_stem(Path::new("/")), "scenario");
+    }
 }

@@ -50,7 +50,7 @@ impl ContactModel {
     }
 
     /// Number of fingers `N`.
-    pub fn num_fingers(&self) -> usize {
+    pub fn n_fingers(&self) -> usize {
         self.fingertips.len()
     }
 }
@@ -132,7 +132,7 @@ pub struct ContactData {
 impl ContactData {
     /// Buffers for `model` and `n_joints` joints.
     pub fn new(model: &ContactModel, n_joints: usize) -> Self {
-        let (nf, nv) = (model.num_fingers(), n_joints + 6);
+        let (nf, nv) = (model.n_fingers(), n_joints + 6);
         Self {
             n_joints,
             contacts: vec![ContactState::zeros(); nf],
@@ -172,7 +172,7 @@ fn check_dimensions(
     data: &ContactData,
     fingertips: &[FingertipKinematics],
 ) -> Result<(), ContactError> {
-    let nf = model.num_fingers();
+    let nf = model.n_fingers();
     let mismatch =
         |what, expected, found| ContactError::DimensionMismatch { what, expected, found };
     if data.contacts.len() != nf {

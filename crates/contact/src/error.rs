@@ -1,9 +1,10 @@
 //! The one error type of this crate.
 
+use softgrasp_message::Num;
 use thiserror::Error;
 
 /// Everything that can go wrong when building an object or contact model, or evaluating
-/// contacts on a state.
+/// contacts on a state. Messages count fingers from 1; the `finger` fields are indices from 0.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ContactError {
     /// A number that must be finite is not (NaN or infinite).
@@ -20,7 +21,7 @@ pub enum ContactError {
     },
     /// A face does not lie at a positive distance from the object origin (the centre of mass
     /// must lie strictly inside the object).
-    #[error("face {face} has offset {offset} <= 0: the origin is not strictly inside the object")]
+    #[error("face {face} has offset {} <= 0: the origin is not strictly inside the object", Num(*.offset))]
     OriginNotInside {
         /// Index of the face.
         face: usize,
@@ -47,15 +48,15 @@ pub enum ContactError {
         vertex: usize,
     },
     /// The external angles of a prism cross-section do not describe a convex polygon.
-    #[error("external angles must each lie in (0, pi) and sum to 2 pi (within 0.01); sum is {sum}")]
+    #[error("external angles must each lie in (0, pi) and sum to 2 pi (within 0.01); sum is {}", Num(*.sum))]
     InvalidExternalAngles {
         /// Their sum.
         sum: f64,
     },
     /// A physical parameter is out of its range.
-    #[error("parameter {name} = {value} is out of range ({expected})")]
+    #[error("{name} = {} is out of range ({expected})", Num(*.value))]
     InvalidParameter {
-        /// Its name.
+        /// Its name (for a fingertip: the field of [`crate::Fingertip`]).
         name: &'static str,
         /// Its value.
         value: f64,
@@ -63,9 +64,9 @@ pub enum ContactError {
         expected: &'static str,
     },
     /// A finger refers to a face the object does not have.
-    #[error("finger {finger} presses face {face}, but the object has {faces} faces")]
+    #[error("finger {} presses face {face}, but the object has {faces} faces", .finger + 1)]
     NoSuchFace {
-        /// Index of the finger.
+        /// Index of the finger (from 0; messages count from 1).
         finger: usize,
         /// The face it names.
         face: usize,
@@ -83,9 +84,9 @@ pub enum ContactError {
         found: usize,
     },
     /// `Δr_i ≥ r_i`: the fingertip no longer touches its face.
-    #[error("finger {finger} lost contact: delta_r = {delta_r} >= radius {radius}")]
+    #[error("finger {} lost contact (delta_r = {} >= radius {})", .finger + 1, Num(*.delta_r), Num(*.radius))]
     ContactLost {
-        /// Index of the finger.
+        /// Index of the finger (from 0; messages count from 1).
         finger: usize,
         /// Its `Δr_i`.
         delta_r: f64,
@@ -94,21 +95,54 @@ pub enum ContactError {
     },
     /// `Δr_i ≤ 0`: the fingertip centre reached the face plane (the hemisphere is fully
     /// compressed, outside the model's validity).
-    #[error("finger {finger} is compressed through: delta_r = {delta_r} <= 0")]
+    #[error("finger {} is compressed through (delta_r = {} <= 0)", .finger + 1, Num(*.delta_r))]
     Overcompressed {
-        /// Index of the finger.
+        /// Index of the finger (from 0; messages count from 1).
         finger: usize,
         /// Its `Δr_i`.
         delta_r: f64,
     },
     /// The contact point left its face polygon (or came closer to an edge than the margin).
-    #[error("finger {finger}: contact point is {margin} from the edges of face {face} (< margin)")]
+    #[error("finger {} left face {face} (its contact point is {} m inside the edges, below the margin)", .finger + 1, Num(*.margin))]
     OutsideFace {
-        /// Index of the finger.
+        /// Index of the finger (from 0; messages count from 1).
         finger: usize,
         /// The face it presses.
         face: usize,
         /// Distance inside the polygon's edges (negative outside).
         margin: f64,
     },
+}
+
+impl ContactError {
+    /// The variant's name, e.g. `"ContactLost"`, for machine-readable reports.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Self::NonFinite { .. } => "NonFinite",
+            Self::ZeroNormal { .. } => "ZeroNormal",
+            Self::OriginNotInside { .. } => "OriginNotInside",
+            Self::Unbounded => "Unbounded",
+            Self::RedundantPlane { .. } => "RedundantPlane",
+            Self::Degenerate => "Degenerate",
+            Self::NotConvex { .. } => "NotConvex",
+            Self::InvalidExternalAngles { .. } => "InvalidExternalAngles",
+            Self::InvalidParameter { .. } => "InvalidParameter",
+            Self::NoSuchFace { .. } => "NoSuchFace",
+            Self::DimensionMismatch { .. } => "DimensionMismatch",
+            Self::ContactLost { .. } => "ContactLost",
+            Self::Overcompressed { .. } => "Overcompressed",
+            Self::OutsideFace { .. } => "OutsideFace",
+        }
+    }
+
+    /// The finger an error concerns (index from 0), if it concerns one.
+    pub fn finger(&self) -> Option<usize> {
+        match self {
+            Self::NoSuchFace { finger, .. }
+            | Self::ContactLost { finger, .. }
+            | Self::Overcompressed { finger, .. }
+            | Self::OutsideFace { finger, .. } => Some(*finger),
+            _ => None,
+        }
+    }
 }

@@ -46,17 +46,17 @@ impl Fingertip {
     }
 
     /// Checks the parameters: radius and stiffness finite and positive, the viscosity
-    /// coefficients finite and non-negative.
+    /// coefficients finite and non-negative. An error names the field as spelled here.
     pub fn validate(&self) -> Result<(), ContactError> {
-        let positive = [("fingertip radius", self.radius), ("fingertip stiffness", self.stiffness)];
+        let positive = [("radius", self.radius), ("stiffness", self.stiffness)];
         for (name, value) in positive {
             if !(value.is_finite() && value > 0.0) {
                 return Err(ContactError::InvalidParameter { name, value, expected: "> 0" });
             }
         }
         let non_negative = [
-            ("fingertip damping coefficient", self.damping_coefficient),
-            ("fingertip twist viscosity", self.twist_viscosity),
+            ("damping_coefficient", self.damping_coefficient),
+            ("twist_viscosity", self.twist_viscosity),
         ];
         for (name, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {

@@ -18,7 +18,7 @@
 //! fingertip and object material points at the contact centre have equal tangential velocities.
 //!
 //! ```
-//! use nalgebra::{Matrix3, Matrix3xX, Vector3};
+//! use softgrasp_contact::nalgebra::{Matrix3, Matrix3xX, Vector3};
 //! use softgrasp_contact::{
 //!     compute_contacts, check_contacts, ContactData, ContactModel, Fingertip,
 //!     FingertipKinematics, ObjectState, Polyhedron, RigidObject,
@@ -56,6 +56,7 @@ mod polyhedron;
 pub use contacts::{ContactData, ContactModel, ContactState, check_contacts, compute_contacts};
 pub use error::ContactError;
 pub use fingertip::{DEFAULT_TWIST_VISCOSITY, Fingertip, FingertipKinematics};
+pub use nalgebra;
 pub use object::{ObjectState, RigidObject};
 pub use polyhedron::{Face, FacePolygon, Polyhedron};
 

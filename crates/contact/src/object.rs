@@ -17,7 +17,8 @@ impl RigidObject {
     /// An object with a user-given inertia (for instance Table I's `diag(1.273, 0.193, 1.148)e-3`).
     ///
     /// Errors: a mass that is not finite and positive, or an inertia that is not finite,
-    /// symmetric (to 1e-9 relative) and positive definite.
+    /// symmetric (to 1e-9 relative) and positive definite, or whose principal moments break the
+    /// triangle inequality (to 1e-9 relative: no rigid body has such an inertia).
     pub fn with_inertia(
         shape: Polyhedron,
         mass: f64,
@@ -34,12 +35,21 @@ impl RigidObject {
             return Err(ContactError::NonFinite { what: "object inertia" });
         }
         let asymmetry = (inertia_O - inertia_O.transpose()).amax();
-        let min_eig = inertia_O.symmetric_eigenvalues().min();
-        if asymmetry > 1e-9 * inertia_O.amax() || min_eig <= 0.0 {
+        let eig = inertia_O.symmetric_eigenvalues();
+        if asymmetry > 1e-9 * inertia_O.amax() || eig.min() <= 0.0 {
             return Err(ContactError::InvalidParameter {
                 name: "object inertia (smallest eigenvalue)",
-                value: min_eig,
+                value: eig.min(),
                 expected: "symmetric, positive definite",
+            });
+        }
+        // A rigid body's principal moments obey a ≤ b + c (equality for a flat body).
+        let excess = 2.0 * eig.max() - eig.sum();
+        if excess > 1e-9 * eig.sum() {
+            return Err(ContactError::InvalidParameter {
+                name: "object inertia (largest principal moment minus the sum of the others)",
+                value: excess,
+                expected: "<= 0: no rigid body has it (triangle inequality)",
             });
         }
         Ok(Self { shape, mass, inertia_O })

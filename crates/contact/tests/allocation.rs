@@ -4,7 +4,7 @@ mod common;
 
 use common::Scenario;
 use softgrasp_contact::{ContactData, check_contacts, compute_contacts};
-use testkit::{CountingAllocator, allocations};
+use softgrasp_testkit::{CountingAllocator, allocations};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;

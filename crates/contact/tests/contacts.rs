@@ -9,7 +9,7 @@ use softgrasp_contact::{
     ContactData, ContactError, ContactModel, Fingertip, FingertipKinematics, ObjectState,
     check_contacts, compute_contacts,
 };
-use spatial::so3;
+use softgrasp_spatial::so3;
 
 const SEEDS: u64 = 64;
 /// Relative tolerance of every finite-difference comparison.

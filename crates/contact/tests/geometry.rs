@@ -102,7 +102,7 @@ fn face_frames_and_polygons() {
     let prism = Polyhedron::prism(&TABLE_I, 0.6).expect("prism");
     for face in prism.faces() {
         let r = face.contact_frame_O();
-        assert!(spatial::so3::is_rotation(&r, 1e-12));
+        assert!(softgrasp_spatial::so3::is_rotation(&r, 1e-12));
         assert!((r.column(1) + face.normal_O()).norm() < 1e-15); // C_Y = -n
         let corners = face.polygon().corners_O();
         for (c, c_F) in corners.iter().zip(face.polygon().corners_F()) {
@@ -205,6 +205,15 @@ fn invalid_shapes_are_errors() {
     let mut asym = Matrix3::from_diagonal(&Vector3::new(1e-3, 1e-3, 1e-3));
     asym[(0, 1)] = 1e-4;
     assert!(RigidObject::with_inertia(prism.clone(), 0.037, asym).is_err());
+    // Principal moments 1, 0.2, 0.5: 1 > 0.2 + 0.5, no rigid body has them (also rotated).
+    let r = spatial_rotation();
+    let impossible =
+        r * Matrix3::from_diagonal(&Vector3::new(1e-3, 0.2e-3, 0.5e-3)) * r.transpose();
+    let err = RigidObject::with_inertia(prism.clone(), 0.037, impossible).unwrap_err();
+    assert!(err.to_string().contains("triangle inequality"), "{err}");
+    // A flat plate (a = b + c) is a rigid body.
+    let plate = Matrix3::from_diagonal(&Vector3::new(1e-3, 0.4e-3, 0.6e-3));
+    assert!(RigidObject::with_inertia(prism.clone(), 0.037, plate).is_ok());
     let table = Matrix3::from_diagonal(&Vector3::new(1.273e-3, 0.193e-3, 1.148e-3));
     let object = RigidObject::with_inertia(prism, 0.037, table).expect("Table I object");
     assert_eq!(object.inertia_O(), &table);
@@ -250,4 +259,9 @@ proptest! {
         prop_assert!((again.volume() - volume).abs() < 1e-12);
         prop_assert!((again.uniform_inertia(1.0) - hull.uniform_inertia(1.0)).amax() < 1e-12);
     }
+}
+
+/// A fixed, generic rotation.
+fn spatial_rotation() -> Matrix3<f64> {
+    softgrasp_spatial::so3::exp(&Vector3::new(0.3, -1.1, 0.7))
 }

@@ -1,15 +1,18 @@
 //! The one error type of this crate.
 
+use softgrasp_message::Num;
 use thiserror::Error;
 
 /// Invalid gains or inputs of a controller.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ControlError {
     /// A gain is out of its range.
-    #[error("gain {name} = {value} is out of range ({expected})")]
+    #[error("gain {name}{} = {} is out of range ({expected})", index.map(|i| format!("[{i}]")).unwrap_or_default(), Num(*.value))]
     InvalidGain {
-        /// Its name.
+        /// Its field in [`crate::PaperGains`].
         name: &'static str,
+        /// Its index, for a per-joint or per-finger gain.
+        index: Option<usize>,
         /// Its value.
         value: f64,
         /// The admissible range, in words.

@@ -1,9 +1,12 @@
 //! Sensory-feedback grasp and attitude control of a grasped object (Kawamura, Tahara, Kurazume
 //! and Hasegawa, eqs. 16-19).
 //!
-//! A [`Controller`] turns a [`ControlInput`] (joint state `q`, `q̇`, the fingertip kinematics
-//! [`contact::FingertipKinematics`] and the **measured object attitude `R` only**) into joint
-//! torques. It never sees the object's mass, shape, position or contact forces.
+//! A [`Controller`] turns a [`ControlInput`] (time, joint state `q`, `q̇`, the fingertip
+//! kinematics [`softgrasp_contact::FingertipKinematics`] and the **measured object attitude `R` only**)
+//! into joint torques. It never sees the object's mass, shape, position or contact forces.
+//! Its optional [`Controller::energy`] tells the simulator's energy balance which potentials it
+//! stores and which power it dissipates; a controller that declares nothing still gets an exact
+//! balance, with its power `q̇ᵀu` as an input.
 //!
 //! [`PaperController`] is the paper's law `u = u_s + u_o`:
 //! - stable grasping (eqs. 16-17): `u_s = A_s Σ_j J_0jᵀ (x_d - x_0j) - C q̇`,
@@ -17,8 +20,8 @@
 //! notes §5: the grasping part of `u_s` is `-∂V_s/∂q`, and `q̇ᵀ u_o = -dV_o/dt - D`.
 //!
 //! ```
-//! use contact::FingertipKinematics;
-//! use nalgebra::{Matrix3, Matrix3xX, Vector3};
+//! use softgrasp_contact::FingertipKinematics;
+//! use softgrasp_control::nalgebra::{Matrix3, Matrix3xX, Vector3};
 //! use softgrasp_control::{ControlInput, Controller, PaperController, PaperGains, Terms};
 //!
 //! // Two fingers on one joint each (n = 2): fingertip centres 0.2 m apart along x, each moved
@@ -34,7 +37,9 @@
 //! tips[1].p_W = Vector3::new(0.1, 0.0, 0.0);
 //! tips[1].jacobian_linear = Matrix3xX::from_column_slice(&[0.0, 0.0, 0.0, 1.0, 0.0, 0.0]);
 //!
-//! let input = ControlInput { q: &[0.0, 0.0], q_dot: &[0.0, 0.0], fingertips: &tips, R_WO: Matrix3::identity() };
+//! let input = ControlInput {
+//!     t: 0.0, q: &[0.0, 0.0], q_dot: &[0.0, 0.0], fingertips: &tips, R_WO: Matrix3::identity(),
+//! };
 //! let mut u = [0.0; 2];
 //! controller.torques(&input, &mut u)?;
 //! // A_s = 10 N / 0.14 m; each fingertip is pushed 0.1 m toward the centroid: ±7.14 N.
@@ -46,10 +51,13 @@
 
 mod controller;
 mod error;
+mod paper;
 mod potentials;
 
-pub use controller::{ControlInput, Controller, PaperController, PaperGains, Potentials, Terms};
+pub use controller::{ControlInput, Controller, EnergyTerms};
 pub use error::ControlError;
+pub use nalgebra;
+pub use paper::{PaperController, PaperGains, Potentials, Terms};
 pub use potentials::{
     attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
 };

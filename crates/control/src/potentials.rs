@@ -2,9 +2,9 @@
 //! identity of model notes §5:
 //! `dE/dt = -q̇ᵀCq̇ - Σ b_i (C_iYᵀ(ω - ω_i))² - Σ ξ_i Δṙ_i² - D`, `E = K + V_s + V_o + P`.
 
-use contact::FingertipKinematics;
 use nalgebra::{Matrix3, Vector3};
-use spatial::so3::attitude_error;
+use softgrasp_contact::FingertipKinematics;
+use softgrasp_spatial::so3::attitude_error;
 
 /// Gain of the grasping term, `A_s = f_d / Σ_j r_j` (eq. 16; model notes errata 1: the same
 /// `A` appears in eq. 23).

@@ -1,9 +1,9 @@
 //! `PaperController::torques` allocates nothing: counted by a global allocator.
 
-use contact::FingertipKinematics;
 use nalgebra::{Matrix3, Vector3};
+use softgrasp_contact::FingertipKinematics;
 use softgrasp_control::{ControlInput, Controller, PaperController, PaperGains, Terms};
-use testkit::{CountingAllocator, allocations};
+use softgrasp_testkit::{CountingAllocator, allocations};
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
@@ -19,8 +19,8 @@ fn torques_do_not_allocate() {
         t.jacobian_angular.fill(-0.1);
     }
     let (q, q_dot, mut u) = (vec![0.1; 18], vec![0.2; 18], vec![0.0; 18]);
-    let attitude = spatial::so3::exp(&Vector3::new(0.3, -0.2, 0.1));
-    let input = ControlInput { q: &q, q_dot: &q_dot, fingertips: &tips, R_WO: attitude };
+    let attitude = softgrasp_spatial::so3::exp(&Vector3::new(0.3, -0.2, 0.1));
+    let input = ControlInput { t: 0.0, q: &q, q_dot: &q_dot, fingertips: &tips, R_WO: attitude };
     let before = allocations();
     for _ in 0..10 {
         controller.torques(&input, &mut u).expect("torques");

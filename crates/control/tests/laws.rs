@@ -1,19 +1,19 @@
 //! The paper's law against its potentials (finite differences), its printed formulas and its
 //! invariances, on a synthetic analytic fingertip model (no multibody dependency).
 
-use contact::FingertipKinematics;
 use nalgebra::{DVector, Matrix3, Matrix3xX, Vector3};
+use softgrasp_contact::FingertipKinematics;
 use softgrasp_control::{
-    ControlError, ControlInput, Controller, PaperController, PaperGains, Terms,
+    ControlError, ControlInput, Controller, EnergyTerms, PaperController, PaperGains, Terms,
     attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
 };
-use spatial::so3;
+use softgrasp_spatial::so3;
 
 const H: f64 = 1e-6;
 const TOL: f64 = 1e-6;
 const SEEDS: u64 = 64;
 
-use testkit::Rng;
+use softgrasp_testkit::Rng;
 
 /// `x_0(q)_a = a_a + B_a q + c_a sin(w_a·q)`; `J_Ω` constant.
 struct Finger {
@@ -97,6 +97,7 @@ impl Case {
     ) -> DVector<f64> {
         let mut u = DVector::zeros(self.q.len());
         let input = ControlInput {
+            t: 0.0,
             q: self.q.as_slice(),
             q_dot: self.qd.as_slice(),
             fingertips: tips,
@@ -337,7 +338,8 @@ fn table_ii_and_errors() {
     let mut controller = controller;
     let tips = vec![FingertipKinematics::zeros(18); 3];
     let (q, mut u) = (vec![0.0; 18], vec![0.0; 18]);
-    let input = ControlInput { q: &q, q_dot: &q, fingertips: &tips, R_WO: Matrix3::identity() };
+    let input =
+        ControlInput { t: 0.0, q: &q, q_dot: &q, fingertips: &tips, R_WO: Matrix3::identity() };
     assert!(controller.torques(&input, &mut u).is_ok());
     let short = vec![0.0; 17];
     for bad in [
@@ -364,4 +366,70 @@ fn table_ii_and_errors() {
         controller.torques(&ControlInput { R_WO: nan, ..input }, &mut u),
         Err(ControlError::NonFinite { .. })
     ));
+}
+
+/// The paper's energy terms close the controller's power: `q̇ᵀ u = -dV/dt - dissipation - other`
+/// along `q(t) = q + t q̇`, `R(t) = exp(ω t) R` (V by central differences), for every
+/// combination of terms; a controller that declares nothing reports `other = -q̇ᵀ u`.
+#[test]
+fn energy_terms_close_the_controller_power() {
+    struct Plain;
+    impl Controller for Plain {
+        fn torques(&mut self, _: &ControlInput<'_>, u: &mut [f64]) -> Result<(), ControlError> {
+            u.fill(0.5);
+            Ok(())
+        }
+    }
+    let mut worst = 0.0_f64;
+    for seed in 0..SEEDS {
+        let case = Case::random(seed);
+        let terms_at = |controller: &PaperController, t: f64| {
+            let q = &case.q + &case.qd * t;
+            let tips = case.tips(&q);
+            let R = so3::exp(&(case.omega * t)) * case.R;
+            let input = ControlInput {
+                t,
+                q: q.as_slice(),
+                q_dot: case.qd.as_slice(),
+                fingertips: &tips,
+                R_WO: R,
+            };
+            let mut terms = EnergyTerms::default();
+            controller.energy(&input, &[], &case.omega, &mut terms);
+            terms
+        };
+        for terms in [
+            Terms::ALL,
+            Terms { attitude: false, ..Terms::ALL },
+            Terms { grasp: false, damping: false, attitude: true },
+        ] {
+            let mut controller = case.controller();
+            controller.set_terms(terms);
+            let u = case.run(&mut controller, &case.tips(&case.q), case.R);
+            let now = terms_at(&controller, 0.0);
+            let dv =
+                (terms_at(&controller, H).energy - terms_at(&controller, -H).energy) / (2.0 * H);
+            let power = case.qd.dot(&u);
+            let err = (power + dv + now.dissipation + now.other).abs() / power.abs().max(1e-3);
+            worst = worst.max(err);
+            assert!(now.dissipation >= 0.0);
+            assert_eq!(now.other == 0.0, !terms.attitude, "seed {seed}");
+        }
+        let input = ControlInput {
+            t: 0.0,
+            q: case.q.as_slice(),
+            q_dot: case.qd.as_slice(),
+            fingertips: &[],
+            R_WO: case.R,
+        };
+        let mut u = vec![0.0; case.q.len()];
+        Plain.torques(&input, &mut u).unwrap();
+        let mut terms = EnergyTerms::default();
+        Plain.energy(&input, &u, &case.omega, &mut terms);
+        assert_eq!((terms.energy, terms.dissipation), (0.0, 0.0));
+        assert!((terms.other + 0.5 * case.qd.sum()).abs() < 1e-14);
+        assert!(Plain.desired_attitude(0.0).is_none() && Plain.paper().is_none());
+    }
+    eprintln!("q̇ᵀu vs -dV/dt - dissipation - other: worst relative error {worst:.2e}");
+    assert!(worst <= TOL);
 }

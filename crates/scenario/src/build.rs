@@ -1,30 +1,25 @@
-//! From a scenario file to a validated closed-loop system and its initial grasp.
+//! From a scenario file to a validated closed-loop system and its initial grasp, in steps:
+//! robot, object, fingers, controller, integration, initial grasp. Each step checks the values
+//! only it knows about and leaves the rest to the validators of the crates it builds with
+//! ([`Fingertip::validate`], [`PaperGains::validate`], the object and system constructors),
+//! naming the field of the file in every error.
 
 use crate::ScenarioError;
-use crate::error::one_line;
 use crate::file::{AttitudeSpec, InertiaSpec, IntegratorSpec, ScenarioFile, SettleSpec, ShapeSpec};
 use crate::ik::{GraspSolution, solve_grasp};
-use contact::{ContactModel, Fingertip, Polyhedron, RigidObject};
-use control::{PaperController, PaperGains, Terms};
-use multibody::Model;
-use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector3};
-use sim::{AdaptiveSettings, State, System, Workspace};
-use spatial::so3;
+use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
+use softgrasp_contact::{ContactError, ContactModel, Fingertip, Polyhedron, RigidObject};
+use softgrasp_control::{ControlError, PaperController, PaperGains, Terms};
+use softgrasp_message::{Num, one_line, quoted};
+use softgrasp_multibody::{FrameId, Model};
+use softgrasp_sim::{AdaptiveSettings, Integration, SimError, State, System, Workspace};
+use softgrasp_spatial::so3;
 use std::path::{Path, PathBuf};
 
 /// The largest fingertip-centre error the initial grasp may have, m.
 pub const IK_TOLERANCE: f64 = 1e-9;
 /// Below this ratio of its extreme singular values the stacked fingertip Jacobian is singular.
 pub const SINGULAR_GRASP_RATIO: f64 = 1e-6;
-
-/// How time advances.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub enum Integration {
-    /// Fixed-step RK4 with this step, s.
-    Rk4 { step: f64 },
-    /// Dormand-Prince 5(4) with error control.
-    Adaptive(AdaptiveSettings),
-}
 
 /// A validated scenario, ready to run.
 #[derive(Debug, Clone)]
@@ -36,8 +31,12 @@ pub struct Scenario {
     pub spec: ScenarioFile,
     /// The URDF actually loaded.
     pub urdf: PathBuf,
-    /// The closed loop with the full controller (eq. 19).
+    /// Robot, fingertips, object and solver settings.
     pub system: System,
+    /// The paper's law with the scenario's gains (eq. 19).
+    pub controller: PaperController,
+    /// The settling phase's controller: grasp and damping terms only, damping scaled.
+    settling_controller: Option<PaperController>,
     /// At rest at the IK solution: the state before any settling phase.
     pub initial: State,
     pub grasp: GraspSolution,
@@ -64,8 +63,8 @@ impl Scenario {
             file: file.clone(),
             reason: one_line(&e.to_string()),
         })?;
-        Builder { file, dir: path.parent().unwrap_or(Path::new(".")).to_path_buf() }
-            .build(spec, path)
+        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Builder { file, dir }.build(spec, path)
     }
 
     /// The parameters with every default filled in (twist viscosities, terms, drift
@@ -73,9 +72,9 @@ impl Scenario {
     pub fn resolved_spec(&self) -> serde_json::Value {
         let mut spec = self.spec.clone();
         for f in &mut spec.fingers {
-            f.twist_viscosity.get_or_insert(contact::DEFAULT_TWIST_VISCOSITY);
+            f.twist_viscosity.get_or_insert(softgrasp_contact::DEFAULT_TWIST_VISCOSITY);
         }
-        let t = self.system.controller().terms();
+        let t = self.controller.terms();
         spec.control.terms.get_or_insert(crate::file::TermsSpec {
             grasp: t.grasp,
             damping: t.damping,
@@ -87,24 +86,9 @@ impl Scenario {
         serde_json::to_value(&spec).unwrap_or(serde_json::Value::Null)
     }
 
-    /// The settling phase, if the scenario has one.
-    pub fn settle(&self) -> Option<&SettleSpec> {
-        self.spec.initial.settle.as_ref()
-    }
-
-    /// The controller for the settling phase: grasp and damping terms only, damping scaled.
-    pub fn settling_controller(
-        &self,
-        settle: &SettleSpec,
-    ) -> Result<PaperController, ScenarioError> {
-        let mut gains = self.system.controller().gains().clone();
-        gains.joint_damping.iter_mut().for_each(|c| *c *= settle.damping_scale);
-        let terms = Terms { attitude: false, ..self.system.controller().terms() };
-        PaperController::new(gains, terms).map_err(|e| ScenarioError::Invalid {
-            file: self.path.display().to_string(),
-            field: "initial.settle".into(),
-            reason: e.to_string(),
-        })
+    /// The settling phase, if the scenario has one: its settings and its controller.
+    pub fn settling(&self) -> Option<(&SettleSpec, &PaperController)> {
+        self.spec.initial.settle.as_ref().zip(self.settling_controller.as_ref())
     }
 }
 
@@ -113,12 +97,26 @@ struct Builder {
     dir: PathBuf,
 }
 
+/// The robot step's result.
+struct Robot {
+    model: Model,
+    urdf: PathBuf,
+    gravity: Vector3<f64>,
+}
+
+/// The fingers step's result: the contact model, each finger's frame and the IK target of its
+/// hemisphere centre.
+struct Fingers {
+    contact: ContactModel,
+    targets: Vec<(FrameId, Vector3<f64>)>,
+}
+
 impl Builder {
     fn err(&self, field: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
         ScenarioError::Invalid {
             file: self.file.clone(),
             field: field.into(),
-            reason: reason.into(),
+            reason: one_line(&reason.into()),
         }
     }
 
@@ -126,7 +124,7 @@ impl Builder {
         if value.is_finite() && value > 0.0 {
             Ok(value)
         } else {
-            Err(self.err(field, format!("{value} must be a finite number > 0")))
+            Err(self.err(field, format!("{} must be a finite number > 0", Num(value))))
         }
     }
 
@@ -134,7 +132,7 @@ impl Builder {
         if value.is_finite() && value >= 0.0 {
             Ok(value)
         } else {
-            Err(self.err(field, format!("{value} must be a finite number ≥ 0")))
+            Err(self.err(field, format!("{} must be a finite number ≥ 0", Num(value))))
         }
     }
 
@@ -153,9 +151,10 @@ impl Builder {
                 let q = Quaternion::new(*w, *x, *y, *z);
                 let n = q.norm();
                 if !n.is_finite() || (n - 1.0).abs() > 1e-6 {
-                    return Err(
-                        self.err(field, format!("quaternion [w, x, y, z] has norm {n}, not 1"))
-                    );
+                    return Err(self.err(
+                        field,
+                        format!("quaternion [w, x, y, z] has norm {}, not 1", Num(n)),
+                    ));
                 }
                 Ok(so3::from_quaternion(&UnitQuaternion::from_quaternion(q)))
             }
@@ -173,6 +172,49 @@ impl Builder {
         }
     }
 
+    fn build(&self, spec: ScenarioFile, path: &Path) -> Result<Scenario, ScenarioError> {
+        let robot = self.robot(&spec)?;
+        let p_WO = self.finite3("object.position", spec.object.position)?;
+        let R_WO = self.attitude("object.attitude", &spec.object.attitude)?;
+        let fingers = self.fingers(&spec, self.object(&spec)?, &robot.model, (&p_WO, &R_WO))?;
+        let controller = self.controller(&spec, robot.model.nv())?;
+        let (integration, duration, record_interval) = self.integration(&spec)?;
+        let settling_controller = self.settling_controller(&spec, &controller)?;
+        let system = self.system(&spec, robot.model, &fingers, robot.gravity)?;
+        let (grasp, initial) =
+            self.initial_grasp(&spec, &system, &controller, &fingers.targets, (p_WO, R_WO))?;
+        let name = spec.name.clone().unwrap_or_else(|| {
+            path.file_stem().map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
+        });
+        Ok(Scenario {
+            path: path.to_path_buf(),
+            name,
+            spec,
+            urdf: robot.urdf,
+            system,
+            controller,
+            settling_controller,
+            initial,
+            grasp,
+            integration,
+            duration,
+            record_interval,
+        })
+    }
+
+    /// `[robot]`: the URDF (with at least one moving joint) and gravity.
+    fn robot(&self, spec: &ScenarioFile) -> Result<Robot, ScenarioError> {
+        let urdf = self.dir.join(&spec.robot.urdf);
+        let model =
+            Model::from_urdf_file(&urdf).map_err(|e| self.err("robot.urdf", e.to_string()))?;
+        if model.nv() == 0 {
+            return Err(self.err("robot.urdf", format!("{} has no moving joints", urdf.display())));
+        }
+        let gravity = self.finite3("robot.gravity", spec.robot.gravity)?;
+        Ok(Robot { model, urdf, gravity })
+    }
+
+    /// `[object]`: shape, mass and inertia.
     fn object(&self, spec: &ScenarioFile) -> Result<RigidObject, ScenarioError> {
         let o = &spec.object;
         let shape = match &o.shape {
@@ -197,7 +239,7 @@ impl Builder {
             }
         }
         .map_err(|e| self.err("object.shape", e.to_string()))?;
-        let mass = self.positive("object.mass", o.mass)?;
+        let mass = o.mass;
         match &o.inertia {
             None => RigidObject::with_uniform_density(shape, mass),
             Some(InertiaSpec::Diagonal(d)) => {
@@ -207,26 +249,23 @@ impl Builder {
                 RigidObject::with_inertia(shape, mass, Matrix3::from_fn(|i, j| rows[i][j]))
             }
         }
-        .map_err(|e| self.err("object.inertia", e.to_string()))
+        .map_err(|e| match e {
+            ContactError::InvalidParameter { name: "object mass", .. } => {
+                self.err("object.mass", format!("{} must be a finite number > 0", Num(mass)))
+            }
+            e => self.err("object.inertia", e.to_string()),
+        })
     }
 
-    fn build(&self, spec: ScenarioFile, path: &Path) -> Result<Scenario, ScenarioError> {
-        // Robot.
-        let urdf = self.dir.join(&spec.robot.urdf);
-        let model =
-            Model::from_urdf_file(&urdf).map_err(|e| self.err("robot.urdf", e.to_string()))?;
-        let n = model.nv();
-        if n == 0 {
-            return Err(self.err("robot.urdf", format!("{} has no moving joints", urdf.display())));
-        }
-        let gravity = self.finite3("robot.gravity", spec.robot.gravity)?;
-
-        // Object and its initial pose.
-        let object = self.object(&spec)?;
-        let p_WO = self.finite3("object.position", spec.object.position)?;
-        let R_WO = self.attitude("object.attitude", &spec.object.attitude)?;
-
-        // Fingers: tip frames, fingertip laws, and the IK target of each tip centre.
+    /// `[[fingers]]`: each fingertip's law (checked by [`Fingertip::validate`]), its frame,
+    /// face and contact point, and the IK target of its hemisphere centre.
+    fn fingers(
+        &self,
+        spec: &ScenarioFile,
+        object: RigidObject,
+        model: &Model,
+        (p_WO, R_WO): (&Vector3<f64>, &Matrix3<f64>),
+    ) -> Result<Fingers, ScenarioError> {
         if spec.fingers.is_empty() {
             return Err(self.err("fingers", "no [[fingers]] given"));
         }
@@ -235,62 +274,63 @@ impl Builder {
         for (i, f) in spec.fingers.iter().enumerate() {
             let field = |name: &str| format!("fingers[{i}].{name}");
             if let Some(j) = spec.fingers[..i].iter().position(|g| g.link == f.link) {
-                return Err(
-                    self.err(field("link"), format!("'{}' already carries fingers[{j}]", f.link))
-                );
+                let reason = format!("{} already carries fingers[{j}]", quoted(&f.link));
+                return Err(self.err(field("link"), reason));
             }
             let frame = model.frame_id(&f.link).ok_or_else(|| {
-                self.err(field("link"), format!("{} has no link '{}'", urdf.display(), f.link))
+                self.err(field("link"), format!("the robot has no link {}", quoted(&f.link)))
             })?;
             let faces = object.shape().faces();
             let face = faces.get(f.face).ok_or_else(|| {
-                self.err(
-                    field("face"),
-                    format!(
-                        "{} is not a face index (the object has {} faces)",
-                        f.face,
-                        faces.len()
-                    ),
-                )
+                let reason = format!(
+                    "{} is not a face index (the object has {} faces)",
+                    f.face,
+                    faces.len()
+                );
+                self.err(field("face"), reason)
             })?;
-            let radius = self.positive(&field("radius"), f.radius)?;
+            let tip = Fingertip {
+                radius: f.radius,
+                stiffness: f.stiffness,
+                damping_coefficient: f.damping_coefficient,
+                twist_viscosity: f
+                    .twist_viscosity
+                    .unwrap_or(softgrasp_contact::DEFAULT_TWIST_VISCOSITY),
+                face: f.face,
+            };
+            tip.validate().map_err(|e| match e {
+                ContactError::InvalidParameter { name, value, expected } => self
+                    .err(field(name), format!("{} must be a finite number {expected}", Num(value))),
+                e => self.err(format!("fingers[{i}]"), e.to_string()),
+            })?;
             let depth = self.positive(&field("depth"), f.depth)?;
-            if depth >= radius {
-                return Err(self.err(
-                    field("depth"),
-                    format!("{depth} m must be below the radius {radius} m"),
-                ));
+            if depth >= tip.radius {
+                let reason =
+                    format!("{} m must be below the radius {} m", Num(depth), Num(tip.radius));
+                return Err(self.err(field("depth"), reason));
             }
             let [cx, cz] = f.contact_point;
-            let point_F = nalgebra::Vector2::new(cx, cz);
-            if !(cx.is_finite() && cz.is_finite() && face.polygon().contains(&point_F, 0.0)) {
-                return Err(self.err(
-                    field("contact_point"),
-                    format!("{:?} is not inside face {}", f.contact_point, f.face),
-                ));
+            if !(cx.is_finite()
+                && cz.is_finite()
+                && face.polygon().contains(&Vector2::new(cx, cz), 0.0))
+            {
+                let reason = format!("{:?} is not inside face {}", f.contact_point, f.face);
+                return Err(self.err(field("contact_point"), reason));
             }
-            fingertips.push(Fingertip {
-                radius,
-                stiffness: self.positive(&field("stiffness"), f.stiffness)?,
-                damping_coefficient: self
-                    .non_negative(&field("damping_coefficient"), f.damping_coefficient)?,
-                twist_viscosity: self.non_negative(
-                    &field("twist_viscosity"),
-                    f.twist_viscosity.unwrap_or(contact::DEFAULT_TWIST_VISCOSITY),
-                )?,
-                face: f.face,
-            });
             // Face point Y n + X t_X + Z t_Z, then out along the normal by r - depth.
-            let n_O = face.normal_O();
-            let p_O = n_O * (face.offset() + radius - depth)
+            let p_O = face.normal_O() * (face.offset() + tip.radius - depth)
                 + face.tangent_x_O() * cx
                 + face.tangent_z_O() * cz;
             targets.push((frame, p_WO + R_WO * p_O));
+            fingertips.push(tip);
         }
         let contact = ContactModel::new(object, fingertips)
             .map_err(|e| self.err("fingers", e.to_string()))?;
+        Ok(Fingers { contact, targets })
+    }
 
-        // Controller (Table II's gains and the desired attitude).
+    /// `[control]`: the paper's gains (checked by [`PaperGains::validate`]) and terms.
+    fn controller(&self, spec: &ScenarioFile, n: usize) -> Result<PaperController, ScenarioError> {
         let c = &spec.control;
         if c.joint_damping.len() != n {
             return Err(self.err(
@@ -298,14 +338,12 @@ impl Builder {
                 format!("{} values given, the robot has {n} joints", c.joint_damping.len()),
             ));
         }
-        for (j, v) in c.joint_damping.iter().enumerate() {
-            self.non_negative(&format!("control.joint_damping[{j}]"), *v)?;
-        }
+        // A grasp without force cannot hold the object (the gains alone allow f_d = 0).
         let gains = PaperGains {
             desired_force: self.positive("control.desired_force", c.desired_force)?,
             fingertip_radii: spec.fingers.iter().map(|f| f.radius).collect(),
             joint_damping: c.joint_damping.clone(),
-            attitude_gain: self.non_negative("control.attitude_gain", c.attitude_gain)?,
+            attitude_gain: c.attitude_gain,
             R_d: self.attitude("control.desired_attitude", &c.desired_attitude)?,
         };
         let terms = c.terms.map_or(Terms::ALL, |t| Terms {
@@ -313,10 +351,40 @@ impl Builder {
             damping: t.damping,
             attitude: t.attitude,
         });
-        let controller =
-            PaperController::new(gains, terms).map_err(|e| self.err("control", e.to_string()))?;
+        PaperController::new(gains, terms).map_err(|e| match e {
+            ControlError::InvalidGain { name, index, value, expected } => {
+                let field = match (name, index) {
+                    ("fingertip_radii", Some(i)) => format!("fingers[{i}].radius"),
+                    (name, Some(i)) => format!("control.{name}[{i}]"),
+                    (name, None) => format!("control.{name}"),
+                };
+                self.err(field, format!("{} must be {expected}", Num(value)))
+            }
+            e => self.err("control", e.to_string()),
+        })
+    }
 
-        // Simulation settings.
+    /// `[initial.settle]`: the settling phase's controller, the grasp and damping terms of
+    /// `controller` with the damping scaled.
+    fn settling_controller(
+        &self,
+        spec: &ScenarioFile,
+        controller: &PaperController,
+    ) -> Result<Option<PaperController>, ScenarioError> {
+        let Some(settle) = &spec.initial.settle else { return Ok(None) };
+        self.positive("initial.settle.max_duration", settle.max_duration)?;
+        self.positive("initial.settle.velocity_tolerance", settle.velocity_tolerance)?;
+        let scale = self.positive("initial.settle.damping_scale", settle.damping_scale)?;
+        let mut gains = controller.gains().clone();
+        gains.joint_damping.iter_mut().for_each(|c| *c *= scale);
+        let terms = Terms { attitude: false, ..controller.terms() };
+        PaperController::new(gains, terms)
+            .map(Some)
+            .map_err(|e| self.err("initial.settle.damping_scale", e.to_string()))
+    }
+
+    /// `[simulation]`: integrator, duration, record rate.
+    fn integration(&self, spec: &ScenarioFile) -> Result<(Integration, f64, f64), ScenarioError> {
         let s = &spec.simulation;
         let duration = self.positive("simulation.duration", s.duration)?;
         let record_interval = 1.0 / self.positive("simulation.record_rate", s.record_rate)?;
@@ -333,7 +401,7 @@ impl Builder {
                 Integration::Rk4 { step }
             }
             IntegratorSpec::DormandPrince { rtol, atol, max_step } => {
-                Integration::Adaptive(AdaptiveSettings {
+                Integration::DormandPrince(AdaptiveSettings {
                     rtol: self.positive("simulation.integrator.rtol", rtol)?,
                     atol: self.non_negative("simulation.integrator.atol", atol)?,
                     h_max: self
@@ -342,30 +410,45 @@ impl Builder {
                 })
             }
         };
-        if let Some(settle) = &spec.initial.settle {
-            self.positive("initial.settle.max_duration", settle.max_duration)?;
-            self.positive("initial.settle.damping_scale", settle.damping_scale)?;
-            self.positive("initial.settle.velocity_tolerance", settle.velocity_tolerance)?;
-        }
+        Ok((integration, duration, record_interval))
+    }
 
-        let fingers = System::finger_frames(
-            &model,
-            &spec.fingers.iter().map(|f| f.link.as_str()).collect::<Vec<_>>(),
-        )
-        .map_err(|e| self.err("fingers", e.to_string()))?;
-        let mut system = System::new(model, fingers, contact, controller)
-            .map_err(|e| self.err("fingers", e.to_string()))?
-            .with_gravity(gravity);
-        if let Some(alpha) = s.baumgarte {
-            system = system
-                .with_baumgarte(alpha)
-                .map_err(|e| self.err("simulation.baumgarte", e.to_string()))?;
+    /// The system from the robot and the fingers, with the solver settings.
+    fn system(
+        &self,
+        spec: &ScenarioFile,
+        model: Model,
+        fingers: &Fingers,
+        gravity: Vector3<f64>,
+    ) -> Result<System, ScenarioError> {
+        let links: Vec<&str> = spec.fingers.iter().map(|f| f.link.as_str()).collect();
+        let at = |field: &'static str| move |e: SimError| self.err(field, e.to_string());
+        let frames = System::finger_frames(&model, &links).map_err(at("fingers"))?;
+        let mut system = System::new(model, frames, fingers.contact.clone())
+            .map_err(at("fingers"))?
+            .with_gravity(gravity)
+            .map_err(at("robot.gravity"))?;
+        if let Some(alpha) = spec.simulation.baumgarte {
+            system = system.with_baumgarte(alpha).map_err(at("simulation.baumgarte"))?;
         }
-        if let Some(margin) = s.face_margin {
-            system = system.with_face_margin(self.non_negative("simulation.face_margin", margin)?);
+        if let Some(margin) = spec.simulation.face_margin {
+            let margin = self.non_negative("simulation.face_margin", margin)?;
+            system = system.with_face_margin(margin).map_err(at("simulation.face_margin"))?;
         }
+        Ok(system)
+    }
 
-        // Initial grasp by IK, then refused unless exact and regular.
+    /// `[initial]`: the grasp by IK, refused unless exact and regular, and the closed loop
+    /// solvable there (contacts on their faces, KKT regular).
+    fn initial_grasp(
+        &self,
+        spec: &ScenarioFile,
+        system: &System,
+        controller: &PaperController,
+        targets: &[(FrameId, Vector3<f64>)],
+        (p_WO, R_WO): (Vector3<f64>, Matrix3<f64>),
+    ) -> Result<(GraspSolution, State), ScenarioError> {
+        let n = system.n_joints();
         let q_guess = match &spec.initial.q_guess {
             Some(q) if q.len() != n => {
                 return Err(self.err(
@@ -379,7 +462,7 @@ impl Builder {
             Some(q) => DVector::from_column_slice(q),
             None => DVector::zeros(n),
         };
-        let grasp = solve_grasp(system.model(), &targets, &q_guess, 500, 1e-13);
+        let grasp = solve_grasp(system.model(), targets, &q_guess, 500, 1e-13);
         if grasp.residual >= IK_TOLERANCE {
             return Err(self.err(
                 "fingers",
@@ -397,25 +480,9 @@ impl Builder {
             ));
         }
         let initial = State::at_rest(grasp.q.clone(), p_WO, R_WO);
-        // The closed loop must be solvable there (contacts on their faces, KKT regular).
-        let mut ws = Workspace::new(&system);
-        sim::evaluate(&system, &mut ws, &initial, 0.0)
-            .map_err(|e| self.err("initial state", one_line(&e.to_string())))?;
-
-        let name = spec.name.clone().unwrap_or_else(|| {
-            path.file_stem().map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
-        });
-        Ok(Scenario {
-            path: path.to_path_buf(),
-            name,
-            spec,
-            urdf,
-            system,
-            initial,
-            grasp,
-            integration,
-            duration,
-            record_interval,
-        })
+        let mut ws = Workspace::new(system);
+        softgrasp_sim::evaluate(system, &mut ws, &mut controller.clone(), &initial, 0.0)
+            .map_err(|e| self.err("initial state", e.to_string()))?;
+        Ok((grasp, initial))
     }
 }

@@ -10,8 +10,3 @@ pub enum ScenarioError {
     #[error("{file}: {field}: {reason}")]
     Invalid { file: String, field: String, reason: String },
 }
-
-/// Collapse a multi-line message into one line.
-pub(crate) fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
-}

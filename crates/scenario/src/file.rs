@@ -102,7 +102,7 @@ pub struct FingerSpec {
     pub stiffness: f64,
     /// `c_ξ` of `ξ = c_ξ π (r² - Δr²)`, N·s/m³.
     pub damping_coefficient: f64,
-    /// Twist viscosity `b` of eq. (10), N·m·s/rad (default [`contact::DEFAULT_TWIST_VISCOSITY`]).
+    /// Twist viscosity `b` of eq. (10), N·m·s/rad (default [`softgrasp_contact::DEFAULT_TWIST_VISCOSITY`]).
     #[serde(default)]
     pub twist_viscosity: Option<f64>,
 }
@@ -187,7 +187,7 @@ pub struct SimulationSpec {
     /// Rows per second in `timeseries.csv`.
     pub record_rate: f64,
     pub integrator: IntegratorSpec,
-    /// Drift correction `α` of `A v̇ = -Ȧv - α A v`, 1/s (default [`sim::DEFAULT_BAUMGARTE`]).
+    /// Drift correction `α` of `A v̇ = -Ȧv - α A v`, 1/s (default [`softgrasp_sim::DEFAULT_BAUMGARTE`]).
     #[serde(default)]
     pub baumgarte: Option<f64>,
     /// How far inside its face polygon a contact point must stay, m (default 0).

@@ -1,7 +1,7 @@
 //! The initial grasp: joint angles that put every fingertip centre at its target point.
 
-use multibody::{self as mb, Data, FrameId, Model};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
+use softgrasp_multibody::{self as mb, Data, FrameId, Model};
 
 /// Outcome of [`solve_grasp`].
 #[derive(Debug, Clone, PartialEq)]
@@ -59,7 +59,8 @@ pub fn solve_grasp(
     let mut norm = residuals(&q, Some(&mut jac), &mut err);
     let mut mu = 1e-2;
     let mut iterations = 0;
-    while norm > tolerance && iterations < max_iterations {
+    // A non-finite residual (a NaN in the model) cannot improve: stop at once.
+    while norm > tolerance && norm.is_finite() && iterations < max_iterations {
         iterations += 1;
         let jjt = &jac * jac.transpose() + DMatrix::identity(m, m) * (mu * mu);
         let Some(chol) = jjt.cholesky() else {
@@ -79,7 +80,13 @@ pub fn solve_grasp(
         }
     }
     residuals(&q, Some(&mut jac), &mut err);
-    // The caller refuses robots without joints; an empty Jacobian has no singular values.
-    let sv = if n == 0 { DVector::zeros(1) } else { jac.singular_values() };
-    GraspSolution { q, residual: norm, iterations, jacobian_singular_values: (sv.min(), sv.max()) }
+    // The caller refuses robots without joints; an empty Jacobian has no singular values. The
+    // SVD's iterations are capped (it would not end on a NaN); no answer counts as singular.
+    // (The tolerance is that of nalgebra's `singular_values`.)
+    let sv = match nalgebra::SVD::try_new(jac, false, false, 5.0 * f64::EPSILON, 10_000) {
+        Some(svd) if n > 0 => (svd.singular_values.min(), svd.singular_values.max()),
+        _ => (0.0, 0.0),
+    };
+    let residual = if norm.is_finite() { norm } else { f64::INFINITY };
+    GraspSolution { q, residual, iterations, jacobian_singular_values: sv }
 }

@@ -1,21 +1,23 @@
-//! Scenario files for softgrasp: a TOML file in, a validated closed-loop [`sim::System`] and
-//! its initial grasp out, and the run itself with its record.
+//! Scenario files for softgrasp: a TOML file in, a validated closed-loop system, the paper's
+//! controller and the initial grasp out, and the run itself with its record.
 //!
 //! - [`ScenarioFile`]: the file's schema (serde, unknown fields refused).
 //! - [`Scenario::load`]: validation with one-line errors naming the file, the field and the
 //!   reason; the initial grasp by damped least squares ([`solve_grasp`]), refused unless every
 //!   fingertip centre is within [`IK_TOLERANCE`] of its target and the grasp is regular.
-//! - [`run`]: the optional settling phase, then attitude control, recorded into a
-//!   [`Record`] (the columns of `docs/outputs.md`).
+//! - [`run`]: the optional settling phase, then attitude control, recorded into a [`Record`]
+//!   (the columns of [`COLUMNS`], as in `docs/outputs.md`), in memory or streamed to CSV;
+//!   [`Summary`] and [`resolved`] describe the run.
 //!
 //! ```
-//! use softgrasp_scenario::{IK_TOLERANCE, Scenario, run, settle};
+//! use softgrasp_scenario::{IK_TOLERANCE, Record, Scenario, run};
+//! use std::ops::ControlFlow;
 //!
 //! // The paper's scenario (doctests run in crates/scenario).
 //! let scenario = Scenario::load("../../scenarios/paper.toml")?;
 //! assert!(scenario.grasp.residual < IK_TOLERANCE);
-//! let start = settle(&scenario)?;
-//! let outcome = run(&scenario, &start.state, 0.02, |_t| {});
+//! let record = Record::new(&scenario.system, &scenario.controller);
+//! let outcome = run(&scenario, 0.02, record, |_t| ControlFlow::Continue(()));
 //! assert_eq!(outcome.record.len(), 3); // t = 0, 0.01, 0.02 at 100 rows per second
 //! assert!(outcome.fault.is_none());
 //! # Ok::<(), softgrasp_scenario::ScenarioError>(())
@@ -27,10 +29,14 @@ mod file;
 mod ik;
 mod record;
 mod run;
+mod summary;
 
-pub use build::{IK_TOLERANCE, Integration, SINGULAR_GRASP_RATIO, Scenario};
+pub use build::{IK_TOLERANCE, SINGULAR_GRASP_RATIO, Scenario};
 pub use error::ScenarioError;
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
-pub use record::Record;
-pub use run::{RunOutcome, Settled, run, settle};
+pub use record::{
+    COLUMNS, ColumnGroup, Presence, Record, Repeat, RowStats, format_number, markdown_table,
+};
+pub use run::{Phase, RunOutcome, Settled, run, settle};
+pub use summary::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, Summary, resolved};

@@ -1,12 +1,378 @@
-//! The time series of a run: one row per recorded state, columns as in `docs/outputs.md`.
+//! The time series of a run: one table of columns ([`COLUMNS`]) drives the CSV header, every
+//! row, the column table of `docs/outputs.md` and the figure code's lookups.
 
-use sim::{Diagnostics, State, System, Workspace};
+use std::io::Write;
 
-/// Recorded rows, all numbers, row-major; `header` names each column.
-#[derive(Debug, Clone, PartialEq)]
+use nalgebra::Matrix3;
+use softgrasp_control::Controller;
+use softgrasp_sim::{Diagnostics, State, System, Workspace};
+
+/// How a group of columns repeats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Repeat {
+    /// One column named `key`.
+    Once,
+    /// `key<joint>` for every joint name, in model order.
+    PerJoint,
+    /// `key` + `x`, `y`, `z`.
+    Xyz,
+    /// `key` + `00`, `01`, …, `22`: a 3 × 3 matrix, row-major.
+    Matrix,
+    /// `key<i>` for finger `i = 1..N`.
+    PerFinger,
+    /// `lambda_X_<i>`, `lambda_Z_<i>` alternating per finger (the key is `lambda_`).
+    PerFingerXZ,
+}
+
+/// When a group is in the record: always, or only for controllers that provide its data.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Presence {
+    Always,
+    /// The controller regulates a desired attitude ([`Controller::desired_attitude`]).
+    DesiredAttitude,
+    /// The controller is the paper's law ([`Controller::paper`]): the nominal external forces
+    /// of eqs. (35)-(38).
+    NominalForces,
+}
+
+/// What one row is computed from.
+pub struct RowInput<'a> {
+    pub t: f64,
+    pub state: &'a State,
+    pub ws: &'a Workspace,
+    pub diag: &'a Diagnostics,
+    pub n_joints: usize,
+    pub desired_attitude: Option<Matrix3<f64>>,
+    /// The largest power-balance residual since the previous row.
+    pub power_residual: f64,
+}
+
+/// A group of columns: its names, unit, meaning, and how to get its values.
+pub struct ColumnGroup {
+    /// The column's name, or the prefix of a repeated group (`q_` → `q_<joint>`).
+    pub key: &'static str,
+    pub repeat: Repeat,
+    pub unit: &'static str,
+    pub meaning: &'static str,
+    pub presence: Presence,
+    /// Appends the group's values for one row.
+    values: fn(&RowInput<'_>, &mut Vec<f64>),
+}
+
+impl ColumnGroup {
+    /// The column of this group for `part` (a joint name, `x`/`y`/`z`, `01`, a finger number).
+    pub fn name(&self, part: &str) -> String {
+        format!("{}{part}", self.key)
+    }
+
+    /// The group's column names for these joints and `n_fingers` fingers.
+    fn names(&self, joints: &[&str], n_fingers: usize) -> Vec<String> {
+        let fingers = 1..=n_fingers;
+        match self.repeat {
+            Repeat::Once => vec![self.key.to_string()],
+            Repeat::PerJoint => joints.iter().map(|j| self.name(j)).collect(),
+            Repeat::Xyz => ["x", "y", "z"].iter().map(|a| self.name(a)).collect(),
+            Repeat::Matrix => {
+                (0..3).flat_map(|i| (0..3).map(move |j| self.name(&format!("{i}{j}")))).collect()
+            }
+            Repeat::PerFinger => fingers.map(|i| self.name(&i.to_string())).collect(),
+            Repeat::PerFingerXZ => fingers
+                .flat_map(|i| [self.name(&format!("X_{i}")), self.name(&format!("Z_{i}"))])
+                .collect(),
+        }
+    }
+
+    /// How the group's columns read in `docs/outputs.md`.
+    fn doc_names(&self) -> String {
+        let k = self.key;
+        match self.repeat {
+            Repeat::Once => format!("`{k}`"),
+            Repeat::PerJoint => format!("`{k}<joint>` ×n"),
+            Repeat::Xyz => format!("`{k}x, {k}y, {k}z`"),
+            Repeat::Matrix => format!("`{k}00, {k}01, …, {k}22`"),
+            Repeat::PerFinger => format!("`{k}<i>` ×N"),
+            Repeat::PerFingerXZ => format!("`{k}X_<i>, {k}Z_<i>` ×N"),
+        }
+    }
+}
+
+fn rows3(m: &Matrix3<f64>, out: &mut Vec<f64>) {
+    out.extend((0..3).flat_map(|i| (0..3).map(move |j| m[(i, j)])));
+}
+
+/// The record's columns, in order. `docs/outputs.md` holds [`markdown_table`] of them (a test
+/// compares).
+pub const COLUMNS: &[ColumnGroup] = &[
+    TIME,
+    ColumnGroup {
+        key: "q_",
+        repeat: Repeat::PerJoint,
+        unit: "rad or m",
+        meaning: "joint positions",
+        presence: Presence::Always,
+        values: |r, v| v.extend(r.state.q.iter()),
+    },
+    ColumnGroup {
+        key: "qd_",
+        repeat: Repeat::PerJoint,
+        unit: "rad/s or m/s",
+        meaning: "joint velocities",
+        presence: Presence::Always,
+        values: |r, v| v.extend(r.state.v.rows(0, r.n_joints).iter()),
+    },
+    ColumnGroup {
+        key: "x_",
+        repeat: Repeat::Xyz,
+        unit: "m",
+        meaning: "object centre of mass, world",
+        presence: Presence::Always,
+        values: |r, v| v.extend(r.state.p_WO.iter()),
+    },
+    ColumnGroup {
+        key: "xd_",
+        repeat: Repeat::Xyz,
+        unit: "m/s",
+        meaning: "its velocity",
+        presence: Presence::Always,
+        values: |r, v| v.extend(r.state.v.rows(r.n_joints, 3).iter()),
+    },
+    ColumnGroup {
+        key: "R_",
+        repeat: Repeat::Matrix,
+        unit: "",
+        meaning: "object attitude (world from object), row-major; column k is `r_k`",
+        presence: Presence::Always,
+        values: |r, v| rows3(&r.state.R_WO, v),
+    },
+    ColumnGroup {
+        key: "Rd_",
+        repeat: Repeat::Matrix,
+        unit: "",
+        meaning: "desired attitude, row-major",
+        presence: Presence::DesiredAttitude,
+        values: |r, v| rows3(&r.desired_attitude.unwrap_or_else(Matrix3::zeros), v),
+    },
+    ColumnGroup {
+        key: "w_",
+        repeat: Repeat::Xyz,
+        unit: "rad/s",
+        meaning: "object angular velocity, world",
+        presence: Presence::Always,
+        values: |r, v| v.extend(r.state.v.rows(r.n_joints + 3, 3).iter()),
+    },
+    ATTITUDE_ERROR,
+    FORCE,
+    ColumnGroup {
+        key: "lambda_",
+        repeat: Repeat::PerFingerXZ,
+        unit: "N",
+        meaning: "rolling-constraint multipliers (eq. 13), alternating per finger",
+        presence: Presence::Always,
+        values: |r, v| v.extend(r.ws.lambda.iter()),
+    },
+    ColumnGroup {
+        key: "dr_",
+        repeat: Repeat::PerFinger,
+        unit: "m",
+        meaning: "`Δr_i`, fingertip centre to face",
+        presence: Presence::Always,
+        values: |r, v| v.extend(r.ws.contact.contacts.iter().map(|c| c.delta_r)),
+    },
+    ENERGY,
+    ColumnGroup {
+        key: "diss_joint",
+        repeat: Repeat::Once,
+        unit: "W",
+        meaning: "power the controller dissipates: `q̇ᵀ C q̇` for the paper's law",
+        presence: Presence::Always,
+        values: |r, v| v.push(r.diag.control_dissipation),
+    },
+    ColumnGroup {
+        key: "diss_twist",
+        repeat: Repeat::Once,
+        unit: "W",
+        meaning: "`Σ b_i (C_iYᵀ(ω − ω_i))²` (eq. 10)",
+        presence: Presence::Always,
+        values: |r, v| v.push(r.diag.twist_power),
+    },
+    ColumnGroup {
+        key: "diss_normal",
+        repeat: Repeat::Once,
+        unit: "W",
+        meaning: "`Σ ξ_i Δṙ_i²` (eq. 9)",
+        presence: Presence::Always,
+        values: |r, v| v.push(r.diag.normal_damping_power),
+    },
+    ColumnGroup {
+        key: "D",
+        repeat: Repeat::Once,
+        unit: "W",
+        meaning: "the rest of the controller's power, of either sign: `K_o Σ (ω_i − ω)ᵀ B` for the paper's law, `−q̇ᵀu` for a controller that declares no potential",
+        presence: Presence::Always,
+        values: |r, v| v.push(r.diag.control_other_power),
+    },
+    ColumnGroup {
+        key: "dlq_",
+        repeat: Repeat::PerJoint,
+        unit: "N·m or N",
+        meaning: "`Δλ_q` from eq. (36)",
+        presence: Presence::NominalForces,
+        values: |r, v| {
+            if let Some(f) = &r.diag.nominal_forces {
+                v.extend(f.printed.rows(0, r.n_joints).iter());
+            }
+        },
+    },
+    ColumnGroup {
+        key: "dlx_",
+        repeat: Repeat::Xyz,
+        unit: "N",
+        meaning: "`Δλ_x` from eq. (37)",
+        presence: Presence::NominalForces,
+        values: |r, v| {
+            if let Some(f) = &r.diag.nominal_forces {
+                v.extend(f.printed.rows(r.n_joints, 3).iter());
+            }
+        },
+    },
+    ColumnGroup {
+        key: "dlw_",
+        repeat: Repeat::Xyz,
+        unit: "N·m",
+        meaning: "`Δλ_ω` from eq. (38)",
+        presence: Presence::NominalForces,
+        values: |r, v| {
+            if let Some(f) = &r.diag.nominal_forces {
+                v.extend(f.printed.rows(r.n_joints + 3, 3).iter());
+            }
+        },
+    },
+    DL_MISMATCH,
+    POWER_RESIDUAL,
+    CONSTRAINT_RESIDUAL,
+];
+
+/// `t`.
+pub const TIME: ColumnGroup = ColumnGroup {
+    key: "t",
+    repeat: Repeat::Once,
+    unit: "s",
+    meaning: "time since the start of attitude control",
+    presence: Presence::Always,
+    values: |r, v| v.push(r.t),
+};
+/// `attitude_error`.
+pub const ATTITUDE_ERROR: ColumnGroup = ColumnGroup {
+    key: "attitude_error",
+    repeat: Repeat::Once,
+    unit: "rad",
+    meaning: "angle of `R R_dᵀ`",
+    presence: Presence::DesiredAttitude,
+    values: |r, v| v.push(r.diag.attitude_error.unwrap_or(f64::NAN)),
+};
+/// `f_<i>`.
+pub const FORCE: ColumnGroup = ColumnGroup {
+    key: "f_",
+    repeat: Repeat::PerFinger,
+    unit: "N",
+    meaning: "normal force of finger i (eq. 9)",
+    presence: Presence::Always,
+    values: |r, v| v.extend(r.ws.contact.contacts.iter().map(|c| c.normal_force)),
+};
+/// `E`.
+pub const ENERGY: ColumnGroup = ColumnGroup {
+    key: "E",
+    repeat: Repeat::Once,
+    unit: "J",
+    meaning: "total energy `½vᵀMv + V_c + P` (`V_c` the controller's potentials, `V_s + V_o` for the paper's law; + the gravity potential when gravity is on)",
+    presence: Presence::Always,
+    values: |r, v| v.push(r.diag.energy),
+};
+/// `dl_mismatch`.
+pub const DL_MISMATCH: ColumnGroup = ColumnGroup {
+    key: "dl_mismatch",
+    repeat: Repeat::Once,
+    unit: "",
+    meaning: "max abs difference between Δλ from eqs. (36)-(38) and from the accelerations",
+    presence: Presence::NominalForces,
+    values: |r, v| v.push(r.diag.nominal_forces.as_ref().map_or(f64::NAN, |f| f.mismatch())),
+};
+/// `power_residual`.
+pub const POWER_RESIDUAL: ColumnGroup = ColumnGroup {
+    key: "power_residual",
+    repeat: Repeat::Once,
+    unit: "W",
+    meaning: "the energy balance along the computed motion: the largest, over the integration steps since the previous row, of `(E_k − E_{k−1})/h − ½(Ė_k + Ė_{k−1})` with `Ė = −(diss_joint + diss_twist + diss_normal + D)` (docs/model.md); O(h²) for RK4 steps",
+    presence: Presence::Always,
+    values: |r, v| v.push(r.power_residual),
+};
+/// `constraint_residual`.
+pub const CONSTRAINT_RESIDUAL: ColumnGroup = ColumnGroup {
+    key: "constraint_residual",
+    repeat: Repeat::Once,
+    unit: "m/s",
+    meaning: "`‖A v‖₂`",
+    presence: Presence::Always,
+    values: |r, v| v.push(r.diag.constraint_residual),
+};
+
+/// The column table of `docs/outputs.md`: one line per group.
+pub fn markdown_table() -> String {
+    let mut s = String::from("| columns | meaning | unit | present |\n|---|---|---|---|\n");
+    for g in COLUMNS {
+        let presence = match g.presence {
+            Presence::Always => "always",
+            Presence::DesiredAttitude => "controllers with a desired attitude",
+            Presence::NominalForces => "the paper's law",
+        };
+        s.push_str(&format!("| {} | {} | {} | {presence} |\n", g.doc_names(), g.meaning, g.unit));
+    }
+    s
+}
+
+/// A number as the CSV writes it: shortest round-trip digits, scientific notation outside
+/// `[1e-4, 1e15)`.
+pub fn format_number(x: f64) -> String {
+    softgrasp_message::Num(x).to_string()
+}
+
+/// Where rows go.
+enum Rows {
+    /// Kept in memory, row-major.
+    Memory(Vec<f64>),
+    /// Streamed to a CSV writer as they come; the first write error is kept.
+    Csv { writer: Box<csv::Writer<Box<dyn Write>>>, error: Option<String> },
+}
+
+/// What the summary needs from the rows, kept as they pass.
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct RowStats {
+    pub rows: usize,
+    pub first_t: Option<f64>,
+    pub last_t: Option<f64>,
+    pub first_attitude_error: Option<f64>,
+    pub last_attitude_error: Option<f64>,
+    pub first_energy: Option<f64>,
+    pub last_energy: Option<f64>,
+    /// Largest rise of `E` between consecutive rows (0 if it never rises).
+    pub max_energy_increase: f64,
+    /// Largest `|E|` of any row.
+    pub max_abs_energy: f64,
+    pub max_constraint_residual: f64,
+    pub max_power_residual: f64,
+    pub max_delta_lambda_mismatch: Option<f64>,
+}
+
+/// The recorded rows of a run, in memory or streamed to CSV, with their header and running
+/// statistics.
 pub struct Record {
-    pub header: Vec<String>,
-    pub values: Vec<f64>,
+    header: Vec<String>,
+    groups: Vec<&'static ColumnGroup>,
+    n_joints: usize,
+    rows: Rows,
+    row: Vec<f64>,
+    text: Vec<String>,
+    stats: RowStats,
     /// The energy balance between observed states: `(t, E, dE/dt)` of the last one, and the
     /// largest residual since the last row.
     last: Option<(f64, f64, f64)>,
@@ -14,66 +380,95 @@ pub struct Record {
 }
 
 impl Record {
-    /// An empty record for `system`, with room for `rows` rows.
-    pub fn new(system: &System, rows: usize) -> Self {
+    /// An empty in-memory record for `system` under `controller`.
+    pub fn new<C: Controller + ?Sized>(system: &System, controller: &C) -> Self {
+        Self::with_rows(system, controller, Rows::Memory(Vec::new()))
+    }
+
+    /// A record that writes its header now and every row as it comes to `out` as CSV
+    /// (`docs/outputs.md`), keeping nothing but the statistics in memory.
+    pub fn streaming<C: Controller + ?Sized>(
+        system: &System,
+        controller: &C,
+        out: Box<dyn Write>,
+    ) -> Self {
+        let writer = Box::new(csv::WriterBuilder::new().has_headers(false).from_writer(out));
+        let mut record = Self::with_rows(system, controller, Rows::Csv { writer, error: None });
+        let header = record.header.clone();
+        record.write_csv(&header);
+        record
+    }
+
+    fn with_rows<C: Controller + ?Sized>(system: &System, controller: &C, rows: Rows) -> Self {
         let joints: Vec<&str> = system.model().joint_names().collect();
-        let fingers = 1..=system.fingers().len();
-        let mut h: Vec<String> = vec!["t".into()];
-        let per = |h: &mut Vec<String>, prefix: &str, names: &[&str]| {
-            h.extend(names.iter().map(|n| format!("{prefix}{n}")));
+        let present = |p: Presence| match p {
+            Presence::Always => true,
+            Presence::DesiredAttitude => controller.desired_attitude(0.0).is_some(),
+            Presence::NominalForces => controller.paper().is_some(),
         };
-        per(&mut h, "q_", &joints);
-        per(&mut h, "qd_", &joints);
-        per(&mut h, "x_", &["x", "y", "z"]);
-        per(&mut h, "xd_", &["x", "y", "z"]);
-        for m in ["R_", "Rd_"] {
-            h.extend((0..3).flat_map(|i| (0..3).map(move |j| format!("{m}{i}{j}"))));
-        }
-        per(&mut h, "w_", &["x", "y", "z"]);
-        h.push("attitude_error".into());
-        h.extend(fingers.clone().map(|i| format!("f_{i}")));
-        h.extend(fingers.clone().flat_map(|i| [format!("lambda_X_{i}"), format!("lambda_Z_{i}")]));
-        h.extend(fingers.map(|i| format!("dr_{i}")));
-        h.extend(["E", "diss_joint", "diss_twist", "diss_normal", "D"].map(String::from));
-        per(&mut h, "dlq_", &joints);
-        per(&mut h, "dlx_", &["x", "y", "z"]);
-        per(&mut h, "dlw_", &["x", "y", "z"]);
-        h.extend(["dl_mismatch", "power_residual", "constraint_residual"].map(String::from));
-        let width = h.len();
+        let groups: Vec<&'static ColumnGroup> =
+            COLUMNS.iter().filter(|g| present(g.presence)).collect();
+        let header: Vec<String> =
+            groups.iter().flat_map(|g| g.names(&joints, system.n_fingers())).collect();
         Self {
-            header: h,
-            values: Vec::with_capacity(width * rows),
+            row: Vec::with_capacity(header.len()),
+            text: Vec::with_capacity(header.len()),
+            header,
+            groups,
+            n_joints: system.n_joints(),
+            rows,
+            stats: RowStats::default(),
             last: None,
             power_residual: 0.0,
         }
+    }
+
+    /// The column names.
+    pub fn header(&self) -> &[String] {
+        &self.header
     }
 
     pub fn width(&self) -> usize {
         self.header.len()
     }
 
+    /// Rows recorded so far.
     pub fn len(&self) -> usize {
-        self.values.len() / self.width()
+        self.stats.rows
     }
 
     pub fn is_empty(&self) -> bool {
-        self.values.is_empty()
+        self.stats.rows == 0
     }
 
-    pub fn row(&self, k: usize) -> &[f64] {
-        &self.values[k * self.width()..(k + 1) * self.width()]
+    /// The running statistics.
+    pub fn stats(&self) -> &RowStats {
+        &self.stats
     }
 
-    /// The values of the column called `name`, or `None`.
+    /// The rows, row-major, for an in-memory record (`None` when streamed).
+    pub fn values(&self) -> Option<&[f64]> {
+        match &self.rows {
+            Rows::Memory(v) => Some(v),
+            Rows::Csv { .. } => None,
+        }
+    }
+
+    /// Row `k` of an in-memory record.
+    pub fn row(&self, k: usize) -> Option<&[f64]> {
+        self.values()?.get(k * self.width()..(k + 1) * self.width())
+    }
+
+    /// The values of the column called `name` of an in-memory record.
     pub fn column(&self, name: &str) -> Option<impl Iterator<Item = f64> + '_> {
         let c = self.header.iter().position(|h| h == name)?;
-        Some(self.values.iter().skip(c).step_by(self.width()).copied())
+        Some(self.values()?.iter().skip(c).step_by(self.width()).copied())
     }
 
     /// Take part in the energy balance (call at every integration step, rows or not): the
     /// power residual compares the change of `E` between consecutive observed states with
     /// the trapezoid of the predicted rates, `(E_k - E_{k-1}) / Δt - ½ (Ė_k + Ė_{k-1})`, the
-    /// exact power balance of the model notes along the computed motion (to O(Δt²)).
+    /// exact power balance along the computed motion (to O(Δt²)).
     pub fn observe(&mut self, diag: &Diagnostics) {
         if let Some((t0, e0, rate0)) = self.last
             && diag.t > t0
@@ -84,35 +479,87 @@ impl Record {
         self.last = Some((diag.t, diag.energy, diag.energy_rate));
     }
 
-    /// Append the state at `t`; `ws` and `diag` must hold this state's evaluation. The row's
-    /// power residual is the largest one observed since the previous row.
-    pub fn push(&mut self, system: &System, state: &State, ws: &Workspace, diag: &Diagnostics) {
-        let n = system.n_joints();
-        let power_residual = std::mem::take(&mut self.power_residual);
-        let v = &mut self.values;
-        v.push(diag.t);
-        v.extend(state.q.iter());
-        v.extend(state.v.rows(0, n).iter());
-        v.extend(state.p_WO.iter());
-        v.extend(state.v.rows(n, 3).iter());
-        let r_d = &system.controller().gains().R_d;
-        for m in [&state.R_WO, r_d] {
-            v.extend((0..3).flat_map(|i| (0..3).map(move |j| m[(i, j)])));
+    /// Append the state at `diag.t`; `ws` and `diag` must hold this state's evaluation. The
+    /// row's power residual is the largest one observed since the previous row.
+    pub fn push<C: Controller + ?Sized>(
+        &mut self,
+        controller: &C,
+        state: &State,
+        ws: &Workspace,
+        diag: &Diagnostics,
+    ) {
+        let input = RowInput {
+            t: diag.t,
+            state,
+            ws,
+            diag,
+            n_joints: self.n_joints,
+            desired_attitude: controller.desired_attitude(diag.t),
+            power_residual: std::mem::take(&mut self.power_residual),
+        };
+        self.row.clear();
+        for g in &self.groups {
+            (g.values)(&input, &mut self.row);
         }
-        v.extend(state.v.rows(n + 3, 3).iter());
-        v.push(diag.attitude_error);
-        v.extend(ws.contact.contacts.iter().map(|c| c.normal_force));
-        v.extend(ws.lambda.iter());
-        v.extend(ws.contact.contacts.iter().map(|c| c.delta_r));
-        v.extend([
-            diag.energy,
-            diag.joint_damping_power,
-            diag.twist_power,
-            diag.normal_damping_power,
-            diag.attitude_cross_power,
-        ]);
-        v.extend(diag.delta_lambda_printed.iter());
-        v.extend([diag.delta_lambda_mismatch(), power_residual, diag.constraint_residual]);
-        debug_assert_eq!(v.len() % self.header.len(), 0, "a row must fill every column");
+        debug_assert_eq!(self.row.len(), self.header.len(), "a row must fill every column");
+        self.update_stats(&input);
+        match &mut self.rows {
+            Rows::Memory(v) => v.extend_from_slice(&self.row),
+            Rows::Csv { .. } => {
+                let mut text = std::mem::take(&mut self.text);
+                text.clear();
+                text.extend(self.row.iter().map(|x| format_number(*x)));
+                self.write_csv(&text);
+                self.text = text;
+            }
+        }
+    }
+
+    fn update_stats(&mut self, r: &RowInput<'_>) {
+        let s = &mut self.stats;
+        let (e, error) = (r.diag.energy, r.diag.attitude_error);
+        if let Some(e0) = s.last_energy {
+            s.max_energy_increase = s.max_energy_increase.max(e - e0);
+        }
+        s.rows += 1;
+        s.first_t.get_or_insert(r.t);
+        s.last_t = Some(r.t);
+        if s.first_attitude_error.is_none() {
+            s.first_attitude_error = error;
+        }
+        s.last_attitude_error = error;
+        s.first_energy.get_or_insert(e);
+        s.last_energy = Some(e);
+        s.max_abs_energy = s.max_abs_energy.max(e.abs());
+        s.max_constraint_residual = s.max_constraint_residual.max(r.diag.constraint_residual);
+        s.max_power_residual = s.max_power_residual.max(r.power_residual);
+        if let Some(f) = &r.diag.nominal_forces {
+            let m = s.max_delta_lambda_mismatch.unwrap_or(0.0);
+            s.max_delta_lambda_mismatch = Some(m.max(f.mismatch()));
+        }
+    }
+
+    fn write_csv(&mut self, fields: &[String]) {
+        if let Rows::Csv { writer, error: error @ None } = &mut self.rows
+            && let Err(e) = writer.write_record(fields)
+        {
+            *error = Some(e.to_string());
+        }
+    }
+
+    /// Flushes a streamed record; the first write error, if any.
+    pub fn finish(&mut self) -> Result<(), String> {
+        match &mut self.rows {
+            Rows::Memory(_) => Ok(()),
+            Rows::Csv { writer, error } => match error.take() {
+                Some(e) => Err(e),
+                None => writer.flush().map_err(|e| e.to_string()),
+            },
+        }
+    }
+
+    /// Whether a streamed record has failed to write (the run should stop).
+    pub fn failed(&self) -> bool {
+        matches!(self.rows, Rows::Csv { error: Some(_), .. })
     }
 }

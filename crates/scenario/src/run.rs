@@ -1,7 +1,10 @@
 //! Running a scenario: the optional settling phase, then attitude control, recorded.
 
-use crate::{Integration, Record, Scenario, ScenarioError};
-use sim::{Diagnostics, Integrator, SimError, State, System, Workspace};
+use std::ops::ControlFlow;
+
+use crate::{Record, Scenario};
+use softgrasp_control::PaperController;
+use softgrasp_sim::{Diagnostics, SimError, Simulator, State};
 
 /// The state attitude control starts from.
 #[derive(Debug, Clone)]
@@ -15,32 +18,41 @@ pub struct Settled {
     pub converged: bool,
 }
 
-/// Advance `state` from `t0` to `t1` with the scenario's integrator, calling `observe` at
-/// `t0` and after every step (fixed step) or every `interval` (adaptive). Returns the steps.
-fn advance<F: FnMut(f64, &State, &Workspace)>(
-    system: &System,
-    integration: &Integration,
-    (ws, integ): (&mut Workspace, &mut Integrator),
-    state: &mut State,
-    (t0, t1, interval): (f64, f64, f64),
-    observe: F,
-) -> Result<usize, SimError> {
-    match integration {
-        Integration::Rk4 { step } => {
-            let t = sim::simulate(system, ws, integ, state, t0, t1, *step, 1, observe)?;
-            Ok(((t - t0) / step).round() as usize)
-        }
-        Integration::Adaptive(settings) => {
-            sim::simulate_adaptive(system, ws, integ, state, t0, t1, settings, interval, observe)
-                .map(|(_, steps)| steps)
+/// Which part of a run a fault event stopped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Phase {
+    Settling,
+    AttitudeControl,
+}
+
+impl Phase {
+    /// `"settling"` or `"attitude_control"`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Settling => "settling",
+            Self::AttitudeControl => "attitude_control",
         }
     }
 }
 
+/// What a run produced: the record up to its end, its fault or its interruption.
+pub struct RunOutcome {
+    pub record: Record,
+    /// The settling phase's end (the IK state if it faulted).
+    pub settled: Settled,
+    /// Integration steps of attitude control.
+    pub steps: usize,
+    /// The fault event that stopped the run early, and in which phase.
+    pub fault: Option<(Phase, SimError)>,
+    /// Whether `progress` stopped the run early.
+    pub interrupted: bool,
+}
+
 /// The settling phase (grasp controller alone, damping scaled) until `‖v‖∞` falls below the
-/// tolerance or the maximum duration passes; without one, the IK state.
-pub fn settle(scenario: &Scenario) -> Result<Settled, ScenarioError> {
-    let Some(spec) = scenario.settle() else {
+/// tolerance or the maximum duration passes; without one, the IK state. `Err` holds the fault
+/// event that ended it.
+pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
+    let Some((spec, controller)) = scenario.settling() else {
         return Ok(Settled {
             state: scenario.initial.clone(),
             duration: 0.0,
@@ -48,106 +60,98 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, ScenarioError> {
             converged: true,
         });
     };
-    let fail = |e: SimError| ScenarioError::Invalid {
-        file: scenario.path.display().to_string(),
-        field: "initial.settle".into(),
-        reason: crate::error::one_line(&format!("the settling phase failed: {e}")),
-    };
-    let system = scenario
-        .system
-        .clone()
-        .with_controller(scenario.settling_controller(spec)?)
-        .map_err(fail)?;
-    let (mut ws, mut integ) = (Workspace::new(&system), Integrator::new(&system));
-    let mut state = scenario.initial.clone();
+    let (system, initial) = (scenario.system.clone(), scenario.initial.clone());
+    let mut sim = Simulator::new(system, controller.clone(), scenario.integration, initial, 0.0)?;
     // Check about every 10 ms, a whole number of fixed steps.
     let chunk = match scenario.integration {
-        Integration::Rk4 { step } => step * (0.01 / step).ceil(),
-        Integration::Adaptive(_) => 0.01,
+        softgrasp_sim::Integration::Rk4 { step } => step * (0.01 / step).ceil(),
+        softgrasp_sim::Integration::DormandPrince(_) => 0.01,
     };
-    let mut t = 0.0;
     // Up to the maximum duration, to rounding of the step grid.
-    while t < spec.max_duration - 1e-9 * chunk {
-        let t1 = (t + chunk).min(spec.max_duration);
-        let steps = advance(
-            &system,
-            &scenario.integration,
-            (&mut ws, &mut integ),
-            &mut state,
-            (t, t1, chunk),
-            |_, _, _| {},
-        )
-        .map_err(fail)?;
-        // Fixed steps end on the step grid, which may pass t1 by less than a step.
-        t = match scenario.integration {
-            Integration::Rk4 { step } => t + steps as f64 * step,
-            Integration::Adaptive(_) => t1,
-        };
-        if state.v.amax() < spec.velocity_tolerance {
+    while sim.t() < spec.max_duration - 1e-9 * chunk {
+        let t1 = (sim.t() + chunk).min(spec.max_duration);
+        sim.run_until(t1, |_| ControlFlow::Continue(()))?;
+        if sim.state().v.amax() < spec.velocity_tolerance {
             break;
         }
     }
-    let max_velocity = state.v.amax();
+    let max_velocity = sim.state().v.amax();
     Ok(Settled {
-        state,
-        duration: t,
+        state: sim.state().clone(),
+        duration: sim.t(),
         max_velocity,
         converged: max_velocity < spec.velocity_tolerance,
     })
 }
 
-/// What a run produced: the record up to its end or its fault.
-#[derive(Debug)]
-pub struct RunOutcome {
-    pub record: Record,
-    /// Integration steps taken (for an adaptive run stopped by a fault: records reached).
-    pub steps: usize,
-    /// The fault event that stopped the run early, if any.
-    pub fault: Option<SimError>,
-}
-
-/// Attitude control from `start` for `duration` seconds, recorded at the scenario's rate;
-/// `progress(t)` is called at every recorded time.
+/// The settling phase, then attitude control for `duration` seconds, recorded into `record`
+/// at the scenario's rate (made for the scenario's system and controller, in memory or
+/// streamed). `progress(t)` is called at every recorded time and may stop the run with
+/// `ControlFlow::Break` (it then ends at that row, marked interrupted).
 pub fn run(
     scenario: &Scenario,
-    start: &State,
     duration: f64,
-    mut progress: impl FnMut(f64),
+    mut record: Record,
+    mut progress: impl FnMut(f64) -> ControlFlow<()>,
 ) -> RunOutcome {
-    let system = &scenario.system;
-    let (mut ws, mut integ) = (Workspace::new(system), Integrator::new(system));
-    // Room for the rows up front (bounded: a longer record grows as it goes).
-    let rows =
-        ((duration / scenario.record_interval).ceil() as usize).saturating_add(2).min(1 << 20);
-    let mut record = Record::new(system, rows);
-    let mut diag = Diagnostics::new(system);
-    let mut state = start.clone();
+    let settled = match settle(scenario) {
+        Ok(settled) => settled,
+        Err(e) => {
+            let settled = Settled {
+                state: scenario.initial.clone(),
+                duration: e.as_fault().map_or(0.0, |(t, _)| t),
+                max_velocity: f64::NAN,
+                converged: false,
+            };
+            let fault = Some((Phase::Settling, e));
+            return RunOutcome { record, settled, steps: 0, fault, interrupted: false };
+        }
+    };
+    let (system, controller) = (scenario.system.clone(), scenario.controller.clone());
+    let start = settled.state.clone();
+    let sim = Simulator::new(system, controller, scenario.integration, start, 0.0)
+        .and_then(|s| s.with_sample_interval(scenario.record_interval));
+    let mut sim = match sim {
+        Ok(sim) => sim,
+        Err(e) => {
+            let fault = Some((Phase::AttitudeControl, e));
+            return RunOutcome { record, settled, steps: 0, fault, interrupted: false };
+        }
+    };
+    let mut diag = Diagnostics::new(sim.system(), sim.controller());
     // Rows at multiples of the record interval and at the end; energy balance at every step.
     let interval = scenario.record_interval;
-    let (mut rows_done, mut observed) = (0usize, 0usize);
     let eps = 1e-9 * interval;
-    let result = advance(
-        system,
-        &scenario.integration,
-        (&mut ws, &mut integ),
-        &mut state,
-        (0.0, duration, interval),
-        |t, s, ws| {
-            // The energy balance at every step; Δλ and the rest only for rows.
-            sim::compute_energy(system, ws, s, t, &mut diag);
-            record.observe(&diag);
-            observed += 1;
-            if t >= rows_done as f64 * interval - eps || t >= duration - eps {
-                sim::compute_diagnostics(system, ws, s, t, &mut diag);
-                record.push(system, s, ws, &diag);
-                rows_done = (t / interval + 1e-9).floor() as usize + 1;
-                progress(t);
+    let mut rows_done = 0usize;
+    let mut interrupted = false;
+    let mut observe = |sim: &Simulator<PaperController>| {
+        let (t, state, ws) = (sim.t(), sim.state(), sim.workspace());
+        // The energy balance at every step; Δλ and the rest only for rows.
+        softgrasp_sim::compute_energy(sim.system(), ws, sim.controller(), state, t, &mut diag);
+        record.observe(&diag);
+        if t >= rows_done as f64 * interval - eps || t >= duration - eps {
+            softgrasp_sim::compute_diagnostics(
+                sim.system(),
+                ws,
+                sim.controller(),
+                state,
+                t,
+                &mut diag,
+            );
+            record.push(sim.controller(), state, ws, &diag);
+            rows_done = (t / interval + 1e-9).floor() as usize + 1;
+            if progress(t).is_break() || record.failed() {
+                interrupted = true;
+                return ControlFlow::Break(());
             }
-        },
-    );
-    match result {
-        Ok(steps) => RunOutcome { record, steps, fault: None },
-        // Fixed steps: one observation at the start and one after each completed step.
-        Err(e) => RunOutcome { record, steps: observed.saturating_sub(1), fault: Some(e) },
-    }
+        }
+        ControlFlow::Continue(())
+    };
+    let result = match observe(&sim) {
+        ControlFlow::Break(()) => Ok(false),
+        ControlFlow::Continue(()) => sim.run_until(duration, observe),
+    };
+    let steps = sim.steps();
+    let fault = result.err().map(|e| (Phase::AttitudeControl, e));
+    RunOutcome { record, settled, steps, fault, interrupted }
 }

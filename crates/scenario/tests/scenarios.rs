@@ -1,7 +1,9 @@
 //! The project's scenario files load with an exact initial grasp; every kind of bad input is
 //! refused in one line naming the file and the field; a short run records consistent rows.
 
-use softgrasp_scenario::{IK_TOLERANCE, Integration, Record, Scenario};
+use softgrasp_scenario::{IK_TOLERANCE, Record, Scenario};
+use softgrasp_sim::Integration;
+use std::ops::ControlFlow;
 use std::path::PathBuf;
 
 fn path(name: &str) -> PathBuf {
@@ -17,8 +19,9 @@ fn paper_text() -> String {
 fn assert_grasp_exact(scenario: &Scenario) {
     assert!(scenario.grasp.residual < IK_TOLERANCE, "IK residual {:e}", scenario.grasp.residual);
     let system = &scenario.system;
-    let mut ws = sim::Workspace::new(system);
-    sim::evaluate(system, &mut ws, &scenario.initial, 0.0).unwrap();
+    let mut ws = softgrasp_sim::Workspace::new(system);
+    let mut controller = scenario.controller.clone();
+    softgrasp_sim::evaluate(system, &mut ws, &mut controller, &scenario.initial, 0.0).unwrap();
     for (i, (spec, c)) in scenario.spec.fingers.iter().zip(&ws.contact.contacts).enumerate() {
         let want = spec.radius - spec.depth;
         assert!((c.delta_r - want).abs() < 1e-9, "finger {i}: Δr {} vs {want}", c.delta_r);
@@ -120,12 +123,12 @@ fn a_short_run_records_consistent_rows() {
     let mut scenario = Scenario::load(path("paper.toml")).unwrap();
     // At 0.5 ms (half the file's step) the violent start keeps `|A v|` below 1e-9.
     scenario.integration = Integration::Rk4 { step: 5e-4 };
-    let settled = softgrasp_scenario::settle(&scenario).unwrap();
-    let outcome = softgrasp_scenario::run(&scenario, &settled.state, 0.05, |_| {});
-    assert!(outcome.fault.is_none(), "{:?}", outcome.fault);
+    let record = Record::new(&scenario.system, &scenario.controller);
+    let outcome = softgrasp_scenario::run(&scenario, 0.05, record, |_| ControlFlow::Continue(()));
+    assert!(outcome.fault.is_none(), "{:?}", outcome.fault.map(|(_, e)| e));
     let record: &Record = &outcome.record;
     assert_eq!(record.len(), 6);
-    assert_eq!(record.values.len(), record.len() * record.width());
+    assert_eq!(record.values().unwrap().len(), record.len() * record.width());
     assert_eq!(outcome.steps, 100);
     let t: Vec<f64> = record.column("t").unwrap().collect();
     for (k, t) in t.iter().enumerate() {
@@ -140,7 +143,9 @@ fn a_short_run_records_consistent_rows() {
     assert!(max("power_residual") < 1e-3 * scale, "{} vs {scale}", max("power_residual"));
     // Initial attitude error: the scenario's 0.3 rad turn.
     assert!(
-        (record.row(0)[record.header.iter().position(|h| h == "attitude_error").unwrap()] - 0.3)
+        (record.row(0).unwrap()
+            [record.header().iter().position(|h| h == "attitude_error").unwrap()]
+            - 0.3)
             .abs()
             < 1e-12
     );
@@ -169,7 +174,7 @@ fn a_robot_without_joints_is_refused() {
 fn settling_ends_at_its_maximum_duration() {
     let scenario = Scenario::load(path("paper_converging.toml")).unwrap();
     let settled = softgrasp_scenario::settle(&scenario).unwrap();
-    let max = scenario.settle().unwrap().max_duration;
+    let max = scenario.settling().unwrap().0.max_duration;
     assert!((settled.duration - max).abs() < 1e-3, "{}", settled.duration);
     assert!(!settled.converged && settled.max_velocity >= 1e-3);
     assert_eq!(settled.state.v.amax(), settled.max_velocity);

@@ -1,122 +1,137 @@
 //! Energy, dissipation and nominal external forces at a state (eqs. 25-38, model notes §5).
 
 use nalgebra::DVector;
+use softgrasp_control::{ControlInput, Controller, EnergyTerms, PaperController};
 
 use crate::{SimError, State, System, Workspace, evaluate};
 
 /// Diagnostics of the closed loop at one state; made once by [`Diagnostics::new`], filled by
-/// [`diagnostics`].
+/// [`diagnostics`] or [`compute_diagnostics`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct Diagnostics {
     /// Time of the state.
     pub t: f64,
     /// `K = ½ vᵀ M v` (eq. 11).
     pub kinetic_energy: f64,
-    /// `V_s = (A_s/2) Σ_i ||x_0i - x_d||²` (eq. 29, errata 5).
-    pub grasp_potential: f64,
-    /// `V_o = N K_o (3 - tr(R_dᵀ R))` (eq. 30).
-    pub attitude_potential: f64,
     /// `P = Σ_i k (r_i - Δr_i)³ / 3` (eq. 12).
     pub elastic_energy: f64,
     /// Potential of gravity on robot and object (0 with gravity off).
     pub gravity_potential: f64,
-    /// `E = K + V_s + V_o + P` (+ gravity potential).
+    /// `E = K + V_c + P` (+ gravity potential), with `V_c` the potentials the controller
+    /// stores (`V_s + V_o` for the paper's law, eqs. 29-30).
     pub energy: f64,
-    /// `q̇ᵀ C q̇`.
-    pub joint_damping_power: f64,
+    /// Power the controller dissipates (`q̇ᵀ C q̇` for the paper's law).
+    pub control_dissipation: f64,
     /// `Σ_i b_i (C_iYᵀ(ω - ω_i))²` (eq. 25's `T_i`, errata 6).
     pub twist_power: f64,
     /// `Σ_i ξ_i Δṙ_i²`.
     pub normal_damping_power: f64,
-    /// `D = K_o Σ_i (ω_i - ω)ᵀ B` (model notes §5); no sign.
-    pub attitude_cross_power: f64,
-    /// The exact power balance: `dE/dt = -(q̇ᵀCq̇ + Σ b_i s_i² + Σ ξ_i Δṙ_i² + D)`, valid where
-    /// `A v = 0`.
+    /// The rest of the controller's power, of either sign: `D = K_o Σ_i (ω_i - ω)ᵀ B` for the
+    /// paper's law (model notes §5), `-q̇ᵀ u` for a controller that declares no potential.
+    pub control_other_power: f64,
+    /// The exact power balance: `dE/dt = -(dissipation + Σ b_i s_i² + Σ ξ_i Δṙ_i² + other)`,
+    /// valid where `A v = 0`.
     pub energy_rate: f64,
-    /// `(Δλ_q, Δλ_x, Δλ_ω)` (n+6) from eqs. (36)-(38) as printed, with errata 1-2.
-    pub delta_lambda_printed: DVector<f64>,
-    /// `(Δλ_q, Δλ_x, Δλ_ω) = -(M v̇ + h + blockdiag(C, 0, 0) v + Σ ∂T_i/∂v)` from the computed
-    /// accelerations (model notes §5).
-    pub delta_lambda_dynamics: DVector<f64>,
+    /// Nominal external forces (eqs. 35-38), for the paper's law only.
+    pub nominal_forces: Option<NominalForces>,
     /// Constraint residual `|A v|`.
     pub constraint_residual: f64,
-    /// Attitude error angle `|log(R R_dᵀ)|`, rad.
-    pub attitude_error: f64,
+    /// Attitude error angle `|log(R R_dᵀ)|` (rad), for a controller with a desired attitude.
+    pub attitude_error: Option<f64>,
     /// Scratch `M v`.
     scratch: DVector<f64>,
 }
 
+/// `Δλ_∞ = (Δλ_q, Δλ_x, Δλ_ω)` (n+6) of eqs. (35)-(38) two ways.
+#[derive(Debug, Clone, PartialEq)]
+pub struct NominalForces {
+    /// From eqs. (36)-(38) as printed, with errata 1-2.
+    pub printed: DVector<f64>,
+    /// `-(M v̇ + h + blockdiag(C, 0, 0) v + Σ ∂T_i/∂v)` from the computed accelerations (model
+    /// notes §5).
+    pub dynamics: DVector<f64>,
+}
+
+impl NominalForces {
+    /// `|printed - dynamics|∞`.
+    pub fn mismatch(&self) -> f64 {
+        self.printed.iter().zip(&self.dynamics).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
+    }
+}
+
 impl Diagnostics {
-    /// Buffers for `system`.
-    pub fn new(system: &System) -> Self {
-        let nv = system.nv();
+    /// Buffers for `system` under `controller`.
+    pub fn new<C: Controller + ?Sized>(system: &System, controller: &C) -> Self {
+        let nv = system.n_generalized();
         Self {
             t: 0.0,
             kinetic_energy: 0.0,
-            grasp_potential: 0.0,
-            attitude_potential: 0.0,
             elastic_energy: 0.0,
             gravity_potential: 0.0,
             energy: 0.0,
-            joint_damping_power: 0.0,
+            control_dissipation: 0.0,
             twist_power: 0.0,
             normal_damping_power: 0.0,
-            attitude_cross_power: 0.0,
+            control_other_power: 0.0,
             energy_rate: 0.0,
-            delta_lambda_printed: DVector::zeros(nv),
-            delta_lambda_dynamics: DVector::zeros(nv),
+            nominal_forces: controller.paper().map(|_| NominalForces {
+                printed: DVector::zeros(nv),
+                dynamics: DVector::zeros(nv),
+            }),
             constraint_residual: 0.0,
-            attitude_error: 0.0,
+            attitude_error: controller.desired_attitude(0.0).map(|_| 0.0),
             scratch: DVector::zeros(nv),
         }
-    }
-
-    /// `|Δλ_printed - Δλ_dynamics|∞`.
-    pub fn delta_lambda_mismatch(&self) -> f64 {
-        (&self.delta_lambda_printed - &self.delta_lambda_dynamics).amax()
     }
 }
 
 /// Evaluates the closed loop at `state` and fills `out` ([`evaluate`] then
 /// [`compute_diagnostics`]). Allocates nothing.
-pub fn diagnostics(
+pub fn diagnostics<C: Controller + ?Sized>(
     system: &System,
     ws: &mut Workspace,
+    controller: &mut C,
     state: &State,
     t: f64,
     out: &mut Diagnostics,
 ) -> Result<(), SimError> {
-    evaluate(system, ws, state, t)?;
-    compute_diagnostics(system, ws, state, t, out);
+    evaluate(system, ws, controller, state, t)?;
+    compute_diagnostics(system, ws, controller, state, t, out);
     Ok(())
 }
 
-/// Fills the energies, the dissipation terms, `D` and the predicted `dE/dt` of `out` (not Δλ,
-/// the constraint residual or the attitude error) from a workspace that [`evaluate`] has just
+/// Fills the energies, the dissipation terms and the predicted `dE/dt` of `out` (not Δλ, the
+/// constraint residual or the attitude error) from a workspace that [`evaluate`] has just
 /// filled at `state`: the part of [`compute_diagnostics`] an energy balance needs at every
 /// step. Allocates nothing.
-pub fn compute_energy(
+pub fn compute_energy<C: Controller + ?Sized>(
     system: &System,
     ws: &Workspace,
+    controller: &C,
     state: &State,
     t: f64,
     out: &mut Diagnostics,
 ) {
     let n = system.n_joints();
-    let gains = system.controller().gains();
-    let (a_s, k_o) = (system.grasp_gain(), gains.attitude_gain);
-    let tips = ws.fingertips.as_slice();
-    let omega = state.omega_WO();
     out.t = t;
 
-    // Energies (eqs. 11, 12, 29, 30).
+    // K (eq. 11), then the controller's potentials (eqs. 29-30 for the paper's law).
     out.scratch.gemv(1.0, &ws.mass, &state.v, 0.0);
     out.kinetic_energy = 0.5 * state.v.dot(&out.scratch);
-    out.grasp_potential = control::grasp_potential(a_s, tips);
-    out.attitude_potential = control::attitude_potential(k_o, tips.len(), &state.R_WO, &gains.R_d);
+    let input = ControlInput {
+        t,
+        q: &state.q.as_slice()[..n],
+        q_dot: &state.v.as_slice()[..n],
+        fingertips: &ws.fingertips,
+        R_WO: ws.measured_attitude,
+    };
+    // -0 is the exact additive identity (it keeps the sign of a -0 term).
+    let mut terms = EnergyTerms { energy: out.kinetic_energy, dissipation: -0.0, other: -0.0 };
+    controller.energy(&input, ws.control.as_slice(), &state.omega_WO(), &mut terms);
+
+    // P (eq. 12) and gravity: -gᵀ Σ m_i p_WCi over the bodies (placements from evaluate).
     out.elastic_energy = ws.contact.elastic_energy();
     let g = system.gravity();
-    // -gᵀ Σ m_i p_WCi over the bodies (placements from evaluate's CRBA), and the object's.
     let model = system.model();
     let robot: f64 = (0..n)
         .map(|i| {
@@ -125,53 +140,67 @@ pub fn compute_energy(
         })
         .sum();
     out.gravity_potential = robot - system.contact().object().mass() * g.dot(&state.p_WO);
-    out.energy = out.kinetic_energy
-        + out.grasp_potential
-        + out.attitude_potential
-        + out.elastic_energy
-        + out.gravity_potential;
+    out.energy = terms.energy + out.elastic_energy + out.gravity_potential;
 
-    // Dissipation and the indefinite term (eq. 25 done exactly).
-    out.joint_damping_power =
-        (0..n).map(|i| gains.joint_damping[i] * state.v[i] * state.v[i]).sum();
+    // Dissipation and the rest of the power (eq. 25 done exactly).
+    out.control_dissipation = terms.dissipation;
     out.twist_power = ws.contact.twist_power();
     out.normal_damping_power = ws.contact.normal_damping_power();
-    out.attitude_cross_power =
-        control::attitude_coupling_power(k_o, tips, &omega, &state.R_WO, &gains.R_d);
-    out.energy_rate = -(out.joint_damping_power
+    out.control_other_power = terms.other;
+    out.energy_rate = -(out.control_dissipation
         + out.twist_power
         + out.normal_damping_power
-        + out.attitude_cross_power);
+        + out.control_other_power);
 }
 
-/// Fills `out` from a workspace that [`evaluate`] has just filled at the same `state` (as the
-/// recorder of [`crate::simulate`] receives it). Allocates nothing.
-pub fn compute_diagnostics(
+/// Fills `out` from a workspace that [`evaluate`] has just filled at the same `state` (as a
+/// [`crate::Simulator`] holds it after every step). Allocates nothing.
+pub fn compute_diagnostics<C: Controller + ?Sized>(
     system: &System,
     ws: &Workspace,
+    controller: &C,
     state: &State,
     t: f64,
     out: &mut Diagnostics,
 ) {
-    compute_energy(system, ws, state, t, out);
+    compute_energy(system, ws, controller, state, t, out);
+    if let (Some(paper), Some(forces)) = (controller.paper(), out.nominal_forces.as_mut()) {
+        nominal_forces(system, ws, paper, state, forces, &mut out.scratch);
+    }
+    out.constraint_residual = ws.constraint_velocity.norm();
+    out.attitude_error = controller
+        .desired_attitude(t)
+        .map(|r_d| softgrasp_spatial::so3::log(&(state.R_WO * r_d.transpose())).norm());
+}
+
+/// `Δλ_∞` of the paper's law two ways (eqs. 35-38, model notes §5).
+fn nominal_forces(
+    system: &System,
+    ws: &Workspace,
+    paper: &PaperController,
+    state: &State,
+    out: &mut NominalForces,
+    scratch: &mut DVector<f64>,
+) {
     let n = system.n_joints();
     let nv = n + 6;
-    let gains = system.controller().gains();
-    let (a_s, k_o) = (system.grasp_gain(), gains.attitude_gain);
+    let gains = paper.gains();
+    let (a_s, k_o) = (paper.grasp_gain(), gains.attitude_gain);
+    let damping_on = paper.terms().damping;
     let tips = ws.fingertips.as_slice();
-    let x_d = control::fingertip_centroid(tips);
-    let b = -spatial::so3::attitude_error(&state.R_WO, &gains.R_d);
+    let x_d = softgrasp_control::fingertip_centroid(tips);
+    let b = -softgrasp_spatial::so3::attitude_error(&state.R_WO, &gains.R_d);
 
     // Δλ from the dynamics: -(M v̇ + h + C̃ v + Σ ∂T/∂v).
-    out.scratch.gemv(1.0, &ws.mass, &ws.accel, 0.0);
+    scratch.gemv(1.0, &ws.mass, &ws.accel, 0.0);
     for c in 0..nv {
-        let damping = if c < n { gains.joint_damping[c] * state.v[c] } else { 0.0 };
-        out.delta_lambda_dynamics[c] =
-            -(out.scratch[c] + ws.bias[c] + damping + ws.contact.twist_generalized_force[c]);
+        let damping = if c < n && damping_on { gains.joint_damping[c] * state.v[c] } else { 0.0 };
+        out.dynamics[c] =
+            -(scratch[c] + ws.bias[c] + damping + ws.contact.twist_generalized_force[c]);
     }
 
     // Δλ from eqs. (36)-(38) with Δf_i, Δλ_iX, Δλ_iZ of eq. (23) (errata 1, 2).
-    let dl = &mut out.delta_lambda_printed;
+    let dl = &mut out.printed;
     dl.fill(0.0);
     for (i, (tip, c)) in ws.fingertips.iter().zip(&ws.contact.contacts).enumerate() {
         let (cx, cy, cz) = (
@@ -206,7 +235,4 @@ pub fn compute_diagnostics(
             dl[n + 3 + k] += dw[k];
         }
     }
-
-    out.constraint_residual = ws.constraint_velocity.norm();
-    out.attitude_error = spatial::so3::log(&(state.R_WO * gains.R_d.transpose())).norm();
 }

@@ -1,14 +1,16 @@
 //! One closed-loop evaluation: kinematics → contacts → control → constrained dynamics.
 
-use contact::{ContactData, FingertipKinematics, ObjectState, check_contacts, compute_contacts};
-use control::{ControlInput, Controller, PaperController};
 use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
 use faer::linalg::cholesky::llt;
 use faer::{MatMut, Par};
-use multibody::Data;
 use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, U3, Vector3};
+use softgrasp_contact::{
+    ContactData, FingertipKinematics, ObjectState, check_contacts, compute_contacts,
+};
+use softgrasp_control::{ControlInput, Controller};
+use softgrasp_multibody::Data;
 
-use crate::{KktBlock, SimError, State, System};
+use crate::{Fault, KktBlock, SimError, State, System};
 
 /// Preallocated buffers for [`evaluate`], made once per [`System`]; after a call its public
 /// fields describe the evaluated state.
@@ -21,9 +23,9 @@ pub struct Workspace {
     pub contact: ContactData,
     /// The object part of the state.
     pub object: ObjectState,
-    /// This workspace's copy of the controller, with its last terms (`u_s`, `u_o`, `x_d`).
-    pub controller: PaperController,
-    /// Control torque `u = u_s + u_o` (eq. 19), n.
+    /// The attitude the controller was given (the true `R`).
+    pub measured_attitude: Matrix3<f64>,
+    /// Control torque `u` (eq. 19 for the paper's law), n.
     pub control: DVector<f64>,
     /// Generalized mass matrix `M = blockdiag(H, m I₃, R Ī Rᵀ)` (n+6)².
     pub mass: DMatrix<f64>,
@@ -62,14 +64,14 @@ impl Workspace {
     pub fn new(system: &System) -> Self {
         let n = system.n_joints();
         let nv = n + 6;
-        let nc = 2 * system.contact().num_fingers();
+        let nc = 2 * system.n_fingers();
         let req = cholesky_scratch(n).or(cholesky_scratch(nc)).or(solve_scratch(n.max(nc), nc));
         Self {
             multibody: Data::new(system.model()),
             fingertips: vec![FingertipKinematics::zeros(n); system.fingers().len()],
             contact: ContactData::new(system.contact(), n),
             object: ObjectState::at_rest(Vector3::zeros(), Matrix3::identity()),
-            controller: system.controller().clone(),
+            measured_attitude: Matrix3::identity(),
             control: DVector::zeros(n),
             mass: DMatrix::zeros(nv, nv),
             bias: DVector::zeros(nv),
@@ -136,11 +138,10 @@ fn check_pivots(
     if ratio >= tol {
         Ok(())
     } else {
-        Err(SimError::SingularKkt {
+        Err(SimError::fault(
             t,
-            block,
-            pivot_ratio: if ratio.is_nan() { 0.0 } else { ratio },
-        })
+            Fault::SingularKkt { block, pivot_ratio: if ratio.is_nan() { 0.0 } else { ratio } },
+        ))
     }
 }
 
@@ -171,7 +172,10 @@ impl MassFactor {
         stack: &mut MemBuffer,
         (tol, t): (f64, f64),
     ) -> Result<(), SimError> {
-        let singular = SimError::SingularKkt { t, block: KktBlock::MassMatrix, pivot_ratio: 0.0 };
+        let singular = SimError::fault(
+            t,
+            Fault::SingularKkt { block: KktBlock::MassMatrix, pivot_ratio: 0.0 },
+        );
         self.joint.copy_from(h);
         factor(&mut self.joint, stack).map_err(|()| singular.clone())?;
         self.mass = mass;
@@ -204,14 +208,15 @@ fn solve(l: &DMatrix<f64>, b: MatMut<'_, f64>, stack: &mut MemBuffer) {
 
 /// Fills `ws.fingertips` from the multibody kinematics: `x_0i`, `ẋ_0i`, `ω_i`,
 /// `J_0i`, `J_Ωi`, `J̇_0i q̇`, `J̇_Ωi q̇` (model notes §1).
-/// Needs [`multibody::forward_kinematics_velocity`] (or the fused
-/// [`multibody::kinematics_and_dynamics`]) at `(q, q̇)` in `ws.multibody`.
+/// Needs [`softgrasp_multibody::forward_kinematics_velocity`] (or the fused
+/// [`softgrasp_multibody::kinematics_and_dynamics`]) at `(q, q̇)` in `ws.multibody`.
 fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
     let model = system.model();
     for (finger, tip) in system.fingers().iter().zip(ws.fingertips.iter_mut()) {
         let data = &ws.multibody;
-        tip.p_W = multibody::frame_placement(model, data, finger.frame).act_point(&finger.p_FC_F);
-        multibody::point_jacobian(
+        tip.p_W = softgrasp_multibody::frame_placement(model, data, finger.frame)
+            .act_point(&finger.p_FC_F);
+        softgrasp_multibody::point_jacobian(
             model,
             data,
             finger.frame,
@@ -220,29 +225,31 @@ fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
             &mut tip.jacobian_angular,
         );
         (tip.v_W, tip.omega_W) =
-            multibody::point_velocity(model, data, finger.frame, &finger.p_FC_F);
+            softgrasp_multibody::point_velocity(model, data, finger.frame, &finger.p_FC_F);
         (tip.bias_linear, tip.bias_angular) =
-            multibody::point_bias_acceleration(model, data, finger.frame, &finger.p_FC_F);
+            softgrasp_multibody::point_bias_acceleration(model, data, finger.frame, &finger.p_FC_F);
     }
 }
 
-/// Evaluates the closed loop at `state` (time `t`, for fault reports) and returns the
-/// accelerations `v̇ = (q̈, ẍ, ω̇)`. Allocates nothing.
+/// Evaluates the closed loop of `system` and `controller` at `state` and time `t`, and returns
+/// the accelerations `v̇ = (q̈, ẍ, ω̇)`. Allocates nothing (if the controller does not).
 ///
 /// 1. multibody kinematics and the fingertip Jacobians and biases;
 /// 2. contacts (eqs. 2-10): frames, `Δr_i`, forces `f_i`, rolling rows `A` (eq. 8), `Ȧ v`,
 ///    twist terms; checked against the model's validity (`0 < Δr_i < r_i`, contact point on
 ///    its face);
-/// 3. the control torque of the workspace's controller (eqs. 16-19);
+/// 3. the control torque `u` of the controller (eqs. 16-19 for the paper's law), which sees
+///    time, joint state, fingertip kinematics and the object attitude only;
 /// 4. the constrained dynamics of eqs. (13)-(15), `M v̇ + h = τ - Aᵀ λ` (model notes §2), with
 ///    `A v̇ = -Ȧ v - α A v`: Cholesky `M = L Lᵀ`, `Y = M⁻¹ Aᵀ`, the Schur complement
 ///    `S = A Y`, `S λ = A M⁻¹ τ̃ + Ȧ v + α A v` and `v̇ = M⁻¹ τ̃ - Y λ`.
 ///
 /// Errors (fault events at `t`): a non-finite state or result, a contact outside the model's
 /// validity, a singular `M` or `S`.
-pub fn evaluate<'w>(
+pub fn evaluate<'w, C: Controller + ?Sized>(
     system: &System,
     ws: &'w mut Workspace,
+    controller: &mut C,
     state: &State,
     t: f64,
 ) -> Result<&'w DVector<f64>, SimError> {
@@ -256,7 +263,7 @@ pub fn evaluate<'w>(
         });
     }
     if !state.is_finite() {
-        return Err(SimError::NonFinite { t, what: "state" });
+        return Err(SimError::fault(t, Fault::NonFinite { what: "state" }));
     }
     let q = state.q.as_slice();
     let qd = &state.v.as_slice()[..n];
@@ -264,15 +271,17 @@ pub fn evaluate<'w>(
     // H, h and the kinematics on one set of placements.
     let model = system.model();
     let g = system.gravity();
-    multibody::kinematics_and_dynamics(model, &mut ws.multibody, q, qd, g);
+    softgrasp_multibody::kinematics_and_dynamics(model, &mut ws.multibody, q, qd, g);
     fingertip_kinematics(system, ws);
     ws.object = state.object_state();
     compute_contacts(system.contact(), &mut ws.contact, &ws.object, &ws.fingertips)
-        .map_err(|e| SimError::from_contact(t, e))?;
+        .map_err(SimError::Contact)?;
     check_contacts(system.contact(), &ws.contact, system.face_margin())
-        .map_err(|e| SimError::from_contact(t, e))?;
-    let input = ControlInput { q, q_dot: qd, fingertips: &ws.fingertips, R_WO: state.R_WO };
-    ws.controller
+        .map_err(|e| SimError::fault(t, Fault::Contact(e)))?;
+    ws.measured_attitude = state.R_WO;
+    let input =
+        ControlInput { t, q, q_dot: qd, fingertips: &ws.fingertips, R_WO: ws.measured_attitude };
+    controller
         .torques(&input, ws.control.as_mut_slice())
         .map_err(|e| SimError::from_control(t, e))?;
 
@@ -315,14 +324,17 @@ pub fn evaluate<'w>(
     a.mul_to(&ws.accel, &mut ws.lambda);
     ws.lambda += &ws.contact.constraint_rate;
     ws.lambda.axpy(system.baumgarte(), &ws.constraint_velocity, 1.0);
-    let singular = SimError::SingularKkt { t, block: KktBlock::SchurComplement, pivot_ratio: 0.0 };
+    let singular = SimError::fault(
+        t,
+        Fault::SingularKkt { block: KktBlock::SchurComplement, pivot_ratio: 0.0 },
+    );
     factor(&mut ws.schur, &mut ws.stack).map_err(|()| singular)?;
     check_pivots(diagonal(&ws.schur), tol, t, KktBlock::SchurComplement)?;
     solve(&ws.schur, col_mut(&mut ws.lambda), &mut ws.stack);
     ws.accel.gemv(-1.0, &ws.minv_at, &ws.lambda, 1.0);
 
     if !ws.accel.iter().chain(ws.lambda.iter()).all(|c| c.is_finite()) {
-        return Err(SimError::NonFinite { t, what: "accelerations" });
+        return Err(SimError::fault(t, Fault::NonFinite { what: "accelerations" }));
     }
     Ok(&ws.accel)
 }

@@ -1,32 +1,35 @@
 //! Closed-loop simulation of a multi-fingered hand-arm grasping a polyhedral object with soft
 //! hemispherical fingertips under rolling contact, after Kawamura, Tahara, Kurazume and
 //! Hasegawa, "Sensory Feedback Attitude Control for a Grasped Object by a Multi-Fingered
-//! Hand-Arm System" (eqs. 13-38), with the conventions and errata of the model notes.
+//! Hand-Arm System" (eqs. 13-38), with the conventions and errata of `docs/model.md`.
 //!
-//! Pinocchio style: an immutable [`System`] (robot [`multibody::Model`], fingertip frames,
-//! [`contact::ContactModel`], the paper's [`control::PaperController`], solver settings) and a
-//! preallocated [`Workspace`]; plain functions fill the workspace.
+//! Pinocchio style: an immutable [`System`] (robot [`softgrasp_multibody::Model`], fingertip
+//! frames, [`softgrasp_contact::ContactModel`], solver settings), any
+//! [`softgrasp_control::Controller`], and a preallocated [`Workspace`]; plain functions fill
+//! the workspace, and a [`Simulator`] holds them all with the state and steps them.
 //!
 //! - [`State`]: `(q, x, R; q̇, ẋ, ω)`, `R` on SO(3), `ω` in world coordinates.
 //! - [`evaluate`]: one closed-loop evaluation — kinematics, contacts (`A`, `Ȧ v`, `f_i`, twist),
 //!   control torque, and the constrained dynamics `M v̇ + h = τ - Aᵀ λ`,
 //!   `A v̇ = -Ȧ v - α A v`, by Cholesky of `M` and of the Schur complement `A M⁻¹ Aᵀ` (faer).
 //!   Allocates nothing.
-//! - [`rk4_step`], [`simulate`]: fixed-step RK4 on the group (`R ← exp(θ) R`, `θ` from
-//!   `dexp⁻¹`, stage by stage) with a recording callback; the tableau-generic step also carries
-//!   [`DORMAND_PRINCE`] for [`simulate_adaptive`].
-//! - [`diagnostics`]: `E = ½vᵀMv + V_s + V_o + P`, every dissipation term, `D`, the exact
-//!   power balance, `Δλ` from eqs. (36)-(38) and from the accelerations, `|A v|`, attitude
-//!   error.
-//! - [`SimError`]: setup errors and the fault events that stop a run (contact lost, contact off
-//!   its face, singular KKT system, non-finite state), each with its time.
+//! - [`Simulator`]: [`Simulator::step`] and [`Simulator::run_until`] with an observer, by
+//!   fixed-step RK4 or Dormand-Prince 5(4) on the group (`R ← exp(θ) R`, `θ` from
+//!   [`dexp_inv`], stage by stage; [`Integration`]). Allocates nothing per step.
+//! - [`diagnostics`]: `E = ½vᵀMv + V_c + P` (`V_c` the controller's potentials), every
+//!   dissipation term, the exact power balance, `Δλ` from eqs. (36)-(38) and from the
+//!   accelerations (the paper's law), `|A v|`, attitude error.
+//! - [`SimError`]: setup errors, and the fault events that stop a run
+//!   ([`SimError::Fault`]: contact lost, contact off its face, singular KKT system, non-finite
+//!   state), each with its time.
 //!
 //! ```
-//! use contact::{ContactModel, Fingertip, Polyhedron, RigidObject};
-//! use control::{PaperController, PaperGains, Terms};
-//! use multibody::Model;
-//! use nalgebra::{DVector, Matrix3, Vector3};
-//! use softgrasp_sim::{Diagnostics, Integrator, State, System, Workspace, diagnostics, simulate};
+//! use softgrasp_contact::{ContactModel, Fingertip, Polyhedron, RigidObject};
+//! use softgrasp_control::{PaperController, PaperGains, Terms};
+//! use softgrasp_multibody::Model;
+//! use softgrasp_sim::nalgebra::{DVector, Matrix3, Vector3};
+//! use softgrasp_sim::{Diagnostics, Integration, Simulator, State, System, compute_diagnostics};
+//! use std::ops::ControlFlow;
 //!
 //! // Two opposing prismatic fingers along y pinch a 0.1 m cube (faces at ±0.05 m).
 //! let finger = |name: &str, y: f64, axis: f64| format!(
@@ -48,21 +51,23 @@
 //!     attitude_gain: 0.0, R_d: Matrix3::identity(),
 //! };
 //! let controller = PaperController::new(gains, Terms::ALL)?;
-//! let system = System::new(model, fingers, contact, controller)?;
-//! let (mut ws, mut integ) = (Workspace::new(&system), Integrator::new(&system));
+//! let system = System::new(model, fingers, contact)?;
 //!
 //! // Fingertip centres 6 cm from the faces: 1 cm deformation, f = k (r - Δr)² = 10 N each.
-//! let mut state = State::at_rest(DVector::zeros(2), Vector3::zeros(), Matrix3::identity());
-//! let mut diag = Diagnostics::new(&system);
-//! diagnostics(&system, &mut ws, &state, 0.0, &mut diag)?;
-//! let e0 = diag.energy;
-//! assert!((ws.contact.contacts[0].normal_force - 10.0).abs() < 1e-9);
+//! let start = State::at_rest(DVector::zeros(2), Vector3::zeros(), Matrix3::identity());
+//! let mut sim = Simulator::new(system, controller, Integration::Rk4 { step: 1e-4 }, start, 0.0)?;
+//! assert!((sim.workspace().contact.contacts[0].normal_force - 10.0).abs() < 1e-9);
+//! let mut diag = Diagnostics::new(sim.system(), sim.controller());
+//! let energy = |sim: &Simulator<PaperController>, diag: &mut Diagnostics| {
+//!     compute_diagnostics(sim.system(), sim.workspace(), sim.controller(), sim.state(), sim.t(), diag);
+//!     diag.energy
+//! };
+//! let e0 = energy(&sim, &mut diag);
 //!
-//! let mut samples = 0;
-//! simulate(&system, &mut ws, &mut integ, &mut state, 0.0, 0.05, 1e-4, 50, |_, _, _| samples += 1)?;
-//! assert_eq!(samples, 11);
-//! diagnostics(&system, &mut ws, &state, 0.05, &mut diag)?;
-//! assert!(diag.energy <= e0); // K_o = 0: E cannot rise (model notes §5)
+//! let mut steps = 0;
+//! sim.run_until(0.05, |_| { steps += 1; ControlFlow::Continue(()) })?;
+//! assert_eq!(steps, 500);
+//! assert!(energy(&sim, &mut diag) <= e0); // K_o = 0: E cannot rise (docs/model.md)
 //! assert!(diag.constraint_residual < 1e-12);
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
@@ -71,15 +76,17 @@ mod diagnostics;
 mod dynamics;
 mod error;
 mod integrate;
+mod simulator;
 mod state;
 mod system;
 
-pub use diagnostics::{Diagnostics, compute_diagnostics, compute_energy, diagnostics};
-pub use dynamics::{Workspace, evaluate};
-pub use error::{KktBlock, SimError};
-pub use integrate::{
-    AdaptiveSettings, DORMAND_PRINCE, Integrator, RK4, Tableau, dexp_inv, rk4_step, simulate,
-    simulate_adaptive,
+pub use diagnostics::{
+    Diagnostics, NominalForces, compute_diagnostics, compute_energy, diagnostics,
 };
+pub use dynamics::{Workspace, evaluate};
+pub use error::{Fault, KktBlock, SimError};
+pub use integrate::{DORMAND_PRINCE, RK4, Tableau, dexp_inv};
+pub use nalgebra;
+pub use simulator::{AdaptiveSettings, Integration, Simulator};
 pub use state::State;
 pub use system::{DEFAULT_BAUMGARTE, DEFAULT_PIVOT_TOLERANCE, Finger, System};

@@ -1,7 +1,7 @@
 //! The state `(q, x, R; q̇, ẋ, ω)` of hand-arm and object.
 
-use contact::ObjectState;
 use nalgebra::{DVector, DVectorView, Matrix3, Vector3};
+use softgrasp_contact::ObjectState;
 
 /// Positions `(q, x, R)` and velocities `v = (q̇, ẋ, ω)` of the closed-loop system (model
 /// notes §1).
@@ -51,6 +51,14 @@ impl State {
     /// The object part, as the contact model takes it.
     pub fn object_state(&self) -> ObjectState {
         ObjectState { p_W: self.p_WO, R_WO: self.R_WO, v_W: self.v_WO(), omega_W: self.omega_WO() }
+    }
+
+    /// Copies `other` into `self` without allocating; both must have the same number of joints.
+    pub fn copy_from(&mut self, other: &State) {
+        self.q.copy_from(&other.q);
+        self.p_WO = other.p_WO;
+        self.R_WO = other.R_WO;
+        self.v.copy_from(&other.v);
     }
 
     /// Whether every component is finite.

@@ -1,10 +1,9 @@
-//! The immutable description of a closed-loop system: robot, fingertips, contact model, control
-//! gains and solver settings.
+//! The immutable description of the physical system: robot, fingertips, contact model and
+//! solver settings.
 
-use contact::ContactModel;
-use control::PaperController;
-use multibody::{FrameId, Model};
 use nalgebra::Vector3;
+use softgrasp_contact::ContactModel;
+use softgrasp_multibody::{FrameId, Model};
 
 use crate::SimError;
 
@@ -14,7 +13,7 @@ use crate::SimError;
 /// The rolling constraints (eq. 8) are on velocities, so only the velocity residual `A v`
 /// drifts; with `α` it decays like `exp(-α t)` instead of growing. `α = 10/s` removes drift over
 /// a tenth of a second yet keeps `α Δt ≪ 1` for any step that resolves the ~40 Hz contact
-/// vibration (model notes §7); exactly admissible states (`A v = 0`) do not feel it.
+/// vibration (docs/model.md); exactly admissible states (`A v = 0`) do not feel it.
 pub const DEFAULT_BAUMGARTE: f64 = 10.0;
 
 /// Default pivot-ratio tolerance below which a Cholesky factor of the KKT system counts as
@@ -30,14 +29,15 @@ pub struct Finger {
     pub p_FC_F: Vector3<f64>,
 }
 
-/// Everything that does not change during a run: robot, fingertips, contact model, the paper's
-/// controller (eqs. 16-19, its gains) and solver settings. Pair it with a [`crate::Workspace`] made from it.
+/// Everything physical that does not change during a run: robot, fingertips, contact model and
+/// solver settings. The controller is separate (any [`softgrasp_control::Controller`]); pair
+/// the system with a [`crate::Workspace`] made from it, or let a [`crate::Simulator`] hold all
+/// of them.
 #[derive(Debug, Clone)]
 pub struct System {
     model: Model,
     fingers: Vec<Finger>,
     contact: ContactModel,
-    controller: PaperController,
     gravity: Vector3<f64>,
     baumgarte: f64,
     face_margin: f64,
@@ -48,19 +48,17 @@ impl System {
     /// A system with gravity off (as in the paper), [`DEFAULT_BAUMGARTE`], a zero face margin
     /// (the contact point may reach the face edges) and [`DEFAULT_PIVOT_TOLERANCE`].
     ///
-    /// Errors: a finger count that differs from the contact model's, a controller made for
-    /// another number of joints or fingers, or with fingertip radii other than the contact
-    /// model's (its `A_s = f_d / Σ r_j` must use the real radii, errata 1).
+    /// Errors: a finger count that differs from the contact model's, or a finger frame the
+    /// robot does not have.
     pub fn new(
         model: Model,
         fingers: Vec<Finger>,
         contact: ContactModel,
-        controller: PaperController,
     ) -> Result<Self, SimError> {
-        if fingers.len() != contact.num_fingers() {
+        if fingers.len() != contact.n_fingers() {
             return Err(SimError::DimensionMismatch {
                 what: "fingers",
-                expected: contact.num_fingers(),
+                expected: contact.n_fingers(),
                 found: fingers.len(),
             });
         }
@@ -69,12 +67,10 @@ impl System {
                 return Err(SimError::NoSuchFrame { finger: i, name: format!("#{}", f.frame.0) });
             }
         }
-        check_controller(&controller, &model, &contact)?;
         Ok(Self {
             model,
             fingers,
             contact,
-            controller,
             gravity: Vector3::zeros(),
             baumgarte: DEFAULT_BAUMGARTE,
             face_margin: 0.0,
@@ -96,10 +92,13 @@ impl System {
             .collect()
     }
 
-    /// With gravity `g` (world frame) acting on robot and object.
-    pub fn with_gravity(mut self, g: Vector3<f64>) -> Self {
+    /// With gravity `g` (world frame, finite) acting on robot and object.
+    pub fn with_gravity(mut self, g: Vector3<f64>) -> Result<Self, SimError> {
+        if let Some(&value) = g.iter().find(|x| !x.is_finite()) {
+            return Err(SimError::InvalidParameter { name: "gravity", value, expected: "finite" });
+        }
         self.gravity = g;
-        self
+        Ok(self)
     }
 
     /// With drift gain `α ≥ 0` (1/s) in `A v̇ = -Ȧ v - α A v`.
@@ -117,9 +116,16 @@ impl System {
 
     /// With the smallest distance (m) a contact point must keep from its face's edges; a
     /// negative margin tolerates points just outside.
-    pub fn with_face_margin(mut self, margin: f64) -> Self {
+    pub fn with_face_margin(mut self, margin: f64) -> Result<Self, SimError> {
+        if !margin.is_finite() {
+            return Err(SimError::InvalidParameter {
+                name: "face margin",
+                value: margin,
+                expected: "finite",
+            });
+        }
         self.face_margin = margin;
-        self
+        Ok(self)
     }
 
     /// With the pivot-ratio tolerance `min L_ii² / max L_ii²` below which a KKT factor counts as
@@ -136,13 +142,6 @@ impl System {
         Ok(self)
     }
 
-    /// With another controller (same checks as [`System::new`]).
-    pub fn with_controller(mut self, controller: PaperController) -> Result<Self, SimError> {
-        check_controller(&controller, &self.model, &self.contact)?;
-        self.controller = controller;
-        Ok(self)
-    }
-
     /// The robot.
     pub fn model(&self) -> &Model {
         &self.model
@@ -156,11 +155,6 @@ impl System {
     /// The contact model (object and fingertips).
     pub fn contact(&self) -> &ContactModel {
         &self.contact
-    }
-
-    /// The controller as configured (each [`crate::Workspace`] runs its own copy).
-    pub fn controller(&self) -> &PaperController {
-        &self.controller
     }
 
     /// Gravity, world frame.
@@ -183,43 +177,18 @@ impl System {
         self.pivot_tolerance
     }
 
-    /// Number of joints `n`.
+    /// Number of robot joint coordinates `n` (the robot model's `nv`).
     pub fn n_joints(&self) -> usize {
         self.model.nv()
     }
 
-    /// Number of velocity coordinates `n + 6`.
-    pub fn nv(&self) -> usize {
+    /// Number of fingers `N`.
+    pub fn n_fingers(&self) -> usize {
+        self.fingers.len()
+    }
+
+    /// Number of generalized velocities of robot and object, `v = (q̇, ẋ, ω)`: `n + 6`.
+    pub fn n_generalized(&self) -> usize {
         self.model.nv() + 6
     }
-
-    /// Grasp gain `A_s = f_d / Σ_j r_j` of eqs. (16), (23) (errata 1).
-    pub fn grasp_gain(&self) -> f64 {
-        self.controller.grasp_gain()
-    }
-}
-
-fn check_controller(
-    controller: &PaperController,
-    model: &Model,
-    contact: &ContactModel,
-) -> Result<(), SimError> {
-    let mismatch = |what, expected, found| SimError::DimensionMismatch { what, expected, found };
-    if controller.n_joints() != model.nv() {
-        return Err(mismatch("controller joints", model.nv(), controller.n_joints()));
-    }
-    if controller.n_fingers() != contact.num_fingers() {
-        return Err(mismatch("controller fingers", contact.num_fingers(), controller.n_fingers()));
-    }
-    let radii = controller.gains().fingertip_radii.iter();
-    for (r, tip) in radii.zip(contact.fingertips()) {
-        if (r - tip.radius).abs() > 1e-12 * tip.radius {
-            return Err(SimError::InvalidParameter {
-                name: "controller fingertip radius",
-                value: *r,
-                expected: "the contact model's fingertip radius",
-            });
-        }
-    }
-    Ok(())
 }

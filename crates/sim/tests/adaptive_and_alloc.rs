@@ -1,67 +1,100 @@
-//! Dormand-Prince against fine RK4, and no heap allocation in `evaluate` / `rk4_step`.
+//! Dormand-Prince against fine RK4, and no heap allocation in `evaluate` or a simulator step.
 
 mod common;
 
 use common::*;
-use nalgebra::{Matrix3, Vector3};
-use softgrasp_sim::{AdaptiveSettings, State, evaluate, rk4_step, simulate, simulate_adaptive};
-use testkit::{CountingAllocator, allocations};
+use nalgebra::Vector3;
+use softgrasp_sim::{AdaptiveSettings, Diagnostics, Integration, Simulator, compute_diagnostics};
+use softgrasp_testkit::{CountingAllocator, allocations};
+use std::ops::ControlFlow;
 
 #[global_allocator]
 static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
-fn evaluate_and_rk4_step_do_not_allocate() {
-    let mut s =
-        setup(10.0, 0.05, spatial::so3::exp(&Vector3::new(0.1, 0.0, 0.2)), 0.02, 0.01, 0.05);
+fn evaluate_and_steps_do_not_allocate() {
+    let mut s = setup(
+        10.0,
+        0.05,
+        softgrasp_spatial::so3::exp(&Vector3::new(0.1, 0.0, 0.2)),
+        0.02,
+        0.01,
+        0.05,
+    );
     let mut rng = Rng::new(1);
-    let mut state = random_admissible_state(&mut s, &mut rng, 0.1).unwrap();
-    evaluate(&s.system, &mut s.ws, &state, 0.0).unwrap();
-    let before = allocations();
-    for k in 0..20 {
-        evaluate(&s.system, &mut s.ws, &state, 0.0).unwrap();
-        rk4_step(&s.system, &mut s.ws, &mut s.integ, &mut state, k as f64 * 1e-4, 1e-4).unwrap();
-        softgrasp_sim::diagnostics(&s.system, &mut s.ws, &state, 0.0, &mut s.diag).unwrap();
+    let state = random_admissible_state(&mut s, &mut rng, 0.1).unwrap();
+    let settings = AdaptiveSettings { rtol: 1e-9, atol: 1e-12, ..Default::default() };
+    for integration in [Integration::Rk4 { step: 1e-4 }, Integration::DormandPrince(settings)] {
+        let (system, controller) = (s.system.clone(), s.controller.clone());
+        let mut sim = Simulator::new(system, controller, integration, state.clone(), 0.0)
+            .unwrap()
+            .with_sample_interval(1e-3)
+            .unwrap();
+        let mut diag = Diagnostics::new(sim.system(), sim.controller());
+        sim.step().unwrap();
+        let before = allocations();
+        for _ in 0..20 {
+            s.evaluate(sim.state()).unwrap();
+            sim.step().unwrap();
+            let t = sim.t();
+            compute_diagnostics(
+                sim.system(),
+                sim.workspace(),
+                sim.controller(),
+                sim.state(),
+                t,
+                &mut diag,
+            );
+        }
+        sim.run_until(sim.t() + 2e-3, |_| ControlFlow::Continue(())).unwrap();
+        let after = allocations();
+        assert_eq!(after - before, 0, "allocations in evaluate/step/diagnostics ({integration:?})");
     }
-    let after = allocations();
-    assert_eq!(after - before, 0, "allocations in evaluate/rk4_step/diagnostics");
 }
 
 #[test]
 fn dormand_prince_matches_fine_rk4() {
-    let mut s =
-        setup(10.0, 0.05, spatial::so3::exp(&Vector3::new(0.1, 0.0, 0.2)), 0.02, 0.01, 0.05);
+    let mut s = setup(
+        10.0,
+        0.05,
+        softgrasp_spatial::so3::exp(&Vector3::new(0.1, 0.0, 0.2)),
+        0.02,
+        0.01,
+        0.05,
+    );
     let mut rng = Rng::new(2);
     let start = random_admissible_state(&mut s, &mut rng, 0.1).unwrap();
     let t_end = 0.05;
-    let mut fine = start.clone();
-    simulate(&s.system, &mut s.ws, &mut s.integ, &mut fine, 0.0, t_end, 2e-5, 1000, |_, _, _| {})
-        .unwrap();
-    let mut adaptive = start.clone();
+    let mut fine = s.simulator(&start, 2e-5);
+    fine.run_until(t_end, |_| ControlFlow::Continue(())).unwrap();
     let settings = AdaptiveSettings { rtol: 1e-9, atol: 1e-12, ..Default::default() };
-    let mut records = Vec::new();
-    let (t, steps) = simulate_adaptive(
-        &s.system,
-        &mut s.ws,
-        &mut s.integ,
-        &mut adaptive,
-        0.0,
-        t_end,
-        &settings,
-        0.01,
-        |t, _: &State, _| records.push(t),
-    )
-    .unwrap();
-    let dq = (&adaptive.q - &fine.q).amax();
-    let dv = (&adaptive.v - &fine.v).amax();
-    let dr = (adaptive.R_WO - fine.R_WO).amax();
-    println!("DP45: {steps} steps, |Δq| {dq:e}, |Δv| {dv:e}, |ΔR| {dr:e}");
-    assert!((t - t_end).abs() < 1e-12);
+    let (system, controller) = (s.system.clone(), s.controller.clone());
+    let mut adaptive =
+        Simulator::new(system, controller, Integration::DormandPrince(settings), start, 0.0)
+            .unwrap()
+            .with_sample_interval(0.01)
+            .unwrap();
+    let mut records = vec![0.0];
+    let reached = adaptive
+        .run_until(t_end, |sim| {
+            // Samples land exactly on the interval's multiples.
+            let t = sim.t();
+            if ((t / 0.01).round() * 0.01 - t).abs() < 1e-12 {
+                records.push(t);
+            }
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+    let (a, f) = (adaptive.state(), fine.state());
+    let dq = (&a.q - &f.q).amax();
+    let dv = (&a.v - &f.v).amax();
+    let dr = (a.R_WO - f.R_WO).amax();
+    println!("DP45: {} steps, |Δq| {dq:e}, |Δv| {dv:e}, |ΔR| {dr:e}", adaptive.steps());
+    assert!(reached && (adaptive.t() - t_end).abs() < 1e-12);
     assert_eq!(records.len(), 6);
     assert!(
         records.iter().zip([0.0, 0.01, 0.02, 0.03, 0.04, 0.05]).all(|(a, b)| (a - b).abs() < 1e-12)
     );
     assert!(dq < 1e-8 && dr < 1e-8 && dv < 1e-6, "{dq:e} {dv:e} {dr:e}");
-    assert!(spatial::so3::is_rotation(&adaptive.R_WO, 1e-12));
-    let _ = Matrix3::<f64>::identity();
+    assert!(softgrasp_spatial::so3::is_rotation(&a.R_WO, 1e-12));
 }

@@ -6,8 +6,7 @@ mod common;
 
 use common::*;
 use nalgebra::{Matrix3, Vector3};
-use softgrasp_sim::{diagnostics, evaluate, rk4_step};
-use spatial::so3;
+use softgrasp_spatial::so3;
 
 /// Step of the five-point difference of `E`. `E` sums terms of order 1 J, so it carries
 /// round-off near 1e-14 J, which the difference divides by `12 h`: at `h = 1e-6` that is ~1e-9 W,
@@ -34,20 +33,20 @@ proptest::proptest! {
         let state = random_admissible_state(&mut s, &mut rng, 0.3);
         proptest::prop_assume!(state.is_some());
         let state = state.unwrap();
-        diagnostics(&s.system, &mut s.ws, &state, 0.0, &mut s.diag).unwrap();
+        s.diagnostics(&state, 0.0).unwrap();
         let d = s.diag.clone();
         proptest::prop_assert!(d.constraint_residual < 1e-12, "|A v| = {}", d.constraint_residual);
-        proptest::prop_assert!(d.attitude_cross_power.abs() > 0.0);
+        proptest::prop_assert!(d.control_other_power.abs() > 0.0);
         // Five-point central difference: the contact vibration (~45 Hz) makes E''' ~ 1e5 W/s²,
         // so a three-point stencil's h²E'''/6 would be far too large (see FD_STEP).
         let h = FD_STEP;
         let fd = (8.0 * (energy_after(&mut s, &state, h) - energy_after(&mut s, &state, -h))
             - (energy_after(&mut s, &state, 2.0 * h) - energy_after(&mut s, &state, -2.0 * h)))
             / (12.0 * h);
-        let scale = d.joint_damping_power
+        let scale = d.control_dissipation
             + d.twist_power
             + d.normal_damping_power
-            + d.attitude_cross_power.abs();
+            + d.control_other_power.abs();
         let rel = (fd - d.energy_rate).abs() / scale;
         proptest::prop_assert!(rel < 1e-6, "dE/dt fd {fd:e} vs balance {:e} (rel {rel:e})", d.energy_rate);
     }
@@ -63,18 +62,13 @@ fn nominal_forces_match_the_equations_of_motion() {
         let r_d = so3::exp(&rng.vec3(0.4));
         let mut s = setup(10.0, 0.05, r_d, 0.02, 0.01, 0.05);
         let Some(state) = random_admissible_state(&mut s, &mut rng, 0.3) else { continue };
-        diagnostics(&s.system, &mut s.ws, &state, 0.0, &mut s.diag).unwrap();
-        let d = &s.diag;
+        s.diagnostics(&state, 0.0).unwrap();
+        let d = s.diag.nominal_forces.as_ref().expect("the paper's law has nominal forces");
         let f_max = s.ws.contact.contacts.iter().map(|c| c.normal_force.abs()).fold(0.0, f64::max);
-        let scale = d.delta_lambda_dynamics.amax().max(f_max);
-        let rel = d.delta_lambda_mismatch() / scale;
+        let scale = d.dynamics.amax().max(f_max);
+        let rel = d.mismatch() / scale;
         worst = worst.max(rel);
-        assert!(
-            rel < 1e-10,
-            "Δλ mismatch {rel:e}\n{}\n{}",
-            d.delta_lambda_printed,
-            d.delta_lambda_dynamics
-        );
+        assert!(rel < 1e-10, "Δλ mismatch {rel:e}\n{}\n{}", d.printed, d.dynamics);
         checked += 1;
     }
     assert!(checked >= 30);
@@ -89,7 +83,8 @@ fn kkt_solution_satisfies_constraints_and_dynamics() {
     let mut s = setup(10.0, 0.05, Matrix3::identity(), 0.02, 0.01, 0.05);
     let mut state = random_admissible_state(&mut s, &mut rng, 0.3).unwrap();
     state.v += rng.dvec(12, 1e-3); // A v ≠ 0
-    let acc = evaluate(&s.system, &mut s.ws, &state, 0.0).unwrap().clone();
+    s.evaluate(&state).unwrap();
+    let acc = s.ws.accel.clone();
     let ws = &s.ws;
     let a = &ws.contact.constraint_rows;
     let lhs = a * &acc + &ws.contact.constraint_rate + s.system.baumgarte() * (a * &state.v);
@@ -106,9 +101,8 @@ fn constraint_is_invariant_along_the_motion() {
     let mut s = setup(10.0, 0.05, so3::exp(&Vector3::new(0.1, 0.2, -0.1)), 0.02, 0.01, 0.05);
     let state = random_admissible_state(&mut s, &mut rng, 0.3).unwrap();
     for h in [1e-4, -1e-4] {
-        let mut x = state.clone();
-        rk4_step(&s.system, &mut s.ws, &mut s.integ, &mut x, 0.0, h).unwrap();
-        evaluate(&s.system, &mut s.ws, &x, h).unwrap();
+        let x = s.step(&state, h);
+        s.evaluate(&x).unwrap();
         let r = s.ws.constraint_velocity.amax();
         assert!(r < 1e-10, "|A v| = {r:e} after a step {h}");
     }
@@ -120,10 +114,10 @@ fn constraint_is_invariant_along_the_motion() {
 fn attitude_stays_a_rotation() {
     let mut rng = Rng::new(9);
     let mut s = setup(10.0, 0.05, Matrix3::identity(), 0.02, 0.01, 0.05);
-    let mut state = random_admissible_state(&mut s, &mut rng, 0.3).unwrap();
+    let state = random_admissible_state(&mut s, &mut rng, 0.3).unwrap();
     let (r0, w0) = (state.R_WO, state.omega_WO());
     let h = 1e-6;
-    rk4_step(&s.system, &mut s.ws, &mut s.integ, &mut state, 0.0, h).unwrap();
+    let state = s.step(&state, h);
     assert!(so3::is_rotation(&state.R_WO, 1e-14));
     let expected = so3::exp(&(w0 * h)) * r0;
     assert!((state.R_WO - expected).amax() < 1e-9);

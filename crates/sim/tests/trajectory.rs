@@ -4,9 +4,9 @@ mod common;
 
 use common::*;
 use nalgebra::{Matrix3, Vector3};
-use softgrasp_sim::{
-    Diagnostics, KktBlock, SimError, State, compute_diagnostics, evaluate, simulate,
-};
+use softgrasp_contact::ContactError;
+use softgrasp_sim::{Diagnostics, Fault, KktBlock, SimError, State, compute_diagnostics};
+use std::ops::ControlFlow;
 
 /// Opposing fingers squeeze a box from rest, the object given an admissible kick. With
 /// `K_o = 0` (`D = 0`) the exact balance says `dE/dt ≤ 0`: E must not rise beyond the RK4
@@ -16,18 +16,33 @@ fn squeeze_settles_and_energy_never_rises() {
     let mut s = setup(10.0, 0.0, Matrix3::identity(), 0.02, 0.01, 0.05);
     let mut rng = Rng::new(21);
     let mut state = State::at_rest(nominal_q(), Vector3::zeros(), Matrix3::identity());
-    evaluate(&s.system, &mut s.ws, &state, 0.0).unwrap();
+    s.evaluate(&state).unwrap();
     state.v = project_admissible(&s.ws.contact.constraint_rows, &rng.dvec(12, 0.2));
-    let mut diag = Diagnostics::new(&s.system);
+    let mut diag = Diagnostics::new(&s.system, &s.controller);
     let mut log: Vec<(f64, f64, f64, f64, f64)> = Vec::new(); // t, E, K, |A v|, |x|
     let (dt, t_end) = (1e-4, 1.5);
-    let record = |t: f64, x: &State, ws: &softgrasp_sim::Workspace| {
-        compute_diagnostics(&s.system, ws, x, t, &mut diag);
-        log.push((t, diag.energy, diag.kinetic_energy, diag.constraint_residual, x.p_WO.norm()));
+    let mut sim = s.simulator(&state, dt);
+    let mut record = |sim: &softgrasp_sim::Simulator<_>| {
+        let (system, ws, x) = (sim.system(), sim.workspace(), sim.state());
+        compute_diagnostics(system, ws, sim.controller(), x, sim.t(), &mut diag);
+        log.push((
+            sim.t(),
+            diag.energy,
+            diag.kinetic_energy,
+            diag.constraint_residual,
+            x.p_WO.norm(),
+        ));
     };
-    let t = simulate(&s.system, &mut s.ws, &mut s.integ, &mut state, 0.0, t_end, dt, 10, record)
+    record(&sim);
+    let reached = sim
+        .run_until(t_end, |sim| {
+            if sim.steps() % 10 == 0 {
+                record(sim);
+            }
+            ControlFlow::Continue(())
+        })
         .unwrap();
-    assert!((t - t_end).abs() < 1e-9);
+    assert!(reached && (sim.t() - t_end).abs() < 1e-9);
     assert_eq!(log.len(), 1501);
     let e0 = log[0].1;
     let max_rise = log.windows(2).map(|w| w[1].1 - w[0].1).fold(f64::NEG_INFINITY, f64::max);
@@ -46,7 +61,7 @@ fn squeeze_settles_and_energy_never_rises() {
     assert!(worst_residual < 1e-9);
     assert!(max_disp < 0.01, "object wandered {max_disp} m");
     // The fingertips still press: both normal forces positive, equal and opposite at rest.
-    let f: Vec<f64> = s.ws.contact.contacts.iter().map(|c| c.normal_force).collect();
+    let f: Vec<f64> = sim.workspace().contact.contacts.iter().map(|c| c.normal_force).collect();
     assert!(f[0] > 1.0 && f[1] > 1.0 && (f[0] - f[1]).abs() < 1e-3 * f[0], "forces {f:?}");
 }
 
@@ -54,22 +69,34 @@ fn squeeze_settles_and_energy_never_rises() {
 /// `ContactLost` event, its time after the last record.
 #[test]
 fn releasing_the_grasp_is_a_contact_lost_event() {
-    let mut s = setup(0.0, 0.0, Matrix3::identity(), 0.002, 0.01, 0.05);
-    let mut state = State::at_rest(nominal_q(), Vector3::zeros(), Matrix3::identity());
-    let mut times = Vec::new();
-    let err =
-        simulate(&s.system, &mut s.ws, &mut s.integ, &mut state, 0.0, 2.0, 1e-4, 1, |t, _, _| {
-            times.push(t)
+    let s = setup(0.0, 0.0, Matrix3::identity(), 0.002, 0.01, 0.05);
+    let state = State::at_rest(nominal_q(), Vector3::zeros(), Matrix3::identity());
+    let mut sim = s.simulator(&state, 1e-4);
+    let mut times = vec![0.0];
+    let err = sim
+        .run_until(2.0, |sim| {
+            times.push(sim.t());
+            ControlFlow::Continue(())
         })
         .unwrap_err();
-    let SimError::ContactLost { t, finger, delta_r, radius } = err else {
+    let SimError::Fault {
+        t,
+        source: Fault::Contact(ContactError::ContactLost { finger, delta_r, radius }),
+    } = err
+    else {
         panic!("expected ContactLost, got {err}")
     };
     println!("release: {err}");
     assert!(finger < 2 && delta_r >= radius);
-    assert!(t > 0.0 && t <= *times.last().unwrap() + 1e-4 + 1e-12);
+    assert_eq!(err.kind(), "ContactLost");
+    assert!(err.to_string().contains(&format!("finger {} lost contact", finger + 1)), "{err}");
+    // The event is inside the failed step (at one of its stages); the simulator stays at the
+    // last good state.
+    let last = *times.last().unwrap();
+    assert!(t > last && t <= last + 1e-4 + 1e-12, "event at {t}, last state at {last}");
+    assert_eq!(sim.t(), *times.last().unwrap());
     assert!(times.windows(2).all(|w| w[1] > w[0]));
-    assert_eq!(err.time(), Some(t));
+    assert_eq!(err.as_fault().map(|(t, _)| t), Some(t));
 }
 
 /// An ill-conditioned KKT block is a `SingularKkt` event at the evaluation time. (The multibody
@@ -80,9 +107,10 @@ fn ill_conditioned_mass_matrix_is_a_singular_kkt_event() {
     let mut s = setup(10.0, 0.0, Matrix3::identity(), 0.02, 0.01, 0.05);
     s.system = s.system.clone().with_pivot_tolerance(0.5).unwrap();
     let state = State::at_rest(nominal_q(), Vector3::zeros(), Matrix3::identity());
-    let err = evaluate(&s.system, &mut s.ws, &state, 0.25).unwrap_err();
+    let err =
+        softgrasp_sim::evaluate(&s.system, &mut s.ws, &mut s.controller, &state, 0.25).unwrap_err();
     assert!(
-        matches!(err, SimError::SingularKkt { t, block: KktBlock::MassMatrix, .. } if t == 0.25),
+        matches!(err, SimError::Fault { t, source: Fault::SingularKkt { block: KktBlock::MassMatrix, .. } } if t == 0.25),
         "{err}"
     );
 }
@@ -93,8 +121,9 @@ fn non_finite_state_is_an_event() {
     let mut s = setup(10.0, 0.0, Matrix3::identity(), 0.02, 0.01, 0.05);
     let mut state = State::at_rest(nominal_q(), Vector3::zeros(), Matrix3::identity());
     state.v[3] = f64::NAN;
-    let err = evaluate(&s.system, &mut s.ws, &state, 1.5).unwrap_err();
-    assert_eq!(err, SimError::NonFinite { t: 1.5, what: "state" });
+    let err =
+        softgrasp_sim::evaluate(&s.system, &mut s.ws, &mut s.controller, &state, 1.5).unwrap_err();
+    assert_eq!(err, SimError::Fault { t: 1.5, source: Fault::NonFinite { what: "state" } });
 }
 
 /// Sliding the object far along x moves the contact points off their faces: `OutsideFace`.
@@ -102,9 +131,10 @@ fn non_finite_state_is_an_event() {
 fn contact_off_the_face_is_an_event() {
     let mut s = setup(10.0, 0.0, Matrix3::identity(), 0.02, 0.01, 0.05);
     let state = State::at_rest(nominal_q(), Vector3::new(0.09, 0.0, 0.0), Matrix3::identity());
-    let err = evaluate(&s.system, &mut s.ws, &state, 0.0).unwrap_err();
+    let err = s.evaluate(&state).unwrap_err();
     assert!(
-        matches!(err, SimError::OutsideFace { finger: 0, face: 0, margin, .. } if margin < 0.0),
+        matches!(err, SimError::Fault { source: Fault::Contact(ContactError::OutsideFace { finger: 0, face: 0, margin }), .. } if margin < 0.0),
         "{err}"
     );
+    assert_eq!(err.as_fault().and_then(|(_, f)| f.finger()), Some(0));
 }

@@ -8,12 +8,12 @@ use softgrasp_contact::{
     ContactData, ContactModel, Fingertip, FingertipKinematics, ObjectState, Polyhedron,
     RigidObject, compute_contacts,
 };
-use spatial::so3;
+use softgrasp_spatial::so3;
 
 /// Finite-difference step.
 pub const H: f64 = 1e-6;
 
-pub use testkit::Rng;
+pub use softgrasp_testkit::Rng;
 
 /// A fingertip whose centre and link rotation rate are analytic functions of `q`:
 /// `x_0(q)_a = a_a + B_a q + c_a sin(w_a·q)`, `J_Ω(q)_a = G_a + e_a cos(u_a·q) s_aᵀ`.

@@ -4,7 +4,7 @@
 use softgrasp_multibody::Model;
 use std::path::PathBuf;
 
-pub use testkit::{Rng, random_urdf};
+pub use softgrasp_testkit::{Rng, random_urdf};
 
 /// The project's robot files.
 pub fn robot_files() -> Vec<PathBuf> {

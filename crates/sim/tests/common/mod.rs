@@ -3,14 +3,15 @@
 
 #![allow(dead_code)]
 
-use contact::{ContactModel, Fingertip, Polyhedron, RigidObject};
-use control::{PaperController, PaperGains, Terms};
-use multibody::Model;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use softgrasp_contact::{ContactModel, Fingertip, Polyhedron, RigidObject};
+use softgrasp_control::{PaperController, PaperGains, Terms};
+use softgrasp_multibody::Model;
 use softgrasp_sim::{
-    Diagnostics, Integrator, State, System, Workspace, diagnostics, evaluate, rk4_step,
+    Diagnostics, Integration, SimError, Simulator, State, System, Workspace, diagnostics, evaluate,
 };
-use spatial::so3;
+use softgrasp_spatial::so3;
+use std::ops::ControlFlow;
 
 /// One finger: yaw (z) at the base, then two pitch joints (x) with 0.12 m links along +y, the
 /// hemisphere centre at the end of the last link. Finger 2 is finger 1 turned by π about z.
@@ -74,9 +75,34 @@ pub fn nominal_q() -> DVector<f64> {
 
 pub struct Setup {
     pub system: System,
+    pub controller: PaperController,
     pub ws: Workspace,
-    pub integ: Integrator,
     pub diag: Diagnostics,
+}
+
+impl Setup {
+    /// [`evaluate`] at `state` (time 0) into `self.ws`.
+    pub fn evaluate(&mut self, state: &State) -> Result<(), SimError> {
+        evaluate(&self.system, &mut self.ws, &mut self.controller, state, 0.0).map(|_| ())
+    }
+
+    /// [`diagnostics`] at `(state, t)` into `self.diag`.
+    pub fn diagnostics(&mut self, state: &State, t: f64) -> Result<(), SimError> {
+        diagnostics(&self.system, &mut self.ws, &mut self.controller, state, t, &mut self.diag)
+    }
+
+    /// A fixed-step RK4 simulator of this setup from `state` at `t = 0`.
+    pub fn simulator(&self, state: &State, step: f64) -> Simulator<PaperController> {
+        let (system, controller) = (self.system.clone(), self.controller.clone());
+        Simulator::new(system, controller, Integration::Rk4 { step }, state.clone(), 0.0).unwrap()
+    }
+
+    /// The state after one RK4 step of `h` (negative: backwards) from `state`.
+    pub fn step(&self, state: &State, h: f64) -> State {
+        let mut sim = self.simulator(state, h.abs());
+        sim.run_until(h, |_| ControlFlow::Continue(())).unwrap();
+        sim.state().clone()
+    }
 }
 
 /// The two-finger system with `f_d`, `K_o`, `R_d`, joint damping `c` and twist viscosity `b`.
@@ -116,14 +142,13 @@ pub fn setup_with_gravity(
         R_d: r_d,
     };
     let controller = PaperController::new(gains, Terms::ALL).unwrap();
-    let system = System::new(model, fingers, contact, controller).unwrap().with_gravity(g);
+    let system = System::new(model, fingers, contact).unwrap().with_gravity(g).unwrap();
     let ws = Workspace::new(&system);
-    let integ = Integrator::new(&system);
-    let diag = Diagnostics::new(&system);
-    Setup { system, ws, integ, diag }
+    let diag = Diagnostics::new(&system, &controller);
+    Setup { system, controller, ws, diag }
 }
 
-pub use testkit::Rng;
+pub use softgrasp_testkit::Rng;
 
 /// Projects `v` onto the null space of `A`: `v - Aᵀ (A Aᵀ)⁻¹ A v`.
 pub fn project_admissible(a: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
@@ -138,16 +163,15 @@ pub fn random_admissible_state(s: &mut Setup, rng: &mut Rng, speed: f64) -> Opti
     let q = nominal_q() + rng.dvec(6, 0.02);
     let mut state = State::at_rest(q, rng.vec3(0.003), so3::exp(&rng.vec3(0.05)));
     state.v = rng.dvec(12, speed);
-    evaluate(&s.system, &mut s.ws, &state, 0.0).ok()?;
+    s.evaluate(&state).ok()?;
     state.v = project_admissible(&s.ws.contact.constraint_rows, &state.v);
-    evaluate(&s.system, &mut s.ws, &state, 0.0).ok()?;
+    s.evaluate(&state).ok()?;
     Some(state)
 }
 
 /// Energy after one RK4 step of `h` from `state`.
 pub fn energy_after(s: &mut Setup, state: &State, h: f64) -> f64 {
-    let mut x = state.clone();
-    rk4_step(&s.system, &mut s.ws, &mut s.integ, &mut x, 0.0, h).unwrap();
-    diagnostics(&s.system, &mut s.ws, &x, h, &mut s.diag).unwrap();
+    let x = s.step(state, h);
+    s.diagnostics(&x, h).unwrap();
     s.diag.energy
 }

@@ -1,0 +1,144 @@
+//! What a run says about itself: `summary.json` (typed, read back by the figure and report
+//! code) and `scenario.resolved.json` (every parameter and the initial state, to rerun it).
+
+use serde::{Deserialize, Serialize};
+use serde_json::{Value, json};
+
+use crate::{RunOutcome, Scenario, Settled};
+
+/// `E` may rise by this fraction of its largest magnitude between rows before the run counts
+/// as energy-increasing (integration error, not physics).
+pub const ENERGY_TOLERANCE: f64 = 1e-9;
+
+/// `summary.json` (docs/outputs.md).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Summary {
+    /// Attitude error at the first and the last row, rad (absent for a controller without a
+    /// desired attitude, or without rows).
+    pub initial_attitude_error: Option<f64>,
+    pub final_attitude_error: Option<f64>,
+    /// `E` at the first and the last row, J.
+    pub initial_energy: Option<f64>,
+    pub final_energy: Option<f64>,
+    /// No rise of `E` between rows above [`ENERGY_TOLERANCE`] of its largest magnitude.
+    pub energy_non_increasing: bool,
+    /// The largest rise of `E` between consecutive rows, J.
+    pub max_energy_increase: f64,
+    pub max_constraint_residual: f64,
+    pub max_power_residual: f64,
+    /// Largest Δλ mismatch (the paper's law only).
+    pub max_delta_lambda_mismatch: Option<f64>,
+    /// Time of the last row, s.
+    pub simulated_time: f64,
+    pub rows: usize,
+    /// Integration steps of attitude control.
+    pub steps: usize,
+    /// Wall time of settling and attitude control, s.
+    pub wall_time_s: f64,
+    /// Simulated time (settling included) over wall time.
+    pub realtime_ratio: f64,
+    pub settling: SettlingSummary,
+    /// The fault event that stopped the run, if any.
+    pub fault: Option<FaultSummary>,
+    /// Whether the run was stopped from outside (a signal) before its end.
+    pub interrupted: bool,
+}
+
+/// The settling phase of a [`Summary`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SettlingSummary {
+    pub duration: f64,
+    /// `‖v‖∞` at its end (absent when it faulted).
+    pub max_velocity: Option<f64>,
+    pub converged: bool,
+}
+
+/// A fault event of a [`Summary`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FaultSummary {
+    /// Time of the event (in its phase's clock), s; absent for a setup error.
+    pub time: Option<f64>,
+    /// `"ContactLost"`, `"OutsideFace"`, `"SingularKkt"`, … ([`softgrasp_sim::SimError::kind`]).
+    pub kind: String,
+    /// The finger, from 1; absent for events of the whole system.
+    pub finger: Option<usize>,
+    /// `"settling"` or `"attitude_control"`.
+    pub phase: String,
+    pub message: String,
+}
+
+impl Summary {
+    /// The summary of `outcome`, whose two phases took `wall_time_s` seconds.
+    pub fn new(outcome: &RunOutcome, wall_time_s: f64) -> Self {
+        let s = outcome.record.stats();
+        let simulated = s.last_t.unwrap_or(0.0);
+        let scale = s.max_abs_energy.max(f64::MIN_POSITIVE);
+        let fault = outcome.fault.as_ref().map(|(phase, e)| {
+            let event = e.as_fault();
+            FaultSummary {
+                time: event.map(|(t, _)| t),
+                kind: e.kind().to_string(),
+                // Fingers count from 1, as in the record's columns and the messages.
+                finger: event.and_then(|(_, f)| f.finger()).map(|i| i + 1),
+                phase: phase.name().to_string(),
+                message: e.to_string(),
+            }
+        });
+        let settled = &outcome.settled;
+        Self {
+            initial_attitude_error: s.first_attitude_error,
+            final_attitude_error: s.last_attitude_error,
+            initial_energy: s.first_energy,
+            final_energy: s.last_energy,
+            energy_non_increasing: s.max_energy_increase <= ENERGY_TOLERANCE * scale,
+            max_energy_increase: s.max_energy_increase,
+            max_constraint_residual: s.max_constraint_residual,
+            max_power_residual: s.max_power_residual,
+            max_delta_lambda_mismatch: s.max_delta_lambda_mismatch,
+            simulated_time: simulated,
+            rows: s.rows,
+            steps: outcome.steps,
+            wall_time_s,
+            realtime_ratio: (settled.duration + simulated) / wall_time_s.max(f64::MIN_POSITIVE),
+            settling: SettlingSummary {
+                duration: settled.duration,
+                max_velocity: settled.max_velocity.is_finite().then_some(settled.max_velocity),
+                converged: settled.converged,
+            },
+            fault,
+            interrupted: outcome.interrupted,
+        }
+    }
+}
+
+/// `scenario.resolved.json`: every parameter after defaults (the duration actually run) and
+/// the initial state after the grasp IK and any settling phase.
+pub fn resolved(scenario: &Scenario, settled: &Settled, duration: f64) -> Value {
+    let s = &settled.state;
+    let mut parameters = scenario.resolved_spec();
+    parameters["simulation"]["duration"] = json!(duration);
+    let rows = |m: &nalgebra::Matrix3<f64>| -> Vec<[f64; 3]> {
+        (0..3).map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]).collect()
+    };
+    let urdf = std::fs::canonicalize(&scenario.urdf).unwrap_or_else(|_| scenario.urdf.clone());
+    let grasp = &scenario.grasp;
+    json!({
+        "scenario_file": scenario.path.display().to_string(),
+        "urdf": urdf.display().to_string(),
+        "parameters": parameters,
+        "joint_names": scenario.system.model().joint_names().collect::<Vec<_>>(),
+        "grasp_ik": {
+            "q": grasp.q.as_slice(),
+            "residual_m": grasp.residual,
+            "iterations": grasp.iterations,
+            "jacobian_singular_values": [grasp.jacobian_singular_values.0, grasp.jacobian_singular_values.1],
+        },
+        "initial_state": {
+            "q": s.q.as_slice(),
+            "v": s.v.as_slice(),
+            "object_position": s.p_WO.as_slice(),
+            "object_attitude": rows(&s.R_WO),
+            "settling_duration": settled.duration,
+        },
+    })
+}

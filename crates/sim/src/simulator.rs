@@ -1,0 +1,305 @@
+//! The [`Simulator`]: a system, its controller, the state and the integrator in one value,
+//! stepped like MuJoCo's `mj_step(m, d)`.
+
+use std::ops::ControlFlow;
+
+use softgrasp_control::Controller;
+
+use crate::integrate::{DORMAND_PRINCE, RK4, Stepper};
+use crate::{Fault, SimError, State, System, Workspace};
+
+/// How time advances.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Integration {
+    /// Classical fourth-order Runge-Kutta with a fixed step, s.
+    Rk4 { step: f64 },
+    /// Dormand-Prince 5(4) with error control.
+    DormandPrince(AdaptiveSettings),
+}
+
+/// Error control of [`Integration::DormandPrince`].
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AdaptiveSettings {
+    /// Relative tolerance.
+    pub rtol: f64,
+    /// Absolute tolerance (rad, m, rad/s, m/s alike).
+    pub atol: f64,
+    /// First trial step, s.
+    pub h_initial: f64,
+    /// Smallest step before the run fails, s.
+    pub h_min: f64,
+    /// Largest step, s.
+    pub h_max: f64,
+}
+
+impl Default for AdaptiveSettings {
+    /// `rtol = 1e-8`, `atol = 1e-10`, steps from `1e-4` within `[1e-12, 1e-2]` s.
+    fn default() -> Self {
+        Self { rtol: 1e-8, atol: 1e-10, h_initial: 1e-4, h_min: 1e-12, h_max: 1e-2 }
+    }
+}
+
+impl Integration {
+    fn validate(&self) -> Result<(), SimError> {
+        let positive: &[(&'static str, f64)] = match self {
+            Self::Rk4 { step } => &[("time step", *step)],
+            Self::DormandPrince(s) => &[
+                ("rtol", s.rtol),
+                ("h_initial", s.h_initial),
+                ("h_min", s.h_min),
+                ("h_max", s.h_max),
+            ],
+        };
+        for &(name, value) in positive {
+            if !(value.is_finite() && value > 0.0) {
+                return Err(SimError::InvalidParameter { name, value, expected: "finite, > 0" });
+            }
+        }
+        if let Self::DormandPrince(s) = self
+            && !(s.atol.is_finite() && s.atol >= 0.0 && s.h_min <= s.h_max)
+        {
+            return Err(SimError::InvalidParameter {
+                name: "atol or h_min",
+                value: s.atol,
+                expected: "atol finite and >= 0, h_min <= h_max",
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A closed-loop simulation: the [`System`], its controller, the state and time, and the
+/// integrator with every buffer it needs, preallocated.
+///
+/// After construction and after every step the [`Workspace`] holds the evaluation at the
+/// current state (accelerations, multipliers, contacts, torques), so a caller can record it
+/// without evaluating again. A step that fails leaves state and time unchanged and reports
+/// the fault event ([`SimError::Fault`]) with its time; the workspace then holds the failed
+/// evaluation until the next successful one.
+///
+/// Fixed steps run on the grid `t_start + k h` of each [`Simulator::run_until`] call; adaptive
+/// steps are shortened to land on the end time and on every multiple of the sample interval
+/// ([`Simulator::with_sample_interval`]), where a caller records.
+pub struct Simulator<C> {
+    stepper: Stepper<C>,
+    integration: Integration,
+    state: State,
+    /// The adaptive method's trial state.
+    trial: State,
+    t: f64,
+    /// Steps taken since construction.
+    steps: usize,
+    /// The adaptive method's next trial step.
+    h: f64,
+    sample_interval: Option<f64>,
+}
+
+impl<C: Controller> Simulator<C> {
+    /// A simulation of `system` under `controller` from `state` at time `t`, evaluated there.
+    ///
+    /// Errors: bad integration settings or state sizes, and a fault event at the start state.
+    pub fn new(
+        system: System,
+        controller: C,
+        integration: Integration,
+        state: State,
+        t: f64,
+    ) -> Result<Self, SimError> {
+        integration.validate()?;
+        if !t.is_finite() {
+            let (name, expected) = ("start time", "finite");
+            return Err(SimError::InvalidParameter { name, value: t, expected });
+        }
+        let h = match integration {
+            Integration::Rk4 { step } => step,
+            Integration::DormandPrince(s) => s.h_initial.min(s.h_max),
+        };
+        let mut sim = Self {
+            stepper: Stepper::new(system, controller),
+            integration,
+            trial: state.clone(),
+            state,
+            t,
+            steps: 0,
+            h,
+            sample_interval: None,
+        };
+        sim.stepper.evaluate(&sim.state, t)?;
+        Ok(sim)
+    }
+
+    /// Adaptive steps also land on every multiple of `interval` (s) after the start of each
+    /// [`Simulator::run_until`]; fixed steps are unaffected.
+    pub fn with_sample_interval(mut self, interval: f64) -> Result<Self, SimError> {
+        if !(interval.is_finite() && interval > 0.0) {
+            return Err(SimError::InvalidParameter {
+                name: "sample interval",
+                value: interval,
+                expected: "finite, > 0",
+            });
+        }
+        self.sample_interval = Some(interval);
+        Ok(self)
+    }
+
+    /// The time.
+    pub fn t(&self) -> f64 {
+        self.t
+    }
+
+    /// The state.
+    pub fn state(&self) -> &State {
+        &self.state
+    }
+
+    /// The system.
+    pub fn system(&self) -> &System {
+        &self.stepper.system
+    }
+
+    /// The controller.
+    pub fn controller(&self) -> &C {
+        &self.stepper.controller
+    }
+
+    /// The controller, to change its settings between steps.
+    pub fn controller_mut(&mut self) -> &mut C {
+        &mut self.stepper.controller
+    }
+
+    /// The evaluation at the current state.
+    pub fn workspace(&self) -> &Workspace {
+        &self.stepper.ws
+    }
+
+    /// The integration method.
+    pub fn integration(&self) -> &Integration {
+        &self.integration
+    }
+
+    /// Steps taken so far.
+    pub fn steps(&self) -> usize {
+        self.steps
+    }
+
+    /// Puts the simulation at `state` and time `t` and evaluates there. On an error the
+    /// simulation keeps its previous state.
+    pub fn set_state(&mut self, state: &State, t: f64) -> Result<(), SimError> {
+        if (state.q.len(), state.v.len()) != (self.state.q.len(), self.state.v.len()) {
+            let (n, found) = (self.state.q.len(), state.q.len());
+            return Err(SimError::DimensionMismatch { what: "state joints", expected: n, found });
+        }
+        self.stepper.evaluate(state, t)?;
+        self.state.copy_from(state);
+        self.t = t;
+        Ok(())
+    }
+
+    /// Evaluates at the current state again (after a change of the controller's settings).
+    pub fn evaluate(&mut self) -> Result<(), SimError> {
+        self.stepper.evaluate(&self.state, self.t)
+    }
+
+    /// One step: of the fixed size, or the next accepted adaptive step (at most up to `t_max`).
+    pub fn step(&mut self) -> Result<(), SimError> {
+        match self.integration {
+            Integration::Rk4 { step } => self.fixed_step(step, self.t + step),
+            Integration::DormandPrince(s) => self.adaptive_step(&s, f64::INFINITY),
+        }
+    }
+
+    /// Steps until `t_end`, calling `observe(self)` after every step (the workspace then holds
+    /// the evaluation at the new state); `observe` may stop the run early with
+    /// `ControlFlow::Break`. Returns whether the run reached `t_end`. Fixed steps are
+    /// `ceil(|t_end - t| / h)` steps of `±h` (the last one may pass `t_end` by less than a
+    /// step; an end time in the past integrates backwards); adaptive steps go forward only.
+    pub fn run_until(
+        &mut self,
+        t_end: f64,
+        mut observe: impl FnMut(&Self) -> ControlFlow<()>,
+    ) -> Result<bool, SimError> {
+        let t_start = self.t;
+        match self.integration {
+            Integration::Rk4 { step } => {
+                // Backwards too (an end time before the start), with steps of -h.
+                let h = if t_end >= t_start { step } else { -step };
+                let steps = ((t_end - t_start) / h - 1e-9).ceil().max(0.0) as usize;
+                for k in 0..steps {
+                    self.fixed_step(h, t_start + (k + 1) as f64 * h)?;
+                    if observe(self).is_break() {
+                        return Ok(false);
+                    }
+                }
+            }
+            Integration::DormandPrince(s) => {
+                let eps = 1e-12 * (t_end - t_start).abs().max(1.0);
+                let mut samples = 1usize;
+                while self.t < t_end - eps {
+                    let next_sample = self
+                        .sample_interval
+                        .map_or(f64::INFINITY, |dt| t_start + samples as f64 * dt);
+                    let t_max = next_sample.min(t_end);
+                    self.adaptive_step(&s, t_max)?;
+                    if self.t >= next_sample - eps {
+                        samples += 1;
+                    }
+                    if observe(self).is_break() {
+                        return Ok(false);
+                    }
+                }
+            }
+        }
+        Ok(true)
+    }
+
+    /// One RK4 step of `h` (exactly: not `t_next - t`, which carries the clock's rounding),
+    /// to the time `t_next` on the step grid, then the evaluation there (RK4's first stage of
+    /// the next step, and what an observer records).
+    fn fixed_step(&mut self, h: f64, t_next: f64) -> Result<(), SimError> {
+        self.trial.copy_from(&self.state);
+        self.stepper.rk_step(&RK4, &mut self.trial, (self.t, h), (0.0, 1.0), true)?;
+        self.stepper.evaluate(&self.trial, t_next)?;
+        std::mem::swap(&mut self.state, &mut self.trial);
+        self.t = t_next;
+        self.steps += 1;
+        Ok(())
+    }
+
+    /// The next accepted Dormand-Prince step, at most to `t_max`, then the evaluation there.
+    /// A fault inside a trial step shrinks the step; one that persists below `h_min` ends the
+    /// run.
+    fn adaptive_step(&mut self, s: &AdaptiveSettings, t_max: f64) -> Result<(), SimError> {
+        loop {
+            let h_try = self.h.min(t_max - self.t);
+            self.trial.copy_from(&self.state);
+            let tol = (s.rtol, s.atol);
+            let outcome = self
+                .stepper
+                .rk_step(&DORMAND_PRINCE, &mut self.trial, (self.t, h_try), tol, false)
+                .and_then(|err| {
+                    if err <= 1.0 {
+                        self.stepper.evaluate(&self.trial, self.t + h_try)?;
+                    }
+                    Ok(err)
+                });
+            match outcome {
+                Ok(err) if err <= 1.0 => {
+                    std::mem::swap(&mut self.state, &mut self.trial);
+                    self.t += h_try;
+                    self.steps += 1;
+                    let grow = if err > 0.0 { 0.9 * err.powf(-0.2) } else { 5.0 };
+                    // A step shortened to land on t_max does not limit the next one.
+                    self.h = (self.h.max(h_try) * grow.clamp(0.2, 5.0)).min(s.h_max);
+                    return Ok(());
+                }
+                Ok(err) => self.h = h_try * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0),
+                // A trial step can overshoot into an invalid state; retry smaller.
+                Err(_) if h_try > s.h_min => self.h = h_try * 0.25,
+                Err(e) => return Err(e),
+            }
+            if self.h < s.h_min {
+                return Err(SimError::fault(self.t, Fault::StepSizeUnderflow { h: self.h }));
+            }
+        }
+    }
+}
