@@ -179,3 +179,50 @@ fn settling_ends_at_its_maximum_duration() {
     assert!(!settled.converged && settled.max_velocity >= 1e-3);
     assert_eq!(settled.state.v.amax(), settled.max_velocity);
 }
+
+/// `docs/outputs.md` holds the record's column table exactly as [`markdown_table`] writes it
+/// from the one column table the record is written from.
+#[test]
+fn the_docs_list_the_record_columns() {
+    let docs = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/outputs.md"),
+    )
+    .unwrap();
+    let (begin, end) = ("<!-- columns:begin -->\n", "<!-- columns:end -->");
+    let start = docs.find(begin).expect("docs/outputs.md: no columns:begin marker") + begin.len();
+    let stop = docs[start..].find(end).expect("docs/outputs.md: no columns:end marker") + start;
+    let table = softgrasp_scenario::markdown_table();
+    assert_eq!(
+        docs[start..stop],
+        table,
+        "docs/outputs.md's column table is stale; replace it with:\n{table}"
+    );
+}
+
+/// A header is the groups' names in order; a controller without a desired attitude or the
+/// paper's nominal forces gets no columns for them.
+#[test]
+fn the_header_follows_the_column_table() {
+    let scenario = Scenario::load(path("paper.toml")).unwrap();
+    let record = Record::new(&scenario.system, &scenario.controller);
+    let header = record.header();
+    assert_eq!(header[0], "t");
+    assert_eq!(header[1], "q_arm_j1");
+    for name in ["Rd_22", "attitude_error", "f_3", "lambda_Z_3", "dlw_z", "dl_mismatch", "E"] {
+        assert!(header.iter().any(|h| h == name), "{name}");
+    }
+    struct Hold;
+    impl softgrasp_control::Controller for Hold {
+        fn torques(
+            &mut self,
+            _: &softgrasp_control::ControlInput<'_>,
+            u: &mut [f64],
+        ) -> Result<(), softgrasp_control::ControlError> {
+            u.fill(0.0);
+            Ok(())
+        }
+    }
+    let plain = Record::new(&scenario.system, &Hold);
+    assert_eq!(plain.width(), record.width() - 9 - 1 - 24 - 1, "no R_d, error, Δλ, mismatch");
+    assert!(!plain.header().iter().any(|h| h.starts_with("dl") || h.starts_with("Rd_")));
+}
