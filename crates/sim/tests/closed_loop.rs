@@ -5,7 +5,8 @@
 mod common;
 
 use common::*;
-use nalgebra::{Matrix3, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
+use softgrasp_control::{ControlError, ControlInput, Controller};
 use softgrasp_spatial::so3;
 
 /// Step of the five-point difference of `E`. `E` sums terms of order 1 J, so it carries
@@ -50,6 +51,41 @@ proptest::proptest! {
         let rel = (fd - d.energy_rate).abs() / scale;
         proptest::prop_assert!(rel < 1e-6, "dE/dt fd {fd:e} vs balance {:e} (rel {rel:e})", d.energy_rate);
     }
+}
+
+/// A user's own controller (a joint PD toward the nominal grasp, declaring no potential) plugs
+/// into the simulator, and the balance still closes: `dE/dt = q̇ᵀu - contact dissipation` with
+/// `E = K + P` (the record's `D` column is then `-q̇ᵀu`).
+#[test]
+fn power_balance_holds_for_a_plain_controller() {
+    #[derive(Clone)]
+    struct Pd(DVector<f64>);
+    impl Controller for Pd {
+        fn torques(&mut self, i: &ControlInput<'_>, u: &mut [f64]) -> Result<(), ControlError> {
+            for k in 0..u.len() {
+                u[k] = 2.0 * (self.0[k] - i.q[k]) - 0.05 * i.q_dot[k];
+            }
+            Ok(())
+        }
+    }
+    let mut rng = Rng::new(77);
+    let mut checked = 0;
+    for _ in 0..20 {
+        let mut s = setup(10.0, 0.0, Matrix3::identity(), 0.02, 0.01, 0.05);
+        let Some(state) = random_admissible_state(&mut s, &mut rng, 0.3) else { continue };
+        let pd = Pd(nominal_q());
+        let e = |h: f64| energy_after_with(&s.system, &pd, &state, h).0;
+        let (e0, rate) = energy_after_with(&s.system, &pd, &state, 0.0);
+        let h = FD_STEP;
+        let fd = (8.0 * (e(h) - e(-h)) - (e(2.0 * h) - e(-2.0 * h))) / (12.0 * h);
+        // No controller potential: E is kinetic and elastic energy only.
+        s.diagnostics(&state, 0.0).unwrap();
+        let paper_potentials = s.diag.energy - e0;
+        assert!(paper_potentials > 0.0, "the paper's law adds V_s + V_o ({paper_potentials})");
+        assert!((fd - rate).abs() < 1e-6 * rate.abs().max(1e-3), "fd {fd:e} vs {rate:e}");
+        checked += 1;
+    }
+    assert!(checked >= 15);
 }
 
 /// Δλ from eqs. (36)-(38) (errata 1, 2) equals `-(M v̇ + h + C̃ v + Σ ∂T/∂v)`.

@@ -169,6 +169,26 @@ pub fn random_admissible_state(s: &mut Setup, rng: &mut Rng, speed: f64) -> Opti
     Some(state)
 }
 
+/// Energy, and the balance's predicted rate, after one RK4 step of `h` (negative: backwards)
+/// from `state` under any controller.
+pub fn energy_after_with<C: softgrasp_control::Controller + Clone>(
+    system: &System,
+    controller: &C,
+    state: &State,
+    h: f64,
+) -> (f64, f64) {
+    let integration = Integration::Rk4 { step: h.abs().max(f64::MIN_POSITIVE) };
+    let mut sim =
+        Simulator::new(system.clone(), controller.clone(), integration, state.clone(), 0.0).unwrap();
+    if h != 0.0 {
+        sim.run_until(h, |_| ControlFlow::Continue(())).unwrap();
+    }
+    let mut diag = Diagnostics::new(system, controller);
+    let (ws, x) = (sim.workspace(), sim.state());
+    softgrasp_sim::compute_diagnostics(system, ws, sim.controller(), x, sim.t(), &mut diag);
+    (diag.energy, diag.energy_rate)
+}
+
 /// Energy after one RK4 step of `h` from `state`.
 pub fn energy_after(s: &mut Setup, state: &State, h: f64) -> f64 {
     let x = s.step(state, h);
