@@ -49,10 +49,8 @@ impl Scenario {
     /// Read, parse and validate a scenario file; solve the initial grasp.
     pub fn load(path: impl AsRef<Path>) -> Result<Scenario, ScenarioError> {
         let path = path.as_ref();
-        let text = std::fs::read_to_string(path).map_err(|e| ScenarioError::Read {
-            file: path.display().to_string(),
-            reason: e.to_string(),
-        })?;
+        let text = read_input(path)
+            .map_err(|reason| ScenarioError::Read { file: path.display().to_string(), reason })?;
         Self::from_toml(&text, path)
     }
 
@@ -63,6 +61,18 @@ impl Scenario {
             file: file.clone(),
             reason: one_line(&e.to_string()),
         })?;
+        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
+        Builder { file, dir }.build(spec, path)
+    }
+
+    /// Validate a scenario given as a TOML table (a file's, changed by a sweep); `path` names
+    /// it in errors and anchors relative paths.
+    pub fn from_table(table: toml::Table, path: &Path) -> Result<Scenario, ScenarioError> {
+        let file = path.display().to_string();
+        let spec: ScenarioFile =
+            toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
+                ScenarioError::Read { file: file.clone(), reason: one_line(&e.to_string()) }
+            })?;
         let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
         Builder { file, dir }.build(spec, path)
     }
@@ -90,6 +100,21 @@ impl Scenario {
     pub fn settling(&self) -> Option<(&SettleSpec, &PaperController)> {
         self.spec.initial.settle.as_ref().zip(self.settling_controller.as_ref())
     }
+}
+
+/// Largest input file (scenario, sweep) read, bytes.
+pub const MAX_INPUT_BYTES: u64 = 16 << 20;
+
+/// The text of an input file: a regular file of at most [`MAX_INPUT_BYTES`], in UTF-8.
+pub(crate) fn read_input(path: &Path) -> Result<String, String> {
+    let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
+    if !meta.is_file() {
+        return Err("not a regular file".into());
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(format!("{} bytes, more than the {MAX_INPUT_BYTES} bytes allowed", meta.len()));
+    }
+    std::fs::read_to_string(path).map_err(|e| e.to_string())
 }
 
 struct Builder {

@@ -30,8 +30,9 @@ mod ik;
 mod record;
 mod run;
 mod summary;
+mod sweep;
 
-pub use build::{IK_TOLERANCE, SINGULAR_GRASP_RATIO, Scenario};
+pub use build::{IK_TOLERANCE, MAX_INPUT_BYTES, SINGULAR_GRASP_RATIO, Scenario};
 pub use error::ScenarioError;
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
@@ -40,3 +41,7 @@ pub use record::{
 };
 pub use run::{Phase, RunOutcome, Settled, run, settle};
 pub use summary::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, Summary, resolved};
+pub use sweep::{
+    ClassifySpec, MAX_RUNS, Mode, Outcome, ParameterSpec, SampleSpec, Sweep, SweepFile, SweepRow,
+    csv_fields, shard,
+};

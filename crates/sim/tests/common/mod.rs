@@ -179,7 +179,8 @@ pub fn energy_after_with<C: softgrasp_control::Controller + Clone>(
 ) -> (f64, f64) {
     let integration = Integration::Rk4 { step: h.abs().max(f64::MIN_POSITIVE) };
     let mut sim =
-        Simulator::new(system.clone(), controller.clone(), integration, state.clone(), 0.0).unwrap();
+        Simulator::new(system.clone(), controller.clone(), integration, state.clone(), 0.0)
+            .unwrap();
     if h != 0.0 {
         sim.run_until(h, |_| ControlFlow::Continue(())).unwrap();
     }

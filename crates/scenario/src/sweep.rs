@@ -1,0 +1,539 @@
+//! Parameter sweeps: many runs of one base scenario with some fields changed, in parallel, one
+//! summary row per run (`softgrasp sweep`, `docs/sweeps.md`).
+//!
+//! A sweep file names a base scenario and the fields to vary by their dotted paths in the
+//! scenario file (`control.attitude_gain`, `fingers[0].depth`), each over a list of values or a
+//! linear or logarithmic range; the runs are their grid (the first parameter varies slowest) or
+//! a seeded random sample. Every run is deterministic, so a sweep's rows are too: a sweep split
+//! into shards (contiguous blocks of runs) writes CSVs that concatenate to the unsharded one.
+
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+
+use rand::{Rng, SeedableRng};
+use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+use softgrasp_message::{Num, one_line, quoted};
+
+use crate::{Record, Scenario, ScenarioError, run};
+
+/// A sweep file as written (TOML, unknown fields refused).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SweepFile {
+    /// The base scenario, relative to the sweep file.
+    pub base: PathBuf,
+    /// Simulated seconds of attitude control per run (default: the base scenario's).
+    #[serde(default)]
+    pub duration: Option<f64>,
+    /// The fields varied.
+    pub parameters: Vec<ParameterSpec>,
+    /// A seeded random sample of the ranges instead of their grid.
+    #[serde(default)]
+    pub sample: Option<SampleSpec>,
+    /// How runs are classified.
+    #[serde(default)]
+    pub classify: ClassifySpec,
+}
+
+/// One varied field.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ParameterSpec {
+    /// Dotted path of a number (or an array of numbers) in the scenario file, with `[i]` for
+    /// array elements: `control.attitude_gain`, `fingers[0].depth`.
+    pub field: String,
+    /// `set` (default): the field takes the value; `scale`: every number of the field (an
+    /// array's entries too) is multiplied by it.
+    #[serde(default)]
+    pub mode: Mode,
+    /// Explicit values.
+    #[serde(default)]
+    pub values: Option<Vec<f64>>,
+    /// `[low, high]`, evenly spaced (`steps` values) or sampled uniformly.
+    #[serde(default)]
+    pub range: Option<[f64; 2]>,
+    /// `[low, high]` (both > 0), evenly spaced in the logarithm or sampled log-uniformly.
+    #[serde(default)]
+    pub log_range: Option<[f64; 2]>,
+    /// Number of grid values of a range.
+    #[serde(default)]
+    pub steps: Option<usize>,
+}
+
+/// How a parameter changes its field.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Mode {
+    #[default]
+    Set,
+    Scale,
+}
+
+/// A seeded random sample of `count` runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SampleSpec {
+    pub count: usize,
+    pub seed: u64,
+}
+
+/// Thresholds of the outcome classes.
+#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct ClassifySpec {
+    /// A run whose final attitude error is below this (rad) converged.
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
+}
+
+fn default_tolerance() -> f64 {
+    1e-3
+}
+
+impl Default for ClassifySpec {
+    fn default() -> Self {
+        Self { tolerance: default_tolerance() }
+    }
+}
+
+/// Largest number of runs a sweep may have.
+pub const MAX_RUNS: usize = 1_000_000;
+
+/// A validated sweep: the base scenario's text and every run's parameter values.
+#[derive(Debug, Clone)]
+pub struct Sweep {
+    pub path: PathBuf,
+    pub spec: SweepFile,
+    /// The base scenario file.
+    pub base: PathBuf,
+    base_table: toml::Table,
+    /// Parameter values of each run, in run order.
+    pub runs: Vec<Vec<f64>>,
+    pub duration: f64,
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Outcome {
+    /// The final attitude error is below the tolerance.
+    Converged,
+    /// The error fell but is not below the tolerance yet.
+    Slow,
+    /// The error did not fall.
+    Diverged,
+    /// A fault event stopped the run (its kind: `ContactLost`, …).
+    Fault(String),
+    /// The scenario with these values is refused (one line).
+    Invalid(String),
+}
+
+impl Outcome {
+    /// The CSV cell: `converged`, `slow`, `diverged`, `fault:<Kind>`, `invalid`.
+    pub fn label(&self) -> String {
+        match self {
+            Self::Converged => "converged".into(),
+            Self::Slow => "slow".into(),
+            Self::Diverged => "diverged".into(),
+            Self::Fault(kind) => format!("fault:{kind}"),
+            Self::Invalid(_) => "invalid".into(),
+        }
+    }
+}
+
+/// One run's row of `sweep.csv`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct SweepRow {
+    pub index: usize,
+    pub values: Vec<f64>,
+    pub outcome: Outcome,
+    pub initial_error: f64,
+    pub final_error: f64,
+    /// First time after which the attitude error stays below the tolerance (NaN if never).
+    pub time_to_tolerance: f64,
+    /// Largest rise of `E` between records, J.
+    pub max_energy_increase: f64,
+    pub initial_energy: f64,
+    pub final_energy: f64,
+    /// Time the run reached, s.
+    pub simulated_time: f64,
+}
+
+impl Sweep {
+    /// Read and validate a sweep file: the base scenario, every field path (checked against
+    /// the base), every range; the runs. One-line errors naming the file and the field.
+    pub fn load(path: impl AsRef<Path>) -> Result<Self, ScenarioError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let read = |reason: String| ScenarioError::Read { file: file.clone(), reason };
+        let text = crate::build::read_input(path).map_err(read)?;
+        let spec: SweepFile = toml::from_str(&text).map_err(|e| read(one_line(&e.to_string())))?;
+        let invalid = |field: String, reason: String| ScenarioError::Invalid {
+            file: file.clone(),
+            field,
+            reason: one_line(&reason),
+        };
+        let base = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
+        let base_text = crate::build::read_input(&base)
+            .map_err(|e| invalid("base".into(), format!("{}: {e}", base.display())))?;
+        let base_table: toml::Table = toml::from_str(&base_text).map_err(|e| {
+            invalid("base".into(), format!("{}: {}", base.display(), one_line(&e.to_string())))
+        })?;
+        if spec.parameters.is_empty() {
+            return Err(invalid("parameters".into(), "no [[parameters]] given".into()));
+        }
+        let mut axes = Vec::new();
+        for (k, p) in spec.parameters.iter().enumerate() {
+            let at = |name: &str| format!("parameters[{k}].{name}");
+            // The path must name numbers of the base scenario.
+            let mut probe = base_table.clone();
+            apply(&mut probe, &p.field, p.mode, 1.0).map_err(|e| invalid(at("field"), e))?;
+            axes.push(axis(p, spec.sample.is_some()).map_err(|(f, e)| invalid(at(f), e))?);
+        }
+        let runs = match spec.sample {
+            None => grid(&axes),
+            Some(s) => sample(&axes, s),
+        };
+        if runs.is_empty() || runs.len() > MAX_RUNS {
+            return Err(invalid(
+                "parameters".into(),
+                format!("{} runs (between 1 and {MAX_RUNS} allowed)", runs.len()),
+            ));
+        }
+        let duration = match spec.duration {
+            Some(d) if d.is_finite() && d > 0.0 => d,
+            Some(d) => {
+                return Err(invalid(
+                    "duration".into(),
+                    format!("{} must be a finite number > 0", Num(d)),
+                ));
+            }
+            None => {
+                let value = toml::Value::Table(base_table.clone());
+                value
+                    .get("simulation")
+                    .and_then(|s| s.get("duration"))
+                    .and_then(toml::Value::as_float)
+                    .ok_or_else(|| {
+                        invalid(
+                            "duration".into(),
+                            "the base scenario has no simulation.duration".into(),
+                        )
+                    })?
+            }
+        };
+        if !(spec.classify.tolerance.is_finite() && spec.classify.tolerance > 0.0) {
+            let reason = format!("{} must be a finite number > 0", Num(spec.classify.tolerance));
+            return Err(invalid("classify.tolerance".into(), reason));
+        }
+        Ok(Self { path: path.to_path_buf(), spec, base, base_table, runs, duration })
+    }
+
+    /// The parameters' field paths, in column order.
+    pub fn fields(&self) -> Vec<&str> {
+        self.spec.parameters.iter().map(|p| p.field.as_str()).collect()
+    }
+
+    /// The scenario of run `index`.
+    pub fn scenario(&self, index: usize) -> Result<Scenario, ScenarioError> {
+        let mut table = self.base_table.clone();
+        for (p, value) in self.spec.parameters.iter().zip(&self.runs[index]) {
+            apply(&mut table, &p.field, p.mode, *value).map_err(|reason| {
+                ScenarioError::Invalid {
+                    file: self.path.display().to_string(),
+                    field: p.field.clone(),
+                    reason,
+                }
+            })?;
+        }
+        Scenario::from_table(table, &self.base)
+    }
+
+    /// Run `index`, classified.
+    pub fn run_one(&self, index: usize) -> SweepRow {
+        let values = self.runs[index].clone();
+        let nan = f64::NAN;
+        let mut row = SweepRow {
+            index,
+            values,
+            outcome: Outcome::Diverged,
+            initial_error: nan,
+            final_error: nan,
+            time_to_tolerance: nan,
+            max_energy_increase: nan,
+            initial_energy: nan,
+            final_energy: nan,
+            simulated_time: 0.0,
+        };
+        let scenario = match self.scenario(index) {
+            Ok(s) => s,
+            Err(e) => {
+                row.outcome = Outcome::Invalid(e.to_string());
+                return row;
+            }
+        };
+        let tol = self.spec.classify.tolerance;
+        let record = Record::new(&scenario.system, &scenario.controller);
+        let outcome = run(&scenario, self.duration, record, |_| ControlFlow::Continue(()));
+        let stats = outcome.record.stats();
+        row.initial_error = stats.first_attitude_error.unwrap_or(nan);
+        row.final_error = stats.last_attitude_error.unwrap_or(nan);
+        row.max_energy_increase = stats.max_energy_increase;
+        row.initial_energy = stats.first_energy.unwrap_or(nan);
+        row.final_energy = stats.last_energy.unwrap_or(nan);
+        row.simulated_time = stats.last_t.unwrap_or(0.0);
+        if let Some(errors) = outcome.record.column(crate::record::ATTITUDE_ERROR.key) {
+            let t = outcome.record.column(crate::record::TIME.key).into_iter().flatten();
+            // The last time above the tolerance, and the row after it.
+            let mut below_since = None;
+            for (t, e) in t.zip(errors) {
+                if e < tol {
+                    below_since.get_or_insert(t);
+                } else {
+                    below_since = None;
+                }
+            }
+            row.time_to_tolerance = below_since.unwrap_or(nan);
+        }
+        row.outcome = match &outcome.fault {
+            Some((_, e)) => Outcome::Fault(e.kind().to_string()),
+            None if row.final_error < tol => Outcome::Converged,
+            None if row.final_error < row.initial_error => Outcome::Slow,
+            None => Outcome::Diverged,
+        };
+        row
+    }
+
+    /// Runs `range` of the runs on `jobs` threads, calling `progress(done)` as runs finish;
+    /// rows in run order. `stop` ends the sweep early (rows of the runs not started are left
+    /// out).
+    pub fn run_range(
+        &self,
+        range: std::ops::Range<usize>,
+        jobs: usize,
+        stop: &AtomicBool,
+        progress: impl Fn(usize) + Sync,
+    ) -> Result<Vec<SweepRow>, String> {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(jobs.max(1))
+            .build()
+            .map_err(|e| format!("cannot start {jobs} threads: {e}"))?;
+        let done = AtomicUsize::new(0);
+        let rows: Vec<Option<SweepRow>> = pool.install(|| {
+            range
+                .into_par_iter()
+                .map(|i| {
+                    if stop.load(Ordering::Relaxed) {
+                        return None;
+                    }
+                    let row = self.run_one(i);
+                    progress(done.fetch_add(1, Ordering::Relaxed) + 1);
+                    Some(row)
+                })
+                .collect()
+        });
+        Ok(rows.into_iter().flatten().collect())
+    }
+
+    /// The header of `sweep.csv`.
+    pub fn header(&self) -> Vec<String> {
+        let mut h = vec!["run".to_string()];
+        h.extend(self.fields().iter().map(|f| f.to_string()));
+        h.extend(
+            [
+                "outcome",
+                "initial_error",
+                "final_error",
+                "time_to_tolerance",
+                "max_energy_increase",
+                "initial_energy",
+                "final_energy",
+                "simulated_time",
+            ]
+            .map(String::from),
+        );
+        h
+    }
+}
+
+/// Shard `k` of `n` (from 1) of `runs` runs: a contiguous block, so that the shards' rows in
+/// order are the unsharded rows.
+pub fn shard(k: usize, n: usize, runs: usize) -> std::ops::Range<usize> {
+    (k - 1) * runs / n..k * runs / n
+}
+
+/// One row of `sweep.csv`: numbers as the record writes them.
+pub fn csv_fields(row: &SweepRow) -> Vec<String> {
+    let num = |x: f64| crate::format_number(x);
+    let mut f = vec![row.index.to_string()];
+    f.extend(row.values.iter().map(|x| num(*x)));
+    f.push(row.outcome.label());
+    f.extend(
+        [
+            row.initial_error,
+            row.final_error,
+            row.time_to_tolerance,
+            row.max_energy_increase,
+            row.initial_energy,
+            row.final_energy,
+            row.simulated_time,
+        ]
+        .map(num),
+    );
+    f
+}
+
+/// The values of one parameter: a list, or a range's grid (or its bounds, for sampling).
+#[derive(Debug, Clone)]
+enum Axis {
+    Values(Vec<f64>),
+    Linear(f64, f64, usize),
+    Log(f64, f64, usize),
+}
+
+fn axis(p: &ParameterSpec, sampled: bool) -> Result<Axis, (&'static str, String)> {
+    let finite = |v: &[f64], what: &'static str| match v.iter().find(|x| !x.is_finite()) {
+        Some(x) => Err((what, format!("{} is not a finite number", Num(*x)))),
+        None => Ok(()),
+    };
+    let steps = match (p.steps, sampled) {
+        (Some(0), _) => return Err(("steps", "must be at least 1".into())),
+        (Some(s), _) => s,
+        (None, true) => 1,
+        (None, false) if p.values.is_some() => 1,
+        (None, false) => return Err(("steps", "a range needs the number of grid values".into())),
+    };
+    match (&p.values, p.range, p.log_range) {
+        (Some(v), None, None) if !v.is_empty() && !sampled => {
+            finite(v, "values")?;
+            Ok(Axis::Values(v.clone()))
+        }
+        (Some(_), None, None) if sampled => {
+            Err(("values", "a random sample needs a range or log_range".into()))
+        }
+        (None, Some([a, b]), None) => {
+            finite(&[a, b], "range")?;
+            Ok(Axis::Linear(a, b, steps))
+        }
+        (None, None, Some([a, b])) => {
+            finite(&[a, b], "log_range")?;
+            if a <= 0.0 || b <= 0.0 {
+                return Err(("log_range", format!("[{}, {}] must be > 0", Num(a), Num(b))));
+            }
+            Ok(Axis::Log(a, b, steps))
+        }
+        _ => Err(("values", "give exactly one of a non-empty values, range or log_range".into())),
+    }
+}
+
+impl Axis {
+    fn grid(&self) -> Vec<f64> {
+        let at = |a: f64, b: f64, n: usize, k: usize| {
+            if n == 1 { a } else { a + (b - a) * k as f64 / (n - 1) as f64 }
+        };
+        match self {
+            Self::Values(v) => v.clone(),
+            Self::Linear(a, b, n) => (0..*n).map(|k| at(*a, *b, *n, k)).collect(),
+            Self::Log(a, b, n) => (0..*n).map(|k| at(a.ln(), b.ln(), *n, k).exp()).collect(),
+        }
+    }
+
+    fn draw(&self, rng: &mut rand_chacha::ChaCha8Rng) -> f64 {
+        let u: f64 = rng.random();
+        match self {
+            Self::Values(v) => v[0],
+            Self::Linear(a, b, _) => a + (b - a) * u,
+            Self::Log(a, b, _) => (a.ln() + (b.ln() - a.ln()) * u).exp(),
+        }
+    }
+}
+
+/// The Cartesian product, the first axis slowest.
+fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
+    let mut runs = vec![Vec::new()];
+    for axis in axes {
+        let values = axis.grid();
+        if runs.len().saturating_mul(values.len()) > MAX_RUNS {
+            return vec![Vec::new(); MAX_RUNS + 1];
+        }
+        runs = runs
+            .into_iter()
+            .flat_map(|r| values.iter().map(move |v| [r.clone(), vec![*v]].concat()))
+            .collect();
+    }
+    runs
+}
+
+/// `count` runs, each parameter drawn from its range by a ChaCha8 stream seeded with `seed`.
+fn sample(axes: &[Axis], s: SampleSpec) -> Vec<Vec<f64>> {
+    if s.count > MAX_RUNS {
+        return vec![Vec::new(); MAX_RUNS + 1];
+    }
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s.seed);
+    (0..s.count).map(|_| axes.iter().map(|a| a.draw(&mut rng)).collect()).collect()
+}
+
+/// Sets (or scales) the number(s) at the dotted `path` of a scenario table.
+pub fn apply(table: &mut toml::Table, path: &str, mode: Mode, value: f64) -> Result<(), String> {
+    let mut node: &mut toml::Value = table
+        .get_mut(first_key(path)?)
+        .ok_or_else(|| format!("{}: the base scenario has no such field", quoted(path)))?;
+    for segment in path_segments(path)?.into_iter().skip(1) {
+        node = match segment {
+            Segment::Key(k) => node.get_mut(k),
+            Segment::Index(i) => node.get_mut(i),
+        }
+        .ok_or_else(|| format!("{}: the base scenario has no such field", quoted(path)))?;
+    }
+    let change = |x: &mut toml::Value| -> Result<(), String> {
+        let old = x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
+        let old = old.ok_or_else(|| format!("{} is not a number", quoted(path)))?;
+        *x = toml::Value::Float(match mode {
+            Mode::Set => value,
+            Mode::Scale => old * value,
+        });
+        Ok(())
+    };
+    match node {
+        toml::Value::Array(items) if mode == Mode::Scale => items.iter_mut().try_for_each(change),
+        x => change(x),
+    }
+}
+
+enum Segment<'a> {
+    Key(&'a str),
+    Index(usize),
+}
+
+fn first_key(path: &str) -> Result<&str, String> {
+    match path_segments(path)?.first() {
+        Some(Segment::Key(k)) => Ok(k),
+        _ => Err(format!("{}: a field path starts with a name", quoted(path))),
+    }
+}
+
+/// `a.b[2].c` → `a`, `b`, `2`, `c`.
+fn path_segments(path: &str) -> Result<Vec<Segment<'_>>, String> {
+    let bad = || {
+        format!("{}: not a field path like control.attitude_gain or fingers[0].depth", quoted(path))
+    };
+    let mut out = Vec::new();
+    for part in path.split('.') {
+        let (key, mut rest) = part.split_once('[').map_or((part, ""), |(k, r)| (k, r));
+        if key.is_empty() || !key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(bad());
+        }
+        out.push(Segment::Key(key));
+        while !rest.is_empty() {
+            let (index, after) = rest.split_once(']').ok_or_else(bad)?;
+            out.push(Segment::Index(index.parse().map_err(|_| bad())?));
+            rest = after.strip_prefix('[').unwrap_or(after);
+            if !after.is_empty() && !after.starts_with('[') {
+                return Err(bad());
+            }
+        }
+    }
+    Ok(out)
+}
