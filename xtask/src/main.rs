@@ -11,13 +11,15 @@
 //!   `out/<stem>/figures`, and a one-line summary of each run from `out/<stem>/summary.json`.
 
 mod figures;
+mod robots;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 
 const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-bench | \
-                     cargo xtask figures CSV [OUT_DIR] | cargo xtask reproduce";
+                     cargo xtask figures CSV [OUT_DIR] | cargo xtask reproduce | \
+                     cargo xtask robots [--check]";
 
 /// The scenarios `reproduce` runs, relative to the workspace root.
 const SCENARIOS: &[&str] = &["scenarios/paper.toml", "scenarios/paper_converging.toml"];
@@ -187,6 +189,9 @@ fn main() -> ExitCode {
             figures_task(Path::new(csv), rest.first().map(Path::new))
         }
         ["reproduce"] => reproduce(),
+        ["robots", flag @ ..] if matches!(flag, [] | ["--check"]) => {
+            robots::task(&root(), !flag.is_empty())
+        }
         _ => Err(USAGE.to_string()),
     };
     match result {
