@@ -12,6 +12,7 @@
 //! | [`arm7`] | `robots/arm7.urdf` |
 //! | [`mixed_tree`] | `robots/mixed_tree.urdf` |
 //! | [`four_finger_hand`] | `robots/four_finger_hand.urdf` and its grasp check |
+//! | [`scaling`] | `robots/scaling/hand_N.urdf`, `scenarios/scaling/hand_N.toml` and their grasp check |
 
 mod arm7;
 mod checks;
@@ -19,6 +20,7 @@ mod four_finger_hand;
 mod mixed_tree;
 mod paper_hand_arm;
 mod pyfmt;
+mod scaling;
 mod solids;
 mod urdf;
 
@@ -33,22 +35,27 @@ struct Generated {
 }
 
 /// Every generated file, in a fixed order.
-fn generate() -> Vec<Generated> {
-    let urdf = |name: &str, u: urdf::Urdf| Generated {
-        path: format!("robots/{name}.urdf"),
-        text: u.text(),
-    };
-    vec![
-        urdf("paper_hand_arm", paper_hand_arm::urdf()),
-        urdf("arm7", arm7::urdf()),
-        urdf("mixed_tree", mixed_tree::urdf()),
-        urdf("four_finger_hand", four_finger_hand::urdf()),
-    ]
+fn generate() -> Result<Vec<Generated>, String> {
+    let urdf = |path: String, u: urdf::Urdf| Generated { path, text: u.text() };
+    let mut files = vec![
+        urdf("robots/paper_hand_arm.urdf".into(), paper_hand_arm::urdf()),
+        urdf("robots/arm7.urdf".into(), arm7::urdf()),
+        urdf("robots/mixed_tree.urdf".into(), mixed_tree::urdf()),
+        urdf("robots/four_finger_hand.urdf".into(), four_finger_hand::urdf()),
+    ];
+    for n in scaling::FINGER_COUNTS {
+        let hand = urdf(format!("robots/scaling/{}.urdf", scaling::stem(n)), scaling::urdf(n));
+        let text = scaling::scenario(n, &hand.text)?;
+        files.push(hand);
+        files
+            .push(Generated { path: format!("scenarios/scaling/{}.toml", scaling::stem(n)), text });
+    }
+    Ok(files)
 }
 
 /// `robots [--check]` under the workspace root `root`.
 pub fn task(root: &Path, check: bool) -> Result<(), String> {
-    let files = generate();
+    let files = generate()?;
     if check { check_files(root, &files) } else { write_files(root, &files) }
 }
 
@@ -117,6 +124,9 @@ fn check_files(root: &Path, files: &[Generated]) -> Result<(), String> {
     };
     paper_hand_arm::check_grasp(model("robots/paper_hand_arm.urdf")?, &mut report)?;
     four_finger_hand::check_grasp(model("robots/four_finger_hand.urdf")?, &mut report)?;
+    for n in scaling::FINGER_COUNTS {
+        scaling::check(root, n, &mut report)?;
+    }
     report.finish()
 }
 
@@ -133,7 +143,7 @@ mod tests {
     #[test]
     fn committed_files_are_what_the_generator_writes() {
         let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
-        for f in generate() {
+        for f in generate().unwrap() {
             compare(&root, &f).unwrap();
         }
     }
@@ -141,7 +151,7 @@ mod tests {
     #[test]
     fn check_names_the_first_differing_file_and_line() {
         let root = temp_root("differs");
-        let files = generate();
+        let files = generate().unwrap();
         write_files(&root, &files).unwrap();
         let path = root.join("robots/arm7.urdf");
         let text = std::fs::read_to_string(&path).unwrap();

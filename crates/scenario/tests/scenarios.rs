@@ -41,6 +41,43 @@ fn scenario_files_load_with_an_exact_grasp() {
     }
 }
 
+/// The generated scaling study (`cargo xtask robots`, docs/robots.md §6): every
+/// `scenarios/scaling/*.toml` loads with an exact, regular grasp of its N fingers on `5 + 4 N`
+/// joints, and its closed loop runs the scenario's whole duration without a fault event, turning
+/// the object toward `R_d` by its end.
+#[test]
+fn scaling_scenarios_load_and_run() {
+    let mut files: Vec<PathBuf> = std::fs::read_dir(path("scaling"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|e| e == "toml"))
+        .collect();
+    files.sort();
+    let stems: Vec<String> =
+        files.iter().map(|p| p.file_stem().unwrap().to_string_lossy().into_owned()).collect();
+    assert_eq!(stems, ["hand_2", "hand_3", "hand_4", "hand_6", "hand_8"]);
+    for file in &files {
+        let scenario = Scenario::load(file).unwrap_or_else(|e| panic!("{e}"));
+        assert_grasp_exact(&scenario);
+        let n = scenario.spec.fingers.len();
+        assert_eq!(scenario.system.n_joints(), 5 + 4 * n, "{}", file.display());
+        let (s_min, s_max) = scenario.grasp.jacobian_singular_values;
+        assert!(s_min > 1e-2 * s_max, "{}: singular values {s_min} {s_max}", file.display());
+        let outcome =
+            softgrasp_scenario::run(&scenario, &scenario.initial, scenario.duration, |_| {});
+        assert!(outcome.fault.is_none(), "{}: {:?}", file.display(), outcome.fault);
+        // Without settling the error first rises (to 0.32-0.34 rad at 0.2-0.3 s), then falls:
+        // over the last 30 % of the run it must fall by more than 5 %.
+        let error: Vec<f64> = outcome.record.column("attitude_error").unwrap().collect();
+        let (late, last) = (error[error.len() * 7 / 10], error[error.len() - 1]);
+        assert!(
+            last < 0.95 * late,
+            "{}: attitude error {late} -> {last} over the last 30 % of the run",
+            file.display()
+        );
+    }
+}
+
 /// `paper.toml` with `from` replaced by `to` must be refused with a message containing `want`.
 fn refused(from: &str, to: &str, want: &str) {
     let text = paper_text();

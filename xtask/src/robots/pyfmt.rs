@@ -38,10 +38,18 @@ pub fn repr(x: f64) -> String {
     format!("{sign}{body}")
 }
 
-/// One number of a robot or scenario file: `0` below 5e-16 in magnitude (round-off of a zero),
-/// integers below 1e15 without a point, everything else as [`repr`] (exact round-trip).
+/// Below this magnitude a computed number is the round-off of a zero.
+const ROUND_OFF: f64 = 5e-16;
+
+/// `x`, or `0` if it is the round-off of a zero (below 5e-16 in magnitude).
+pub fn snap_zero(x: f64) -> f64 {
+    if x.abs() < ROUND_OFF { 0.0 } else { x }
+}
+
+/// One number of a robot file: `0` below 5e-16 in magnitude (round-off of a zero), integers
+/// below 1e15 without a point, everything else as [`repr`] (exact round-trip).
 pub fn fmt(x: f64) -> String {
-    if x.abs() < 5e-16 {
+    if x.abs() < ROUND_OFF {
         "0".into()
     } else if x == x.trunc() && x.abs() < 1e15 {
         format!("{}", x as i64)
