@@ -71,7 +71,7 @@ fn write_files(root: &Path, files: &[Generated]) -> Result<(), String> {
     Ok(())
 }
 
-/// `Err` naming the file and its first line that differs from `want`.
+/// `Err` naming the file and its first line that differs from the generated text.
 fn compare(root: &Path, f: &Generated) -> Result<(), String> {
     let have = std::fs::read_to_string(root.join(&f.path))
         .map_err(|e| format!("{}: cannot read it ({e}); run `cargo xtask robots`", f.path))?;
@@ -115,15 +115,14 @@ fn check_files(root: &Path, files: &[Generated]) -> Result<(), String> {
             Err(e) => report.check(false, e.to_string()),
         }
     }
-    let model = |path: &str| {
-        models
-            .iter()
-            .find(|(p, _)| *p == path)
-            .map(|(_, m)| m)
-            .ok_or_else(|| format!("{path}: not generated"))
-    };
-    paper_hand_arm::check_grasp(model("robots/paper_hand_arm.urdf")?, &mut report)?;
-    four_finger_hand::check_grasp(model("robots/four_finger_hand.urdf")?, &mut report)?;
+    // A robot that did not load has its failure in the report already.
+    let loaded = |path: &str| models.iter().find(|(p, _)| *p == path).map(|(_, m)| m);
+    if let Some(model) = loaded("robots/paper_hand_arm.urdf") {
+        paper_hand_arm::check_grasp(model, &mut report)?;
+    }
+    if let Some(model) = loaded("robots/four_finger_hand.urdf") {
+        four_finger_hand::check_grasp(model, &mut report)?;
+    }
     for n in scaling::FINGER_COUNTS {
         scaling::check(root, n, &mut report)?;
     }

@@ -259,3 +259,28 @@ pub fn check(root: &Path, n: usize, report: &mut Report) -> Result<(), String> {
     );
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The desired force is the one at the scenario's deformation: `f_d = k δ²`, so equal
+    /// deformations start the grasp at its equilibrium.
+    #[test]
+    fn desired_force_is_the_force_at_the_initial_depth() {
+        assert!((STIFFNESS * DEPTH * DEPTH - DESIRED_FORCE).abs() < 1e-12 * DESIRED_FORCE);
+    }
+
+    /// The regular polygon's pressed-face normals sum to zero (equal forces balance) and are
+    /// unit; the box's free faces are ±x, perpendicular to its pressed ±z.
+    #[test]
+    fn pressed_faces_balance() {
+        for n in FINGER_COUNTS {
+            let faces = faces(n);
+            assert_eq!(faces.len(), n + if n == 2 { 4 } else { 2 });
+            let sum: Vector3<f64> = faces[..n].iter().map(|(f, _)| Vector3::from(*f)).sum();
+            assert!(sum.norm() < 1e-15, "N = {n}: {sum:?}");
+            assert!(faces[..n].iter().all(|(f, _)| (Vector3::from(*f).norm() - 1.0).abs() < 1e-15));
+        }
+    }
+}
