@@ -25,7 +25,7 @@ mod solids;
 mod urdf;
 
 use checks::Report;
-use multibody::Model;
+use softgrasp_multibody::Model;
 use std::path::Path;
 
 /// One generated file: its path relative to the workspace root, and its text.

@@ -12,7 +12,7 @@
 //!   model, preallocated data, a free function that fills the data without allocating) and
 //!   [`check_contacts`], which tells when a state leaves the model's validity.
 //!
-//! Conventions (model notes §1): `v = (q̇, ẋ, ω)` with `ω` in world coordinates;
+//! Conventions (docs/model.md §1): `v = (q̇, ẋ, ω)` with `ω` in world coordinates;
 //! `C_iY = -R n_f` points from the fingertip centre into the object; `Δr_i = C_iYᵀ (x - x_0i) -
 //! Y_f`; the rows of `A` are `X_1, Z_1, X_2, Z_2, ...` (eq. 8) and `A v = 0` says that the
 //! fingertip and object material points at the contact centre have equal tangential velocities.

@@ -273,7 +273,7 @@ impl Polyhedron {
     ///
     /// For Table I (`Y = 0.092, 0.048, 0.048`, `θ_t = 1.833, 1.833, 2.618`) this is an
     /// isosceles triangle with the base (face 0) parallel to `x`, the symmetry axis along `z`
-    /// and the 30° apex at `+z` (model notes §6).
+    /// and the 30° apex at `+z` (docs/model.md §6).
     pub fn prism(cross_section: &[(f64, f64)], length: f64) -> Result<Self, ContactError> {
         if !length.is_finite() || length <= 0.0 {
             return Err(ContactError::InvalidParameter {

@@ -1,4 +1,4 @@
-//! Polyhedra: the paper's prism (model notes §6), hulls, planes, polygons, mass properties and
+//! Polyhedra: the paper's prism (docs/model.md §6), hulls, planes, polygons, mass properties and
 //! the errors of bad input.
 
 use nalgebra::{Matrix3, Vector2, Vector3};

@@ -23,7 +23,7 @@ pub struct ControlInput<'a> {
     pub R_WO: Matrix3<f64>,
 }
 
-/// A controller's part of the energy balance `dE/dt = -(dissipation) - ...` (model notes §5),
+/// A controller's part of the energy balance `dE/dt = -(dissipation) - ...` (docs/model.md §5),
 /// filled by [`Controller::energy`].
 ///
 /// With `V_c` the potentials the controller stores and `u` its torques, the terms satisfy

@@ -277,7 +277,7 @@ impl Controller for PaperController {
         Ok(())
     }
 
-    /// `E += V_s + V_o`, dissipation `q̇ᵀ C q̇`, other `D = K_o Σ_i (ω_i - ω)ᵀ B` (model notes
+    /// `E += V_s + V_o`, dissipation `q̇ᵀ C q̇`, other `D = K_o Σ_i (ω_i - ω)ᵀ B` (docs/model.md
     /// §5), each only while its term is on: `q̇ᵀ u = -d(V_s + V_o)/dt - q̇ᵀ C q̇ - D`.
     fn energy(
         &self,

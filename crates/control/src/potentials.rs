@@ -1,12 +1,12 @@
 //! The artificial potentials of the control law and the attitude coupling power, for the energy
-//! identity of model notes §5:
+//! identity of docs/model.md §5:
 //! `dE/dt = -q̇ᵀCq̇ - Σ b_i (C_iYᵀ(ω - ω_i))² - Σ ξ_i Δṙ_i² - D`, `E = K + V_s + V_o + P`.
 
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_contact::FingertipKinematics;
 use softgrasp_spatial::so3::attitude_error;
 
-/// Gain of the grasping term, `A_s = f_d / Σ_j r_j` (eq. 16; model notes errata 1: the same
+/// Gain of the grasping term, `A_s = f_d / Σ_j r_j` (eq. 16; docs/model.md errata 1: the same
 /// `A` appears in eq. 23).
 pub fn grasp_gain(desired_force: f64, fingertip_radii: &[f64]) -> f64 {
     desired_force / fingertip_radii.iter().sum::<f64>()
@@ -20,7 +20,7 @@ pub fn fingertip_centroid(fingertips: &[FingertipKinematics]) -> Vector3<f64> {
     fingertips.iter().map(|t| t.p_W).sum::<Vector3<f64>>() / fingertips.len() as f64
 }
 
-/// Grasping potential `V_s = (A_s/2) Σ_i ||x_0i - x_d||²` (model notes errata 5; equal to
+/// Grasping potential `V_s = (A_s/2) Σ_i ||x_0i - x_d||²` (docs/model.md errata 5; equal to
 /// `(A_s/(2N)) Σ_{i<j} ||x_0i - x_0j||²`). Its negative gradient in `q` is the grasping part of
 /// `u_s` (eq. 16).
 pub fn grasp_potential(grasp_gain: f64, fingertips: &[FingertipKinematics]) -> f64 {

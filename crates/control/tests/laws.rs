@@ -314,7 +314,7 @@ fn table_ii_and_errors() {
     let gains = PaperGains::table_ii(Matrix3::identity());
     let controller = PaperController::new(gains.clone(), Terms::default()).expect("Table II");
     assert_eq!((controller.n_joints(), controller.n_fingers()), (18, 3));
-    assert!((controller.grasp_gain() - 10.0 / 0.21).abs() < 1e-12); // errata 1: f_d / Σ r_j
+    assert!((controller.grasp_gain() - 10.0 / 0.21).abs() < 1e-12); // docs/model.md errata 1: f_d / Σ r_j
     assert_eq!(gains.joint_damping[0], 0.1673);
     assert_eq!(gains.joint_damping[17], 0.00165);
 

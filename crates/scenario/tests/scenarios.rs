@@ -66,9 +66,12 @@ fn scaling_scenarios_load_and_run() {
         assert_eq!(scenario.system.n_joints(), 5 + 4 * n, "{}", file.display());
         let (s_min, s_max) = scenario.grasp.jacobian_singular_values;
         assert!(s_min > 1e-2 * s_max, "{}: singular values {s_min} {s_max}", file.display());
-        let outcome =
-            softgrasp_scenario::run(&scenario, &scenario.initial, scenario.duration, |_| {});
-        assert!(outcome.fault.is_none(), "{}: {:?}", file.display(), outcome.fault);
+        let record = Record::new(&scenario.system, &scenario.controller);
+        let outcome = softgrasp_scenario::run(&scenario, scenario.duration, record, |_| {
+            ControlFlow::Continue(())
+        });
+        let fault = outcome.fault.as_ref().map(|(_, e)| e.to_string());
+        assert!(fault.is_none(), "{}: {fault:?}", file.display());
         // Without settling the error first rises (to 0.32-0.34 rad at 0.2-0.3 s), then falls:
         // over the last 30 % of the run it must fall by more than 5 %.
         let error: Vec<f64> = outcome.record.column("attitude_error").unwrap().collect();

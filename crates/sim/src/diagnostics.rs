@@ -1,4 +1,4 @@
-//! Energy, dissipation and nominal external forces at a state (eqs. 25-38, model notes §5).
+//! Energy, dissipation and nominal external forces at a state (eqs. 25-38, docs/model.md §5).
 
 use nalgebra::DVector;
 use softgrasp_control::{ControlInput, Controller, EnergyTerms, PaperController};
@@ -22,12 +22,12 @@ pub struct Diagnostics {
     pub energy: f64,
     /// Power the controller dissipates (`q̇ᵀ C q̇` for the paper's law).
     pub control_dissipation: f64,
-    /// `Σ_i b_i (C_iYᵀ(ω - ω_i))²` (eq. 25's `T_i`, errata 6).
+    /// `Σ_i b_i (C_iYᵀ(ω - ω_i))²` (eq. 25's `T_i`, docs/model.md errata 6).
     pub twist_power: f64,
     /// `Σ_i ξ_i Δṙ_i²`.
     pub normal_damping_power: f64,
     /// The rest of the controller's power, of either sign: `D = K_o Σ_i (ω_i - ω)ᵀ B` for the
-    /// paper's law (model notes §5), `-q̇ᵀ u` for a controller that declares no potential.
+    /// paper's law (docs/model.md §5), `-q̇ᵀ u` for a controller that declares no potential.
     pub control_other_power: f64,
     /// The exact power balance: `dE/dt = -(dissipation + Σ b_i s_i² + Σ ξ_i Δṙ_i² + other)`,
     /// valid where `A v = 0`.
@@ -45,7 +45,7 @@ pub struct Diagnostics {
 /// `Δλ_∞ = (Δλ_q, Δλ_x, Δλ_ω)` (n+6) of eqs. (35)-(38) two ways.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NominalForces {
-    /// From eqs. (36)-(38) as printed, with errata 1-2.
+    /// From eqs. (36)-(38) as printed, with docs/model.md errata 1-2.
     pub printed: DVector<f64>,
     /// `-(M v̇ + h + blockdiag(C, 0, 0) v + Σ ∂T_i/∂v)` from the computed accelerations (model
     /// notes §5).
@@ -173,7 +173,7 @@ pub fn compute_diagnostics<C: Controller + ?Sized>(
         .map(|r_d| softgrasp_spatial::so3::log(&(state.R_WO * r_d.transpose())).norm());
 }
 
-/// `Δλ_∞` of the paper's law two ways (eqs. 35-38, model notes §5).
+/// `Δλ_∞` of the paper's law two ways (eqs. 35-38, docs/model.md §5).
 fn nominal_forces(
     system: &System,
     ws: &Workspace,
@@ -185,8 +185,11 @@ fn nominal_forces(
     let n = system.n_joints();
     let nv = n + 6;
     let gains = paper.gains();
-    let (a_s, k_o) = (paper.grasp_gain(), gains.attitude_gain);
-    let damping_on = paper.terms().damping;
+    // A term switched off contributes nothing: its gain is zero in eqs. (23), (36)-(38).
+    let terms = paper.terms();
+    let a_s = if terms.grasp { paper.grasp_gain() } else { 0.0 };
+    let k_o = if terms.attitude { gains.attitude_gain } else { 0.0 };
+    let damping_on = terms.damping;
     let tips = ws.fingertips.as_slice();
     let x_d = softgrasp_control::fingertip_centroid(tips);
     let b = -softgrasp_spatial::so3::attitude_error(&state.R_WO, &gains.R_d);
@@ -199,7 +202,7 @@ fn nominal_forces(
             -(scratch[c] + ws.bias[c] + damping + ws.contact.twist_generalized_force[c]);
     }
 
-    // Δλ from eqs. (36)-(38) with Δf_i, Δλ_iX, Δλ_iZ of eq. (23) (errata 1, 2).
+    // Δλ from eqs. (36)-(38) with Δf_i, Δλ_iX, Δλ_iZ of eq. (23) (docs/model.md errata 1, 2).
     let dl = &mut out.printed;
     dl.fill(0.0);
     for (i, (tip, c)) in ws.fingertips.iter().zip(&ws.contact.contacts).enumerate() {

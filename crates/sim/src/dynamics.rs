@@ -151,7 +151,7 @@ fn diagonal(l: &DMatrix<f64>) -> impl Iterator<Item = f64> + '_ {
 }
 
 /// Cholesky factor `L = blockdiag(L_H, √m I₃, L_I)` of the block-diagonal
-/// `M = blockdiag(H, m I₃, R Ī Rᵀ)` (model notes §2): `H` by faer, the 3 × 3 blocks in
+/// `M = blockdiag(H, m I₃, R Ī Rᵀ)` (docs/model.md §2): `H` by faer, the 3 × 3 blocks in
 /// closed form.
 struct MassFactor {
     /// `L_H` (lower triangle), n × n.
@@ -207,7 +207,7 @@ fn solve(l: &DMatrix<f64>, b: MatMut<'_, f64>, stack: &mut MemBuffer) {
 }
 
 /// Fills `ws.fingertips` from the multibody kinematics: `x_0i`, `ẋ_0i`, `ω_i`,
-/// `J_0i`, `J_Ωi`, `J̇_0i q̇`, `J̇_Ωi q̇` (model notes §1).
+/// `J_0i`, `J_Ωi`, `J̇_0i q̇`, `J̇_Ωi q̇` (docs/model.md §1).
 /// Needs [`softgrasp_multibody::forward_kinematics_velocity`] (or the fused
 /// [`softgrasp_multibody::kinematics_and_dynamics`]) at `(q, q̇)` in `ws.multibody`.
 fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
@@ -240,7 +240,7 @@ fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
 ///    its face);
 /// 3. the control torque `u` of the controller (eqs. 16-19 for the paper's law), which sees
 ///    time, joint state, fingertip kinematics and the object attitude only;
-/// 4. the constrained dynamics of eqs. (13)-(15), `M v̇ + h = τ - Aᵀ λ` (model notes §2), with
+/// 4. the constrained dynamics of eqs. (13)-(15), `M v̇ + h = τ - Aᵀ λ` (docs/model.md §2), with
 ///    `A v̇ = -Ȧ v - α A v`: Cholesky `M = L Lᵀ`, `Y = M⁻¹ Aᵀ`, the Schur complement
 ///    `S = A Y`, `S λ = A M⁻¹ τ̃ + Ȧ v + α A v` and `v̇ = M⁻¹ τ̃ - Y λ`.
 ///

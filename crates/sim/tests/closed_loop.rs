@@ -1,5 +1,5 @@
 //! Identities of the closed loop at random admissible states of a two-finger grasp: the exact
-//! power balance (model notes §5), the nominal external forces of eqs. (36)-(38), the
+//! power balance (docs/model.md §5), the nominal external forces of eqs. (36)-(38), the
 //! constraint acceleration and the integrator's group structure.
 
 mod common;
@@ -88,15 +88,23 @@ fn power_balance_holds_for_a_plain_controller() {
     assert!(checked >= 15);
 }
 
-/// Δλ from eqs. (36)-(38) (errata 1, 2) equals `-(M v̇ + h + C̃ v + Σ ∂T/∂v)`.
+/// Δλ from eqs. (36)-(38) (docs/model.md errata 1, 2) equals `-(M v̇ + h + C̃ v + Σ ∂T/∂v)`.
 #[test]
 fn nominal_forces_match_the_equations_of_motion() {
     let mut rng = Rng::new(11);
     let mut worst: f64 = 0.0;
     let mut checked = 0;
-    for _ in 0..40 {
+    let all = softgrasp_control::Terms::ALL;
+    for k in 0..40 {
         let r_d = so3::exp(&rng.vec3(0.4));
         let mut s = setup(10.0, 0.05, r_d, 0.02, 0.01, 0.05);
+        // Every term switched off in turn: its gain drops out of eqs. (36)-(38) as well.
+        match k % 4 {
+            1 => s.controller.set_terms(softgrasp_control::Terms { grasp: false, ..all }),
+            2 => s.controller.set_terms(softgrasp_control::Terms { damping: false, ..all }),
+            3 => s.controller.set_terms(softgrasp_control::Terms { attitude: false, ..all }),
+            _ => {}
+        }
         let Some(state) = random_admissible_state(&mut s, &mut rng, 0.3) else { continue };
         s.diagnostics(&state, 0.0).unwrap();
         let d = s.diag.nominal_forces.as_ref().expect("the paper's law has nominal forces");

@@ -1,8 +1,8 @@
 //! What the grasp checks share: a robot posed by the project's forward kinematics, and the
 //! report that prints one line per check with what it measured.
 
-use multibody::{self as mb, Data, Model};
-use spatial::Transform;
+use softgrasp_multibody::{self as mb, Data, Model};
+use softgrasp_spatial::Transform;
 
 /// A model at one configuration, its frames placed by [`mb::forward_kinematics`].
 pub struct Posed<'a> {

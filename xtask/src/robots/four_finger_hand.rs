@@ -5,10 +5,10 @@ use super::checks::{Posed, Report};
 use super::pyfmt::{fmt, vec};
 use super::solids::{box_moments, cylinder_moments};
 use super::urdf::{Inertial, Joint, Kind, Limit, Urdf};
-use contact::Polyhedron;
-use multibody::{JointKind, Model};
 use nalgebra::{DVector, Matrix3, Matrix3x4, Vector3};
-use scenario::{IK_TOLERANCE, solve_grasp};
+use softgrasp_contact::Polyhedron;
+use softgrasp_multibody::{JointKind, Model};
+use softgrasp_scenario::{IK_TOLERANCE, solve_grasp};
 use std::f64::consts::{FRAC_PI_2, PI};
 
 /// Upper arm, forearm, m.

@@ -7,9 +7,9 @@
 use super::checks::{Posed, Report};
 use super::pyfmt::{fmt, vec};
 use super::urdf::{Inertial, Joint, Kind, Limit, Urdf};
-use contact::Polyhedron;
-use multibody::Model;
 use nalgebra::{Matrix3, Vector3};
+use softgrasp_contact::Polyhedron;
+use softgrasp_multibody::Model;
 use std::f64::consts::{FRAC_PI_2, PI};
 
 const ARM_LEN: [f64; 3] = [1.300, 1.000, 0.175];

@@ -17,9 +17,9 @@ use super::paper_hand_arm::{
 };
 use super::pyfmt::snap_zero;
 use super::urdf::Urdf;
-use multibody::Model;
 use nalgebra::{Matrix3, Vector3};
-use scenario::{
+use softgrasp_multibody::Model;
+use softgrasp_scenario::{
     AttitudeSpec, ControlSpec, FingerSpec, IK_TOLERANCE, InitialSpec, IntegratorSpec, ObjectSpec,
     RobotSpec, SINGULAR_GRASP_RATIO, Scenario, ScenarioFile, ShapeSpec, SimulationSpec,
 };

@@ -18,7 +18,7 @@ pub fn cylinder_moments(m: f64, radius: f64, length: f64) -> [f64; 3] {
 ///
 /// `R` is written out as `c 1 + s [a]x + (1 - c) a aᵀ`, entry by entry in this order, because
 /// the committed files' last bits come from exactly this rounding: nalgebra's
-/// `Rotation3::from_axis_angle` and `spatial::so3` (both correct to 1 ulp) differ from it in
+/// `Rotation3::from_axis_angle` and `softgrasp_spatial::so3` (both correct to 1 ulp) differ from it in
 /// the last digit of 5 of the 13 rotated tensors.
 pub fn rotated(moments: [f64; 3], axis: [f64; 3], angle: f64) -> Matrix3<f64> {
     let a = Vector3::from(axis).normalize();
