@@ -6,6 +6,7 @@ mod dynamics;
 mod input;
 mod output;
 mod run;
+mod sweep;
 
 use clap::{Parser, Subcommand};
 use std::io::Write;
@@ -40,6 +41,8 @@ enum Command {
     Bench(bench::Args),
     /// Run a scenario file: initial grasp, optional settling, attitude control; write the record.
     Run(run::Args),
+    /// Run a parameter sweep over a base scenario, in parallel; one summary row per run.
+    Sweep(sweep::Args),
 }
 
 fn main() -> ExitCode {
@@ -54,6 +57,9 @@ fn main() -> ExitCode {
             run::Ended::Fault => ExitCode::from(3),
             run::Ended::Interrupted { signal } => ExitCode::from(128 + signal as u8),
         }),
+        // A sweep stopped by a signal has written the rows it finished.
+        Command::Sweep(args) => sweep::run(&args)
+            .map(|complete| if complete { ExitCode::SUCCESS } else { ExitCode::from(130) }),
     };
     match result {
         Ok(code) => code,

@@ -131,7 +131,7 @@ pub fn run(args: &Args) -> Result<Ended, String> {
             .final_attitude_error
             .map_or_else(|| "-".to_string(), |e| format!("{e:.3e} rad"));
         eprintln!(
-            "{}: IK residual {:.1e} m, {} s simulated in {wall:.2} s, final attitude error {error}{how}; wrote {}",
+            "{}: IK residual {:.1e} m, {:.3} s simulated in {wall:.2} s, final attitude error {error}{how}; wrote {}",
             scenario.name,
             scenario.grasp.residual,
             summary.simulated_time,

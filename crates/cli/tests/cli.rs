@@ -204,3 +204,112 @@ fn a_run_ending_between_rows_records_its_end_and_its_duration() {
     assert!(std::path::Path::new(resolved["urdf"].as_str().unwrap()).is_absolute());
     std::fs::remove_dir_all(&out).unwrap();
 }
+
+/// A sweep file over `paper_converging.toml` in `dir`: 2 x 3 runs of 0.05 s.
+fn small_sweep(dir: &std::path::Path) -> std::path::PathBuf {
+    std::fs::create_dir_all(dir).unwrap();
+    let spec = dir.join("small.toml");
+    let text = format!(
+        "base = \"{}\"\nduration = 0.05\n\
+         [[parameters]]\nfield = \"control.attitude_gain\"\nlog_range = [0.01, 0.5]\nsteps = 2\n\
+         [[parameters]]\nfield = \"control.joint_damping\"\nmode = \"scale\"\nvalues = [0.5, 1.0, 2.0]\n",
+        scenario("paper_converging.toml")
+    );
+    std::fs::write(&spec, text).unwrap();
+    spec
+}
+
+#[test]
+fn sweep_shards_concatenate_to_the_whole_sweep() {
+    let dir = temp_dir("sweep");
+    let spec = small_sweep(&dir);
+    let sweep = |out: &str, extra: &[&str]| {
+        let out = dir.join(out);
+        let mut args = vec!["sweep", spec.to_str().unwrap(), "--out", out.to_str().unwrap()];
+        args.extend_from_slice(extra);
+        let result = softgrasp(&args);
+        assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+        std::fs::read(out.join("sweep.csv")).unwrap()
+    };
+    let whole = sweep("whole", &["--jobs", "2"]);
+    let parts: Vec<u8> = ["1/3", "2/3", "3/3"]
+        .iter()
+        .flat_map(|k| sweep(&k.replace('/', "of"), &["--shard", k, "--jobs", "1"]))
+        .collect();
+    assert_eq!(String::from_utf8(parts).unwrap(), String::from_utf8(whole.clone()).unwrap());
+    let text = String::from_utf8(whole).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    assert_eq!(lines.len(), 7, "{text}");
+    assert!(lines[0].starts_with("run,control.attitude_gain,control.joint_damping,outcome,"));
+    // The grid: the first parameter slowest, the range's ends exactly.
+    assert!(lines[1].starts_with("0,0.01,0.5,") && lines[6].starts_with("5,0.5,2,"), "{text}");
+    let summary = read_json(&dir.join("whole/sweep.json"));
+    assert_eq!(summary["runs_total"], 6);
+    assert_eq!(summary["complete"], true);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_bad_sweep_file_gets_a_one_line_error() {
+    let dir = temp_dir("badsweep");
+    let spec = small_sweep(&dir);
+    let text = std::fs::read_to_string(&spec).unwrap();
+    for (from, to, want) in [
+        (
+            "control.attitude_gain",
+            "control.atitude_gain",
+            "parameters[0].field: 'control.atitude_gain': the base scenario has no such field",
+        ),
+        ("steps = 2", "steps = 0", "parameters[0].steps: must be at least 1"),
+        ("[0.01, 0.5]", "[0.0, 0.5]", "parameters[0].log_range: [0, 0.5] must be > 0"),
+        ("duration = 0.05", "duration = -1", "duration: -1 must be a finite number > 0"),
+    ] {
+        std::fs::write(&spec, text.replace(from, to)).unwrap();
+        let e = one_line_error(&[
+            "sweep",
+            spec.to_str().unwrap(),
+            "--out",
+            dir.join("o").to_str().unwrap(),
+        ]);
+        assert!(e.contains(want), "{e}\n  should contain: {want}");
+    }
+    std::fs::write(&spec, &text).unwrap();
+    let e = one_line_error(&["sweep", spec.to_str().unwrap(), "--shard", "4/3"]);
+    assert!(e.contains("--shard: '4/3' is not K/N"), "{e}");
+    assert!(!dir.join("o").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// SIGINT stops a run at its next row: exit 130, the record so far, marked interrupted, and
+/// no temporary directory left.
+#[test]
+fn sigint_stops_a_run_with_its_record() {
+    let out = temp_dir("sigint");
+    let child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
+        .args(["run", &scenario("paper_converging.toml"), "--out", out.to_str().unwrap()])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Long enough to be past loading and settling into attitude control.
+    std::thread::sleep(std::time::Duration::from_millis(800));
+    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
+    assert!(status.success());
+    let result = child.wait_with_output().unwrap();
+    assert_eq!(result.status.code(), Some(130), "{}", String::from_utf8_lossy(&result.stderr));
+    let summary = read_json(&out.join("summary.json"));
+    assert_eq!(summary["interrupted"], true);
+    let rows = summary["rows"].as_u64().unwrap();
+    assert!(rows > 0 && rows < 3001, "{rows}");
+    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
+    assert_eq!(csv.lines().count() as u64, rows + 1);
+    let parent = out.parent().unwrap();
+    let name = out.file_name().unwrap().to_string_lossy().into_owned();
+    let leftovers = std::fs::read_dir(parent)
+        .unwrap()
+        .filter(|e| {
+            e.as_ref().unwrap().file_name().to_string_lossy().starts_with(&format!(".{name}.tmp"))
+        })
+        .count();
+    assert_eq!(leftovers, 0);
+    std::fs::remove_dir_all(&out).unwrap();
+}

@@ -401,11 +401,32 @@ impl Builder {
         self.positive("initial.settle.velocity_tolerance", settle.velocity_tolerance)?;
         let scale = self.positive("initial.settle.damping_scale", settle.damping_scale)?;
         let mut gains = controller.gains().clone();
-        gains.joint_damping.iter_mut().for_each(|c| *c *= scale);
+        let field = match &settle.joint_damping {
+            None => {
+                gains.joint_damping.iter_mut().for_each(|c| *c *= scale);
+                "initial.settle.damping_scale"
+            }
+            Some(_) if scale != 1.0 => {
+                let reason = "give damping_scale or joint_damping, not both";
+                return Err(self.err("initial.settle.joint_damping", reason));
+            }
+            Some(c) if c.len() != gains.joint_damping.len() => {
+                let (given, n) = (c.len(), gains.joint_damping.len());
+                let reason = format!("{given} values given, the robot has {n} joints");
+                return Err(self.err("initial.settle.joint_damping", reason));
+            }
+            Some(c) => {
+                gains.joint_damping.clone_from(c);
+                "initial.settle.joint_damping"
+            }
+        };
         let terms = Terms { attitude: false, ..controller.terms() };
-        PaperController::new(gains, terms)
-            .map(Some)
-            .map_err(|e| self.err("initial.settle.damping_scale", e.to_string()))
+        PaperController::new(gains, terms).map(Some).map_err(|e| match e {
+            ControlError::InvalidGain { index: Some(i), value, expected, .. } => {
+                self.err(format!("{field}[{i}]"), format!("{} must be {expected}", Num(value)))
+            }
+            e => self.err(field, e.to_string()),
+        })
     }
 
     /// `[simulation]`: integrator, duration, record rate.

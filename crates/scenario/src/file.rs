@@ -153,6 +153,11 @@ pub struct SettleSpec {
     /// Multiplies `C` while settling (default 1).
     #[serde(default = "one")]
     pub damping_scale: f64,
+    /// The joint damping `C` while settling, one per joint (N·m·s/rad), instead of
+    /// `damping_scale` × `control.joint_damping`: a settled start that does not change when a
+    /// sweep varies the run's damping.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub joint_damping: Option<Vec<f64>>,
     /// rad/s, m/s.
     pub velocity_tolerance: f64,
 }

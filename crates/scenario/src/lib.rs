@@ -39,7 +39,7 @@ pub use ik::{GraspSolution, solve_grasp};
 pub use record::{
     COLUMNS, ColumnGroup, Presence, Record, Repeat, RowStats, format_number, markdown_table,
 };
-pub use run::{Phase, RunOutcome, Settled, run, settle};
+pub use run::{Phase, RunOutcome, Settled, run, run_settled, settle};
 pub use summary::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, Summary, resolved};
 pub use sweep::{
     ClassifySpec, MAX_RUNS, Mode, Outcome, ParameterSpec, SampleSpec, Sweep, SweepFile, SweepRow,

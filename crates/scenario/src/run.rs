@@ -91,10 +91,22 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
 pub fn run(
     scenario: &Scenario,
     duration: f64,
+    record: Record,
+    progress: impl FnMut(f64) -> ControlFlow<()>,
+) -> RunOutcome {
+    run_settled(scenario, settle(scenario), duration, record, progress)
+}
+
+/// [`run`] from the outcome of a settling phase done before ([`settle`]; a sweep shares one
+/// between runs that differ only in what settling does not use).
+pub fn run_settled(
+    scenario: &Scenario,
+    settled: Result<Settled, SimError>,
+    duration: f64,
     mut record: Record,
     mut progress: impl FnMut(f64) -> ControlFlow<()>,
 ) -> RunOutcome {
-    let settled = match settle(scenario) {
+    let settled = match settled {
         Ok(settled) => settled,
         Err(e) => {
             let settled = Settled {

@@ -16,7 +16,10 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softgrasp_message::{Num, one_line, quoted};
 
-use crate::{Record, Scenario, ScenarioError, run};
+use crate::{Record, Scenario, ScenarioError, Settled, run_settled, settle};
+use softgrasp_sim::SimError;
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex, OnceLock};
 
 /// A sweep file as written (TOML, unknown fields refused).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -102,7 +105,7 @@ impl Default for ClassifySpec {
 pub const MAX_RUNS: usize = 1_000_000;
 
 /// A validated sweep: the base scenario's text and every run's parameter values.
-#[derive(Debug, Clone)]
+#[derive(Debug)]
 pub struct Sweep {
     pub path: PathBuf,
     pub spec: SweepFile,
@@ -112,6 +115,37 @@ pub struct Sweep {
     /// Parameter values of each run, in run order.
     pub runs: Vec<Vec<f64>>,
     pub duration: f64,
+    /// Settling phases done so far, by what they depend on (runs that differ only in fields
+    /// settling does not use share one).
+    settled: Mutex<HashMap<String, SettledOnce>>,
+}
+
+/// One settling phase, done by the first run that needs it.
+type SettledOnce = Arc<OnceLock<Result<Settled, SimError>>>;
+
+/// The fields the settling phase does not read (it runs without the attitude term, records
+/// nothing, and takes `initial.settle.joint_damping` instead of `control.joint_damping` when
+/// given) removed from a scenario file: runs with the same key settle the same way.
+fn settling_key(mut table: toml::Table) -> String {
+    for key in ["name", "description"] {
+        table.remove(key);
+    }
+    let absolute = table
+        .get("initial")
+        .and_then(|i| i.get("settle"))
+        .is_some_and(|s| s.get("joint_damping").is_some());
+    if let Some(toml::Value::Table(control)) = table.get_mut("control") {
+        control.remove("attitude_gain");
+        control.remove("desired_attitude");
+        if absolute {
+            control.remove("joint_damping");
+        }
+    }
+    if let Some(toml::Value::Table(simulation)) = table.get_mut("simulation") {
+        simulation.remove("duration");
+        simulation.remove("record_rate");
+    }
+    toml::to_string(&table).unwrap_or_default()
 }
 
 /// How a run ended.
@@ -228,7 +262,8 @@ impl Sweep {
             let reason = format!("{} must be a finite number > 0", Num(spec.classify.tolerance));
             return Err(invalid("classify.tolerance".into(), reason));
         }
-        Ok(Self { path: path.to_path_buf(), spec, base, base_table, runs, duration })
+        let settled = Mutex::new(HashMap::new());
+        Ok(Self { path: path.to_path_buf(), spec, base, base_table, runs, duration, settled })
     }
 
     /// The parameters' field paths, in column order.
@@ -236,8 +271,8 @@ impl Sweep {
         self.spec.parameters.iter().map(|p| p.field.as_str()).collect()
     }
 
-    /// The scenario of run `index`.
-    pub fn scenario(&self, index: usize) -> Result<Scenario, ScenarioError> {
+    /// The scenario file of run `index`, as a table.
+    fn table(&self, index: usize) -> Result<toml::Table, ScenarioError> {
         let mut table = self.base_table.clone();
         for (p, value) in self.spec.parameters.iter().zip(&self.runs[index]) {
             apply(&mut table, &p.field, p.mode, *value).map_err(|reason| {
@@ -248,7 +283,21 @@ impl Sweep {
                 }
             })?;
         }
-        Scenario::from_table(table, &self.base)
+        Ok(table)
+    }
+
+    /// The scenario of run `index`.
+    pub fn scenario(&self, index: usize) -> Result<Scenario, ScenarioError> {
+        Scenario::from_table(self.table(index)?, &self.base)
+    }
+
+    /// The settling phase of `scenario` (whose file is `table`), done once per key.
+    fn settle_once(&self, scenario: &Scenario, table: toml::Table) -> Result<Settled, SimError> {
+        let cell = {
+            let mut map = self.settled.lock().unwrap_or_else(|e| e.into_inner());
+            Arc::clone(map.entry(settling_key(table)).or_default())
+        };
+        cell.get_or_init(|| settle(scenario)).clone()
     }
 
     /// Run `index`, classified.
@@ -267,7 +316,9 @@ impl Sweep {
             final_energy: nan,
             simulated_time: 0.0,
         };
-        let scenario = match self.scenario(index) {
+        let built =
+            self.table(index).and_then(|t| Ok((Scenario::from_table(t.clone(), &self.base)?, t)));
+        let (scenario, table) = match built {
             Ok(s) => s,
             Err(e) => {
                 row.outcome = Outcome::Invalid(e.to_string());
@@ -276,7 +327,9 @@ impl Sweep {
         };
         let tol = self.spec.classify.tolerance;
         let record = Record::new(&scenario.system, &scenario.controller);
-        let outcome = run(&scenario, self.duration, record, |_| ControlFlow::Continue(()));
+        let settled = self.settle_once(&scenario, table);
+        let outcome =
+            run_settled(&scenario, settled, self.duration, record, |_| ControlFlow::Continue(()));
         let stats = outcome.record.stats();
         row.initial_error = stats.first_attitude_error.unwrap_or(nan);
         row.final_error = stats.last_attitude_error.unwrap_or(nan);
@@ -430,13 +483,17 @@ fn axis(p: &ParameterSpec, sampled: bool) -> Result<Axis, (&'static str, String)
 
 impl Axis {
     fn grid(&self) -> Vec<f64> {
-        let at = |a: f64, b: f64, n: usize, k: usize| {
-            if n == 1 { a } else { a + (b - a) * k as f64 / (n - 1) as f64 }
+        // The ends are the range's own numbers (not exp(ln a)).
+        let at = |a: f64, b: f64, n: usize, k: usize, log: bool| match k {
+            0 => a,
+            k if k + 1 == n => b,
+            k if log => (a.ln() + (b.ln() - a.ln()) * k as f64 / (n - 1) as f64).exp(),
+            k => a + (b - a) * k as f64 / (n - 1) as f64,
         };
         match self {
             Self::Values(v) => v.clone(),
-            Self::Linear(a, b, n) => (0..*n).map(|k| at(*a, *b, *n, k)).collect(),
-            Self::Log(a, b, n) => (0..*n).map(|k| at(a.ln(), b.ln(), *n, k).exp()).collect(),
+            Self::Linear(a, b, n) => (0..*n).map(|k| at(*a, *b, *n, k, false)).collect(),
+            Self::Log(a, b, n) => (0..*n).map(|k| at(*a, *b, *n, k, true)).collect(),
         }
     }
 
