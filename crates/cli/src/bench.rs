@@ -1,16 +1,22 @@
 //! `softgrasp bench`: median time per call of each dynamics kernel.
 //!
-//! Timed the way `../shared/bench/pin_timings.cpp` times Pinocchio, so the two compare:
-//! 31 batches of 2000 calls, the median batch's time per call, at one fixed state.
+//! Timed the way `tools/pin_timings.cpp` times Pinocchio, so the two compare: 31 batches of
+//! 2000 calls, the median batch's time per call, at one fixed state. On a large model the
+//! calls per batch shrink so that each kernel takes about [`BUDGET_S`] seconds.
 
 use crate::input::load_model;
 use multibody::{self as mb, Data};
 use nalgebra::Vector3;
 use std::hint::black_box;
 use std::path::PathBuf;
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
+#[command(
+    long_about = "Time forward kinematics, joint Jacobians, CRBA, RNEA and ABA: the median over \
+31 batches of the mean ns per call. A batch is 2000 calls, or fewer on a large model so that \
+each kernel takes about 2 s (the whole command about 10 s plus loading)."
+)]
 pub struct Args {
     /// The robot's URDF.
     #[arg(long)]
@@ -18,31 +24,47 @@ pub struct Args {
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
+    /// Refuse a URDF that would load with warnings (an inertia breaking the triangle
+    /// inequality).
+    #[arg(long)]
+    strict: bool,
 }
 
+/// Calls per batch (at most) and batches per kernel.
 const INNER: usize = 2000;
 const OUTER: usize = 31;
+/// Time budget of one kernel, in seconds (warm-up and the 31 batches).
+pub const BUDGET_S: f64 = 2.0;
 
-/// Median over `OUTER` batches of the mean time of `INNER` calls, in ns.
-fn median_ns(mut f: impl FnMut()) -> f64 {
-    for _ in 0..INNER {
-        f();
+/// Median over `OUTER` batches of the mean time of the calls of one batch, in ns, and the
+/// calls per batch: `INNER`, or fewer so that the warm-up and `OUTER` batches fit `BUDGET_S`.
+fn median_ns(mut f: impl FnMut() -> Result<(), mb::SizeError>) -> Result<(f64, usize), String> {
+    // Estimate the time per call from calls filling 1% of the budget (at least one).
+    let probe = Duration::from_secs_f64(BUDGET_S / 100.0);
+    let (start, mut calls) = (Instant::now(), 0usize);
+    while calls < INNER && (calls == 0 || start.elapsed() < probe) {
+        f().map_err(|e| e.to_string())?;
+        calls += 1;
     }
-    let mut t: Vec<f64> = (0..OUTER)
-        .map(|_| {
-            let start = Instant::now();
-            for _ in 0..INNER {
-                f();
-            }
-            start.elapsed().as_nanos() as f64 / INNER as f64
-        })
-        .collect();
+    let per_call = start.elapsed().as_secs_f64() / calls as f64;
+    let inner = ((BUDGET_S / ((OUTER + 1) as f64 * per_call)) as usize).clamp(1, INNER);
+    for _ in 0..inner {
+        f().map_err(|e| e.to_string())?;
+    }
+    let mut t = Vec::with_capacity(OUTER);
+    for _ in 0..OUTER {
+        let start = Instant::now();
+        for _ in 0..inner {
+            f().map_err(|e| e.to_string())?;
+        }
+        t.push(start.elapsed().as_nanos() as f64 / inner as f64);
+    }
     t.sort_by(f64::total_cmp);
-    t[t.len() / 2]
+    Ok((t[t.len() / 2], inner))
 }
 
 pub fn run(args: &Args) -> Result<(), String> {
-    let model = load_model(&args.urdf)?;
+    let model = load_model(&args.urdf, args.strict)?;
     let mut data = Data::new(&model);
     let nv = model.nv();
     // A fixed, generic state in [-1, 1]: no symmetry a kernel could exploit.
@@ -51,26 +73,32 @@ pub fn run(args: &Args) -> Result<(), String> {
     let (q, v, a, tau) = (wave(0.5), wave(1.7), wave(2.9), wave(4.1));
     let g = Vector3::zeros();
     let d = &mut data;
-    let kernels: [(&str, f64); 5] = [
-        ("fk", median_ns(|| mb::forward_kinematics(&model, black_box(d), black_box(&q)))),
-        ("jacobians", median_ns(|| mb::joint_jacobians(&model, black_box(d), black_box(&q)))),
+    let kernels: [(&str, (f64, usize)); 5] = [
+        ("fk", median_ns(|| mb::forward_kinematics(&model, black_box(d), black_box(&q)))?),
+        ("jacobians", median_ns(|| mb::joint_jacobians(&model, black_box(d), black_box(&q)))?),
         (
             "crba",
             median_ns(|| {
-                black_box(mb::crba(&model, black_box(d), black_box(&q)));
-            }),
+                mb::crba(&model, black_box(d), black_box(&q)).map(|h| {
+                    black_box(h);
+                })
+            })?,
         ),
         (
             "rnea",
             median_ns(|| {
-                black_box(mb::rnea(&model, black_box(d), black_box(&q), &v, &a, &g));
-            }),
+                mb::rnea(&model, black_box(d), black_box(&q), &v, &a, &g).map(|t| {
+                    black_box(t);
+                })
+            })?,
         ),
         (
             "aba",
             median_ns(|| {
-                black_box(mb::aba(&model, black_box(d), black_box(&q), &v, &tau, &g));
-            }),
+                mb::aba(&model, black_box(d), black_box(&q), &v, &tau, &g).map(|t| {
+                    black_box(t);
+                })
+            })?,
         ),
     ];
     let file = args.urdf.display().to_string();
@@ -79,14 +107,18 @@ pub fn run(args: &Args) -> Result<(), String> {
         obj.insert("model".into(), file.into());
         obj.insert("nq".into(), model.nq().into());
         obj.insert("nv".into(), nv.into());
-        for (name, ns) in kernels {
+        obj.insert("nbodies".into(), model.nbodies().into());
+        obj.insert("warnings".into(), model.warnings.clone().into());
+        for (name, (ns, calls)) in kernels {
             obj.insert(format!("{name}_ns"), ns.into());
+            obj.insert(format!("{name}_calls_per_batch"), calls.into());
         }
         crate::print_line(&serde_json::Value::Object(obj).to_string())?;
     } else {
-        let mut table = format!("model {file} nq={} nv={nv}", model.nq());
-        for (name, ns) in kernels {
-            table.push_str(&format!("\n{name:<10} {ns:>10.1} ns"));
+        let mut table =
+            format!("model {file} nq={} nv={nv} bodies={}", model.nq(), model.nbodies());
+        for (name, (ns, calls)) in kernels {
+            table.push_str(&format!("\n{name:<10} {ns:>10.1} ns   ({OUTER} x {calls} calls)"));
         }
         crate::print_line(&table)?;
     }

@@ -1,12 +1,36 @@
 //! Parsing and checking command-line inputs, with one-line errors naming the option.
 
-use multibody::Model;
+use multibody::{LoadOptions, Model};
 use nalgebra::Vector3;
 use std::path::Path;
 
-/// Load a URDF, or say in one line why not.
-pub fn load_model(path: &Path) -> Result<Model, String> {
-    Model::from_urdf_file(path).map_err(|e| e.to_string())
+/// Largest `|q_i|` accepted (rad or m).
+pub const MAX_Q: f64 = 1e4;
+/// Largest `|v_i|` accepted (rad/s or m/s).
+pub const MAX_V: f64 = 1e4;
+/// Largest `|a_i|` accepted (rad/s² or m/s²).
+pub const MAX_A: f64 = 1e6;
+/// Largest gravity component accepted (m/s²).
+pub const MAX_GRAVITY: f64 = 1e3;
+
+/// Load a URDF (refusing doubtful inertias when `strict`), or say in one line why not;
+/// prints one stderr line per loader warning.
+pub fn load_model(path: &Path, strict: bool) -> Result<Model, String> {
+    let model =
+        Model::from_urdf_file_with(path, &LoadOptions { strict }).map_err(|e| e.to_string())?;
+    for warning in &model.warnings {
+        eprintln!("softgrasp: warning: {warning}");
+    }
+    Ok(model)
+}
+
+/// Comma-separated finite numbers, each within `±max`.
+pub fn parse_bounded(option: &str, text: &str, max: f64) -> Result<Vec<f64>, String> {
+    let values = parse_csv(option, text)?;
+    match values.iter().find(|x| x.abs() > max) {
+        Some(x) => Err(format!("{option}: {x:e} is out of range (|x| ≤ {max:e})")),
+        None => Ok(values),
+    }
 }
 
 /// Comma-separated finite numbers.
@@ -26,10 +50,15 @@ pub fn parse_csv(option: &str, text: &str) -> Result<Vec<f64>, String> {
         .collect()
 }
 
-/// A joint-space vector: `nv` numbers, or zeros when the option is absent.
-pub fn joint_vector(option: &str, text: Option<&str>, model: &Model) -> Result<Vec<f64>, String> {
+/// A joint-space vector: `nv` numbers within `±max`, or zeros when the option is absent.
+pub fn joint_vector(
+    option: &str,
+    text: Option<&str>,
+    model: &Model,
+    max: f64,
+) -> Result<Vec<f64>, String> {
     let Some(text) = text else { return Ok(vec![0.0; model.nv()]) };
-    let values = parse_csv(option, text)?;
+    let values = parse_bounded(option, text, max)?;
     if values.len() != model.nv() {
         let names: Vec<&str> = model.joint_names().collect();
         return Err(format!(
@@ -42,10 +71,11 @@ pub fn joint_vector(option: &str, text: Option<&str>, model: &Model) -> Result<V
     Ok(values)
 }
 
-/// A 3-vector such as `--gravity 0,0,-9.81`, or zero when absent.
-pub fn vector3(option: &str, text: Option<&str>) -> Result<Vector3<f64>, String> {
+/// A 3-vector such as `--gravity 0,0,-9.81` with components within `±max`, or zero when
+/// absent.
+pub fn vector3(option: &str, text: Option<&str>, max: f64) -> Result<Vector3<f64>, String> {
     let Some(text) = text else { return Ok(Vector3::zeros()) };
-    match parse_csv(option, text)?.as_slice() {
+    match parse_bounded(option, text, max)?.as_slice() {
         [x, y, z] => Ok(Vector3::new(*x, *y, *z)),
         other => Err(format!("{option}: {} numbers given, 3 expected (X,Y,Z)", other.len())),
     }
@@ -61,9 +91,15 @@ mod tests {
         assert_eq!(parse_csv("--q", "1,x").unwrap_err(), "--q: 'x' is not a number");
         assert_eq!(parse_csv("--v", "1,inf").unwrap_err(), "--v: 'inf' is not a finite number");
         assert_eq!(
-            vector3("--gravity", Some("0,0")).unwrap_err(),
+            vector3("--gravity", Some("0,0"), MAX_GRAVITY).unwrap_err(),
             "--gravity: 2 numbers given, 3 expected (X,Y,Z)"
         );
-        assert_eq!(vector3("--gravity", None).unwrap(), Vector3::zeros());
+        assert_eq!(vector3("--gravity", None, MAX_GRAVITY).unwrap(), Vector3::zeros());
+        assert_eq!(
+            vector3("--gravity", Some("0,0,-1e308"), MAX_GRAVITY).unwrap_err(),
+            "--gravity: -1e308 is out of range (|x| ≤ 1e3)"
+        );
+        assert_eq!(parse_bounded("--v", "1,-1e4", MAX_V).unwrap(), vec![1.0, -1e4]);
+        assert!(parse_bounded("--v", "1e200", MAX_V).is_err());
     }
 }

@@ -18,19 +18,19 @@ fn kernels(c: &mut Criterion) {
         let g = Vector3::new(0.0, 0.0, -9.81);
         let mut group = c.benchmark_group(robot);
         group.bench_function("fk", |b| {
-            b.iter(|| mb::forward_kinematics(&model, &mut data, black_box(&q)))
+            b.iter(|| mb::forward_kinematics(&model, &mut data, black_box(&q)).unwrap())
         });
         group.bench_function("jacobians", |b| {
-            b.iter(|| mb::joint_jacobians(&model, &mut data, black_box(&q)))
+            b.iter(|| mb::joint_jacobians(&model, &mut data, black_box(&q)).unwrap())
         });
         group.bench_function("crba", |b| {
-            b.iter(|| black_box(mb::crba(&model, &mut data, black_box(&q)))[(0, 0)])
+            b.iter(|| black_box(mb::crba(&model, &mut data, black_box(&q)).unwrap())[(0, 0)])
         });
         group.bench_function("rnea", |b| {
-            b.iter(|| black_box(mb::rnea(&model, &mut data, black_box(&q), &v, &a, &g))[0])
+            b.iter(|| black_box(mb::rnea(&model, &mut data, black_box(&q), &v, &a, &g).unwrap())[0])
         });
         group.bench_function("aba", |b| {
-            b.iter(|| black_box(mb::aba(&model, &mut data, black_box(&q), &v, &a, &g))[0])
+            b.iter(|| black_box(mb::aba(&model, &mut data, black_box(&q), &v, &a, &g).unwrap())[0])
         });
         group.finish();
     }

@@ -1,10 +1,11 @@
 //! Preallocated scratch of every algorithm: made once per model, reused without allocation.
 
 use crate::Model;
+use crate::error::{SizeError, check_size};
 use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX, Vector6};
 use spatial::{Force, Inertia, Motion, Transform};
 
-/// Results and workspaces of the algorithms, one entry per body.
+/// Results and workspaces of the algorithms, one entry per body (index [`crate::BodyId`]`.0`).
 ///
 /// Body quantities are expressed in the body's own frame.
 #[derive(Clone, Debug)]
@@ -32,23 +33,29 @@ pub struct Data {
     pub(crate) aba_c: Vec<Motion>,
     pub(crate) aba_v: Vec<Motion>,
     pub(crate) aba_a: Vec<Motion>,
-    /// Each joint's motion subspace in world coordinates, at the world origin (CRBA, ABA,
-    /// joint Jacobians).
+    /// Cholesky factor of `H` (ABA on models with mimic joints), lower triangle.
+    pub(crate) cholesky: DMatrix<f64>,
+    /// Each joint's motion subspace in world coordinates, at the world origin, per unit rate
+    /// of the joint itself (CRBA, ABA, joint Jacobians).
     pub subspace_world: Vec<Motion>,
-    /// Joint-space mass matrix `H(q)` (CRBA), both triangles filled.
+    /// Joint-space mass matrix `H(q)` (CRBA), nv x nv, both triangles filled.
     pub mass_matrix: DMatrix<f64>,
-    /// Joint torques (RNEA, nonlinear effects).
+    /// Joint torques (RNEA, nonlinear effects), length nv.
     pub tau: DVector<f64>,
-    /// Joint accelerations (ABA).
+    /// Joint accelerations (ABA), length nv.
     pub ddq: DVector<f64>,
-    /// World Jacobian of every joint: column `i` is joint `i`'s motion subspace in world
-    /// coordinates, at the world origin.
+    /// World Jacobian of every body's joint, 6 x nbodies (as Pinocchio's `data.J` with its
+    /// mimic columns): column `b` is body `b`'s twist per unit rate of its coordinate,
+    /// `multiplier_b X_WB S_b`, at the world origin, angular rows first. The Jacobian of a
+    /// body in coordinates adds, for each body `a` supporting it, column `a` into column
+    /// `coordinates[a]`.
     pub joint_jacobian: Matrix6xX<f64>,
 }
 
 impl Data {
     pub fn new(model: &Model) -> Self {
-        let nb = model.nv();
+        let (nb, nv) = (model.nbodies(), model.nv());
+        let nc = if model.has_mimics() { nv } else { 0 };
         Self {
             x_parent: vec![Transform::identity(); nb],
             x_world: vec![Transform::identity(); nb],
@@ -64,11 +71,19 @@ impl Data {
             aba_c: vec![Motion::zeros(); nb],
             aba_v: vec![Motion::zeros(); nb],
             aba_a: vec![Motion::zeros(); nb],
+            cholesky: DMatrix::zeros(nc, nc),
             subspace_world: vec![Motion::zeros(); nb],
-            mass_matrix: DMatrix::zeros(nb, nb),
-            tau: DVector::zeros(nb),
-            ddq: DVector::zeros(nb),
+            mass_matrix: DMatrix::zeros(nv, nv),
+            tau: DVector::zeros(nv),
+            ddq: DVector::zeros(nv),
             joint_jacobian: Matrix6xX::zeros(nb),
         }
+    }
+
+    /// A `Data` made for another model is refused (bodies and coordinates must match).
+    #[inline]
+    pub(crate) fn check(&self, model: &Model) -> Result<(), SizeError> {
+        check_size("data", model.nbodies(), self.x_world.len())?;
+        check_size("data", model.nv(), self.tau.len())
     }
 }

@@ -1,7 +1,14 @@
 //! Joint-space dynamics: CRBA, RNEA, ABA and energies (Featherstone, RBDA ch. 5-7).
+//!
+//! Every pass runs over bodies; coordinates enter through each body's joint value
+//! `m_b q[c_b] + o_b` and rate `m_b q̇[c_b]` (mimic joints: `m_b`, `o_b` from the URDF;
+//! otherwise 1 and 0). Joint-space results are the bodies' ones mapped by `G` (`G[b, c_b] =
+//! m_b`): `τ = Gᵀ τ_bodies`, `H = Gᵀ H_bodies G`.
 
+use crate::error::{SizeError, check_size};
 use crate::kinematics::{
-    forward_kinematics, joint_placement, place_body, project, propagate_velocity, subspace,
+    body_q, body_rate, check_q, forward_kinematics, joint_placement, place_body, project,
+    propagate_velocity, subspace,
 };
 use crate::{Data, Model};
 use nalgebra::{DMatrix, DVector, Vector3};
@@ -13,17 +20,23 @@ fn root_acceleration(gravity: &Vector3<f64>) -> Motion {
     Motion::new(Vector3::zeros(), -gravity)
 }
 
+/// `data` made for `model`, `q` of length nq and `v` of length nv.
+#[inline]
+fn check_qv(model: &Model, data: &Data, q: &[f64], v: &[f64]) -> Result<(), SizeError> {
+    check_q(model, data, q)?;
+    check_size("v", model.nv(), v.len())
+}
+
 /// Placements `X_PB`, `X_WB` and world motion subspaces `s_i = X_WB S_i` of every body.
 #[inline]
 fn world_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    debug_assert_eq!(q.len(), model.nq());
-    for i in 0..model.nv() {
-        place_body(model, data, i, q[i]);
+    for i in 0..model.nbodies() {
+        place_body(model, data, i, body_q(model, i, q));
         world_subspace(model, data, i);
     }
 }
 
-/// `s_i = X_WB S_i`; needs `X_WB`.
+/// `s_i = X_WB S_i` (per unit rate of the joint itself); needs `X_WB`.
 #[inline]
 fn world_subspace(model: &Model, data: &mut Data, i: usize) {
     data.subspace_world[i] = data.x_world[i].act_motion(&subspace(&model.kinds[i], 1.0));
@@ -33,35 +46,44 @@ fn world_subspace(model: &Model, data: &mut Data, i: usize) {
 ///
 /// In world coordinates (as Pinocchio's `Convention::WORLD`), so composite inertias add
 /// without transforms: backward over the bodies, `I^c_i` is complete once all children are
-/// added; then with `F = I^c_i s_i`, `H_ij = H_ji = s_jᵀ F` for `j` = `i` and its ancestors.
+/// added; then with `F = I^c_i s_i`, body `i` and each ancestor `j` add `m_i m_j s_jᵀ F` to
+/// `H[c_i, c_j]` and `H[c_j, c_i]` (`H_ij = H_ji = s_jᵀ F` without mimic joints).
 ///
 /// Fills `x_parent`, `x_world`, `subspace_world`, `composite` and `mass_matrix`.
-pub fn crba<'d>(model: &Model, data: &'d mut Data, q: &[f64]) -> &'d DMatrix<f64> {
+pub fn crba<'d>(
+    model: &Model,
+    data: &'d mut Data,
+    q: &[f64],
+) -> Result<&'d DMatrix<f64>, SizeError> {
+    check_q(model, data, q)?;
     world_kinematics(model, data, q);
     composite_mass_matrix(model, data);
-    &data.mass_matrix
+    Ok(&data.mass_matrix)
 }
 
 /// The CRBA passes of [`crba`] on the placements and world subspaces already in `data`.
 fn composite_mass_matrix(model: &Model, data: &mut Data) {
-    for i in 0..model.nv() {
+    for i in 0..model.nbodies() {
         data.composite[i] = model.inertias[i].transformed(&data.x_world[i]);
     }
     // Entries of bodies on different branches stay zero.
     data.mass_matrix.as_mut_slice().fill(0.0);
-    for i in (0..model.nv()).rev() {
+    for i in (0..model.nbodies()).rev() {
+        let (c_i, m_i) = (model.coordinates[i], model.multipliers[i]);
         let f = data.composite[i].mul_motion(&data.subspace_world[i]);
-        data.mass_matrix[(i, i)] = data.subspace_world[i].dot(&f);
+        data.mass_matrix[(c_i, c_i)] += m_i * m_i * data.subspace_world[i].dot(&f);
         let mut j = i;
         while let Some(p) = model.parents[j] {
-            j = p;
-            let h_ij = data.subspace_world[j].dot(&f);
-            data.mass_matrix[(i, j)] = h_ij;
-            data.mass_matrix[(j, i)] = h_ij;
+            j = p.0;
+            let (c_j, m_j) = (model.coordinates[j], model.multipliers[j]);
+            let h_ij = m_i * m_j * data.subspace_world[j].dot(&f);
+            // With c_i == c_j (a mimic below its master) both land on the diagonal.
+            data.mass_matrix[(c_i, c_j)] += h_ij;
+            data.mass_matrix[(c_j, c_i)] += h_ij;
         }
         if let Some(p) = model.parents[i] {
             let ic = data.composite[i];
-            data.composite[p] += ic;
+            data.composite[p.0] += ic;
         }
     }
 }
@@ -69,8 +91,9 @@ fn composite_mass_matrix(model: &Model, data: &mut Data) {
 /// Inverse dynamics by the recursive Newton-Euler algorithm: `τ = H q̈ + h(q, q̇)`, with
 /// gravity `gravity` (world frame; zero to ignore it).
 ///
-/// Forward: `v_i = X_iP v_P + S q̇`, `a_i = X_iP a_P + S q̈ + v_i × S q̇` with `a_0 = -g`,
-/// `f_i = I_i a_i + v_i ×* I_i v_i`. Backward: `τ_i = S_iᵀ f_i`, `f_P += X_Pi* f_i`.
+/// Forward: `v_i = X_iP v_P + S q̇_i`, `a_i = X_iP a_P + S q̈_i + v_i × S q̇_i` with
+/// `a_0 = -g`, `f_i = I_i a_i + v_i ×* I_i v_i`. Backward: `τ[c_i] += m_i S_iᵀ f_i`,
+/// `f_P += X_Pi* f_i`.
 ///
 /// Fills `x_parent`, `velocity`, `acceleration` (including `-g`), `force` and `tau`.
 pub fn rnea<'d>(
@@ -80,8 +103,10 @@ pub fn rnea<'d>(
     v: &[f64],
     a: &[f64],
     gravity: &Vector3<f64>,
-) -> &'d DVector<f64> {
-    rnea_impl(model, data, q, v, Some(a), gravity)
+) -> Result<&'d DVector<f64>, SizeError> {
+    check_qv(model, data, q, v)?;
+    check_size("a", model.nv(), a.len())?;
+    Ok(rnea_impl(model, data, q, v, Some(a), gravity))
 }
 
 /// The bias `h(q, q̇)`: RNEA with `q̈ = 0` (Coriolis, centrifugal and gravity terms).
@@ -91,10 +116,12 @@ pub fn nonlinear_effects<'d>(
     q: &[f64],
     v: &[f64],
     gravity: &Vector3<f64>,
-) -> &'d DVector<f64> {
-    rnea_impl(model, data, q, v, None, gravity)
+) -> Result<&'d DVector<f64>, SizeError> {
+    check_qv(model, data, q, v)?;
+    Ok(rnea_impl(model, data, q, v, None, gravity))
 }
 
+/// RNEA on checked sizes.
 fn rnea_impl<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -103,21 +130,20 @@ fn rnea_impl<'d>(
     a: Option<&[f64]>,
     gravity: &Vector3<f64>,
 ) -> &'d DVector<f64> {
-    debug_assert!(q.len() == model.nq() && v.len() == model.nv());
     let a_root = root_acceleration(gravity);
     // Forward pass: placements, velocities, accelerations, body forces.
-    for i in 0..model.nv() {
+    for i in 0..model.nbodies() {
         let kind = &model.kinds[i];
-        let x_PB = joint_placement(model, i, q[i]);
-        let s_qd = subspace(kind, v[i]);
+        let x_PB = joint_placement(model, i, body_q(model, i, q));
+        let s_qd = subspace(kind, body_rate(model, i, v));
         let (v_P, a_P) = match model.parents[i] {
-            Some(p) => (data.velocity[p], data.acceleration[p]),
+            Some(p) => (data.velocity[p.0], data.acceleration[p.0]),
             None => (Motion::zeros(), a_root),
         };
         let v_B = x_PB.act_inv_motion(&v_P) + s_qd;
         let mut a_B = x_PB.act_inv_motion(&a_P) + v_B.cross(&s_qd);
         if let Some(a) = a {
-            a_B += subspace(kind, a[i]);
+            a_B += subspace(kind, body_rate(model, i, a));
         }
         let inertia = &model.inertias[i];
         data.force[i] = inertia.mul_motion(&a_B) + v_B.cross_force(&inertia.mul_motion(&v_B));
@@ -129,14 +155,24 @@ fn rnea_impl<'d>(
     &data.tau
 }
 
-/// RNEA's backward pass on the body forces in `data.force`: `τ_i = S_iᵀ f_i`,
+/// RNEA's backward pass on the body forces in `data.force`: `τ[c_i] += m_i S_iᵀ f_i`,
 /// `f_P += X_Pi* f_i`.
 fn joint_torques(model: &Model, data: &mut Data) {
-    for i in (0..model.nv()).rev() {
-        data.tau[i] = project(&model.kinds[i], &data.force[i]);
+    if model.has_mimics() {
+        data.tau.fill(0.0);
+    }
+    for i in (0..model.nbodies()).rev() {
+        let tau_i = model.multipliers[i] * project(&model.kinds[i], &data.force[i]);
+        let c = model.coordinates[i];
+        // Without mimic joints each coordinate has one body: assign, no zero-fill needed.
+        if model.has_mimics() {
+            data.tau[c] += tau_i;
+        } else {
+            data.tau[c] = tau_i;
+        }
         if let Some(p) = model.parents[i] {
             let f_P = data.x_parent[i].act_force(&data.force[i]);
-            data.force[p] += f_P;
+            data.force[p.0] += f_P;
         }
     }
 }
@@ -158,12 +194,12 @@ pub fn kinematics_and_dynamics<'d>(
     q: &[f64],
     v: &[f64],
     gravity: &Vector3<f64>,
-) -> (&'d DMatrix<f64>, &'d DVector<f64>) {
-    debug_assert!(q.len() == model.nq() && v.len() == model.nv());
-    for i in 0..model.nv() {
-        place_body(model, data, i, q[i]);
+) -> Result<(&'d DMatrix<f64>, &'d DVector<f64>), SizeError> {
+    check_qv(model, data, q, v)?;
+    for i in 0..model.nbodies() {
+        place_body(model, data, i, body_q(model, i, q));
         world_subspace(model, data, i);
-        propagate_velocity(model, data, i, v[i]);
+        propagate_velocity(model, data, i, body_rate(model, i, v));
         let gravity_B = Motion::new(Vector3::zeros(), -(data.x_world[i].rotation.tr_mul(gravity)));
         let (v_B, inertia) = (&data.velocity[i], &model.inertias[i]);
         data.force[i] = inertia.mul_motion(&(data.acceleration[i] + gravity_B))
@@ -171,18 +207,24 @@ pub fn kinematics_and_dynamics<'d>(
     }
     joint_torques(model, data);
     composite_mass_matrix(model, data);
-    (&data.mass_matrix, &data.tau)
+    Ok((&data.mass_matrix, &data.tau))
 }
 
-/// Forward dynamics by the articulated-body algorithm: `q̈` from `τ`, into `data.ddq`.
+/// Forward dynamics: `q̈` from `τ`, into `data.ddq`.
 ///
-/// In world coordinates, so articulated inertias add without transforms. With `s_i` the
-/// world motion subspace. Pass 1: `v_i = v_P + s q̇`, `c_i = v_i × s q̇`, `I^A_i = I_i`,
-/// `p^A_i = v_i ×* I_i v_i`. Pass 2 (leaves to root): `U = I^A s`, `D = sᵀ U`,
-/// `u = τ - sᵀ p^A`, `I^A_P += I^A - U Uᵀ / D`, `p^A_P += p^A + I^a c + U u / D`. Pass 3:
-/// `a_i = a_P + c_i` with `a_0 = -g`, `q̈_i = (u_i - Uᵀ a_i) / D_i`, `a_i += s q̈_i`.
-///
+/// Without mimic joints, by the articulated-body algorithm in world coordinates, so
+/// articulated inertias add without transforms. With `s_i` the world motion subspace.
+/// Pass 1: `v_i = v_P + s q̇`, `c_i = v_i × s q̇`, `I^A_i = I_i`, `p^A_i = v_i ×* I_i v_i`.
+/// Pass 2 (leaves to root): `U = I^A s`, `D = sᵀ U`, `u = τ - sᵀ p^A`,
+/// `I^A_P += I^A - U Uᵀ / D`, `p^A_P += p^A + I^a c + U u / D`. Pass 3: `a_i = a_P + c_i`
+/// with `a_0 = -g`, `q̈_i = (u_i - Uᵀ a_i) / D_i`, `a_i += s q̈_i`.
 /// Fills `x_parent`, `x_world`, `subspace_world`, the articulated quantities and `ddq`.
+///
+/// With mimic joints (one coordinate drives several bodies, which the recursion above cannot
+/// express), by solving `H q̈ = τ - h` with [`nonlinear_effects`], [`crba`] and a Cholesky
+/// factorization of `H` in preallocated storage: O(n³) instead of O(n), no allocation; fills
+/// what those two fill. A singular `H` gives non-finite `q̈`, as a zero `D` does in the
+/// recursion.
 pub fn aba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -190,14 +232,83 @@ pub fn aba<'d>(
     v: &[f64],
     tau: &[f64],
     gravity: &Vector3<f64>,
-) -> &'d DVector<f64> {
-    debug_assert!(v.len() == model.nv() && tau.len() == model.nv());
+) -> Result<&'d DVector<f64>, SizeError> {
+    check_qv(model, data, q, v)?;
+    check_size("tau", model.nv(), tau.len())?;
+    if model.has_mimics() {
+        aba_by_cholesky(model, data, q, v, tau, gravity);
+    } else {
+        aba_recursive(model, data, q, v, tau, gravity);
+    }
+    Ok(&data.ddq)
+}
+
+/// `H q̈ = τ - h` by an in-place Cholesky factorization `H = L Lᵀ` in `data.cholesky`.
+fn aba_by_cholesky(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    gravity: &Vector3<f64>,
+) {
+    rnea_impl(model, data, q, v, None, gravity);
+    for (ddq, (t, h)) in data.ddq.iter_mut().zip(tau.iter().zip(data.tau.iter())) {
+        *ddq = t - h;
+    }
+    world_kinematics(model, data, q);
+    composite_mass_matrix(model, data);
+    let n = model.nv();
+    let l = &mut data.cholesky;
+    l.copy_from(&data.mass_matrix);
+    for j in 0..n {
+        let mut d = l[(j, j)];
+        for k in 0..j {
+            d -= l[(j, k)] * l[(j, k)];
+        }
+        let d = d.sqrt();
+        l[(j, j)] = d;
+        for i in j + 1..n {
+            let mut s = l[(i, j)];
+            for k in 0..j {
+                s -= l[(i, k)] * l[(j, k)];
+            }
+            l[(i, j)] = s / d;
+        }
+    }
+    // L y = b, then Lᵀ x = y, in place in ddq.
+    let x = &mut data.ddq;
+    for i in 0..n {
+        let mut s = x[i];
+        for k in 0..i {
+            s -= l[(i, k)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+    for i in (0..n).rev() {
+        let mut s = x[i];
+        for k in i + 1..n {
+            s -= l[(k, i)] * x[k];
+        }
+        x[i] = s / l[(i, i)];
+    }
+}
+
+/// The articulated-body recursion on a model without mimic joints (body `i` = coordinate `i`).
+fn aba_recursive(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+    tau: &[f64],
+    gravity: &Vector3<f64>,
+) {
     world_kinematics(model, data, q);
     // Pass 1.
-    for i in 0..model.nv() {
+    for i in 0..model.nbodies() {
         let s_qd = data.subspace_world[i] * v[i];
         let v_i = match model.parents[i] {
-            Some(p) => data.aba_v[p] + s_qd,
+            Some(p) => data.aba_v[p.0] + s_qd,
             None => s_qd,
         };
         let inertia = model.inertias[i].transformed(&data.x_world[i]);
@@ -207,7 +318,7 @@ pub fn aba<'d>(
         data.articulated_bias[i] = v_i.cross_force(&inertia.mul_motion(&v_i));
     }
     // Pass 2.
-    for i in (0..model.nv()).rev() {
+    for i in (0..model.nbodies()).rev() {
         let s = data.subspace_world[i].to_vector6();
         let u_vec = data.articulated[i] * s;
         let d = s.dot(&u_vec);
@@ -220,15 +331,15 @@ pub fn aba<'d>(
             let pa = data.articulated_bias[i].to_vector6()
                 + ia * data.aba_c[i].to_vector6()
                 + u_vec * (u / d);
-            data.articulated[p] += ia;
-            data.articulated_bias[p] += Force::from_vector6(&pa);
+            data.articulated[p.0] += ia;
+            data.articulated_bias[p.0] += Force::from_vector6(&pa);
         }
     }
     // Pass 3.
     let a_root = root_acceleration(gravity);
-    for i in 0..model.nv() {
+    for i in 0..model.nbodies() {
         let a_P = match model.parents[i] {
-            Some(p) => data.aba_a[p],
+            Some(p) => data.aba_a[p.0],
             None => a_root,
         };
         let a_i = a_P + data.aba_c[i];
@@ -237,19 +348,41 @@ pub fn aba<'d>(
         data.ddq[i] = qdd;
         data.aba_a[i] = a_i + data.subspace_world[i] * qdd;
     }
-    &data.ddq
 }
 
 /// Kinetic energy `½ q̇ᵀ H q̇ = Σ ½ v_iᵀ I_i v_i`. Computes the body velocities.
-pub fn kinetic_energy(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) -> f64 {
-    crate::forward_kinematics_velocity(model, data, q, v);
-    (0..model.nv()).map(|i| model.inertias[i].kinetic_energy(&data.velocity[i])).sum()
+pub fn kinetic_energy(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> Result<f64, SizeError> {
+    crate::forward_kinematics_velocity(model, data, q, v)?;
+    Ok((0..model.nbodies()).map(|i| model.inertias[i].kinetic_energy(&data.velocity[i])).sum())
 }
 
-/// Potential energy of the bodies in the uniform field `gravity`: `-gᵀ Σ m_i p_WCi`.
-pub fn potential_energy(model: &Model, data: &mut Data, q: &[f64], gravity: &Vector3<f64>) -> f64 {
-    forward_kinematics(model, data, q);
-    (0..model.nv())
+/// Potential energy of the bodies in the uniform field `gravity`: forward kinematics, then
+/// [`gravity_potential`].
+pub fn potential_energy(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    gravity: &Vector3<f64>,
+) -> Result<f64, SizeError> {
+    forward_kinematics(model, data, q)?;
+    Ok(gravity_potential(model, data, gravity))
+}
+
+/// Potential energy `-gᵀ Σ m_b p_WCb` over every body (mimic ones included) from the
+/// placements `data.x_world` already computed (by any algorithm that fills them: forward
+/// kinematics, CRBA, ABA, [`kinematics_and_dynamics`]); no kinematics of its own.
+///
+/// # Panics
+///
+/// If `data` was not made for `model` (`Data::new(model)`): it has no size argument to check.
+pub fn gravity_potential(model: &Model, data: &Data, gravity: &Vector3<f64>) -> f64 {
+    assert_eq!(data.x_world.len(), model.nbodies(), "gravity_potential: data of another model");
+    (0..model.nbodies())
         .map(|i| {
             let (x_WB, inertia) = (&data.x_world[i], &model.inertias[i]);
             let mass_times_com_W =

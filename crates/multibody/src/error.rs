@@ -1,4 +1,5 @@
-//! Errors of model loading: one line naming the file, the element and the reason.
+//! Errors of model loading (one line naming the file, the element and the reason) and of
+//! argument sizes.
 
 /// A URDF that cannot be read or that this model cannot represent.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -9,4 +10,25 @@ pub enum ModelError {
     /// The URDF is well-formed, but one of its elements is invalid or unsupported.
     #[error("{file}: {element}: {reason}")]
     Invalid { file: String, element: String, reason: String },
+}
+
+/// An argument of an algorithm whose length does not fit the model (as Pinocchio's
+/// `CHECK_ARGUMENT_SIZE`, checked in release builds too).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{argument}: length {found}, the model needs {expected}")]
+pub struct SizeError {
+    /// The argument's name, e.g. `"q"`, or `"data"` for a `Data` made for another model.
+    pub argument: &'static str,
+    pub expected: usize,
+    pub found: usize,
+}
+
+/// `Ok` when `found == expected`, else the [`SizeError`] naming `argument`.
+#[inline]
+pub(crate) fn check_size(
+    argument: &'static str,
+    expected: usize,
+    found: usize,
+) -> Result<(), SizeError> {
+    if found == expected { Ok(()) } else { Err(SizeError { argument, expected, found }) }
 }

@@ -1,8 +1,9 @@
 //! Forward kinematics, body velocities and bias accelerations, and Jacobians of points fixed on
 //! links, all world-aligned (the paper's `x_0i`, `J_0i`, `J_Ωi` and `J̇ q̇`).
 
+use crate::error::{SizeError, check_size};
 use crate::model::JointMotion;
-use crate::{Data, FrameId, JointKind, Model};
+use crate::{BodyId, Data, FrameId, JointKind, Model};
 use nalgebra::{Matrix3, Matrix3xX, Vector3};
 use spatial::{Force, Motion, Transform};
 
@@ -55,12 +56,33 @@ pub(crate) fn joint_placement(model: &Model, i: usize, q_i: f64) -> Transform {
     }
 }
 
+/// Body `i`'s joint value `multiplier · q[coordinate] + offset` (exactly `q[i]` without
+/// mimic joints).
+#[inline]
+pub(crate) fn body_q(model: &Model, i: usize, q: &[f64]) -> f64 {
+    model.multipliers[i] * q[model.coordinates[i]] + model.offsets[i]
+}
+
+/// Body `i`'s joint rate `multiplier · v[coordinate]` (also for accelerations).
+#[inline]
+pub(crate) fn body_rate(model: &Model, i: usize, v: &[f64]) -> f64 {
+    model.multipliers[i] * v[model.coordinates[i]]
+}
+
+/// `data` made for `model` and `q` of length nq.
+#[inline]
+pub(crate) fn check_q(model: &Model, data: &Data, q: &[f64]) -> Result<(), SizeError> {
+    data.check(model)?;
+    check_size("q", model.nq(), q.len())
+}
+
 /// Placements of every body: `data.x_parent` and `data.x_world`.
-pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) {
-    debug_assert_eq!(q.len(), model.nq());
-    for i in 0..model.nv() {
-        place_body(model, data, i, q[i]);
+pub fn forward_kinematics(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), SizeError> {
+    check_q(model, data, q)?;
+    for i in 0..model.nbodies() {
+        place_body(model, data, i, body_q(model, i, q));
     }
+    Ok(())
 }
 
 /// Body `i`'s placements `X_PB(q_i)` and `X_WB = X_WP X_PB`; needs its parent's `X_WP`.
@@ -69,7 +91,7 @@ pub(crate) fn place_body(model: &Model, data: &mut Data, i: usize, q_i: f64) {
     let x_PB = joint_placement(model, i, q_i);
     data.x_parent[i] = x_PB;
     data.x_world[i] = match model.parents[i] {
-        Some(p) => data.x_world[p] * x_PB,
+        Some(p) => data.x_world[p.0] * x_PB,
         None => x_PB,
     };
 }
@@ -82,8 +104,8 @@ pub(crate) fn propagate_velocity(model: &Model, data: &mut Data, i: usize, qd_i:
     let x_PB = &data.x_parent[i];
     let (v_B, a_B) = match model.parents[i] {
         Some(p) => {
-            let v_B = x_PB.act_inv_motion(&data.velocity[p]) + s_qd;
-            (v_B, x_PB.act_inv_motion(&data.acceleration[p]) + v_B.cross(&s_qd))
+            let v_B = x_PB.act_inv_motion(&data.velocity[p.0]) + s_qd;
+            (v_B, x_PB.act_inv_motion(&data.acceleration[p.0]) + v_B.cross(&s_qd))
         }
         None => (s_qd, Motion::zeros()),
     };
@@ -94,12 +116,18 @@ pub(crate) fn propagate_velocity(model: &Model, data: &mut Data, i: usize, qd_i:
 /// Placements, body velocities `v_B` and bias accelerations `a_B` (the spatial acceleration
 /// at `q̈ = 0`, without gravity), in body coordinates:
 /// `v_B = X_BP v_P + S q̇`, `a_B = X_BP a_P + v_B × S q̇`.
-pub fn forward_kinematics_velocity(model: &Model, data: &mut Data, q: &[f64], v: &[f64]) {
-    debug_assert_eq!(v.len(), model.nv());
-    forward_kinematics(model, data, q);
-    for i in 0..model.nv() {
-        propagate_velocity(model, data, i, v[i]);
+pub fn forward_kinematics_velocity(
+    model: &Model,
+    data: &mut Data,
+    q: &[f64],
+    v: &[f64],
+) -> Result<(), SizeError> {
+    check_size("v", model.nv(), v.len())?;
+    forward_kinematics(model, data, q)?;
+    for i in 0..model.nbodies() {
+        propagate_velocity(model, data, i, body_rate(model, i, v));
     }
+    Ok(())
 }
 
 /// A point `p_FP_F` of frame `frame`, in body coordinates, and the frame's body.
@@ -108,7 +136,7 @@ fn point_on_body(
     model: &Model,
     frame: FrameId,
     p_FP_F: &Vector3<f64>,
-) -> (Option<usize>, Vector3<f64>) {
+) -> (Option<BodyId>, Vector3<f64>) {
     let f = model.frame(frame);
     (f.body, f.x_BF.act_point(p_FP_F))
 }
@@ -117,15 +145,16 @@ fn point_on_body(
 pub fn frame_placement(model: &Model, data: &Data, frame: FrameId) -> Transform {
     let f = model.frame(frame);
     match f.body {
-        Some(b) => data.x_world[b] * f.x_BF,
+        Some(b) => data.x_world[b.0] * f.x_BF,
         None => f.x_BF,
     }
 }
 
-/// World-aligned Jacobian of the point `P` fixed on `frame` at `p_FP_F`: `jac_linear` maps
-/// `q̇` to the velocity of `P` (`J_0i`), `jac_angular` to the angular velocity of the link
-/// (`J_Ωi`). Column `j` of an ancestor joint is `(a_j × (p_WP - p_WJ), a_j)` for a revolute
-/// joint and `(a_j, 0)` for a prismatic one; other columns are zero. Needs
+/// World-aligned Jacobian of the point `P` fixed on `frame` at `p_FP_F` (3 x nv each):
+/// `jac_linear` maps `q̇` to the velocity of `P` (`J_0i`), `jac_angular` to the angular
+/// velocity of the link (`J_Ωi`). Each supporting joint `j` adds `m_j (a_j × (p_WP - p_WJ),
+/// a_j)` (revolute) or `m_j (a_j, 0)` (prismatic) to the column of its coordinate, `m_j` its
+/// mimic multiplier (1 for an independent joint); other columns are zero. Needs
 /// [`forward_kinematics`].
 pub fn point_jacobian(
     model: &Model,
@@ -134,25 +163,35 @@ pub fn point_jacobian(
     p_FP_F: &Vector3<f64>,
     jac_linear: &mut Matrix3xX<f64>,
     jac_angular: &mut Matrix3xX<f64>,
-) {
+) -> Result<(), SizeError> {
+    data.check(model)?;
+    check_size("jac_linear", model.nv(), jac_linear.ncols())?;
+    check_size("jac_angular", model.nv(), jac_angular.ncols())?;
     jac_linear.as_mut_slice().fill(0.0);
     jac_angular.as_mut_slice().fill(0.0);
     let (body, p_BP) = point_on_body(model, frame, p_FP_F);
-    let Some(b) = body else { return };
-    let p_WP = data.x_world[b].act_point(&p_BP);
+    let Some(b) = body else { return Ok(()) };
+    let p_WP = data.x_world[b.0].act_point(&p_BP);
     let mut j = Some(b);
-    while let Some(i) = j {
+    while let Some(BodyId(i)) = j {
         let x_WJ = &data.x_world[i];
+        let (c, m) = (model.coordinates[i], model.multipliers[i]);
         match &model.kinds[i] {
             JointKind::Revolute { axis } => {
-                let a_W = x_WJ.rotation * axis;
-                jac_linear.set_column(i, &a_W.cross(&(p_WP - x_WJ.translation)));
-                jac_angular.set_column(i, &a_W);
+                let a_W = x_WJ.rotation * (axis * m);
+                let mut col = jac_linear.column_mut(c);
+                col += a_W.cross(&(p_WP - x_WJ.translation));
+                let mut col = jac_angular.column_mut(c);
+                col += a_W;
             }
-            JointKind::Prismatic { axis } => jac_linear.set_column(i, &(x_WJ.rotation * axis)),
+            JointKind::Prismatic { axis } => {
+                let mut col = jac_linear.column_mut(c);
+                col += x_WJ.rotation * (axis * m);
+            }
         }
         j = model.parents[i];
     }
+    Ok(())
 }
 
 /// World velocity of the point `P` fixed on `frame` at `p_FP_F`, and the link's angular
@@ -165,7 +204,7 @@ pub fn point_velocity(
 ) -> (Vector3<f64>, Vector3<f64>) {
     let (body, p_BP) = point_on_body(model, frame, p_FP_F);
     let Some(b) = body else { return (Vector3::zeros(), Vector3::zeros()) };
-    let (r_WB, v_B) = (&data.x_world[b].rotation, &data.velocity[b]);
+    let (r_WB, v_B) = (&data.x_world[b.0].rotation, &data.velocity[b.0]);
     (r_WB * (v_B.linear + v_B.angular.cross(&p_BP)), r_WB * v_B.angular)
 }
 
@@ -182,21 +221,24 @@ pub fn point_bias_acceleration(
 ) -> (Vector3<f64>, Vector3<f64>) {
     let (body, p_BP) = point_on_body(model, frame, p_FP_F);
     let Some(b) = body else { return (Vector3::zeros(), Vector3::zeros()) };
-    let (v, a) = (&data.velocity[b], &data.acceleration[b]);
+    let (v, a) = (&data.velocity[b.0], &data.acceleration[b.0]);
     let v_P = v.linear + v.angular.cross(&p_BP);
     let a_P = a.linear + a.angular.cross(&p_BP) + v.angular.cross(&v_P);
-    let r_WB = &data.x_world[b].rotation;
+    let r_WB = &data.x_world[b.0].rotation;
     (r_WB * a_P, r_WB * a.angular)
 }
 
-/// Forward kinematics and the world Jacobian of every joint into `data.joint_jacobian`:
-/// column `i` is `X_WB S_i`, the twist of body `i` per unit `q̇_i`, at the world origin,
-/// angular rows first.
-pub fn joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) {
-    forward_kinematics(model, data, q);
-    for i in 0..model.nv() {
-        let s_W = data.x_world[i].act_motion(&subspace(&model.kinds[i], 1.0));
+/// Forward kinematics and the world Jacobian of every body's joint into
+/// `data.joint_jacobian` (6 x nbodies): column `b` is `m_b X_WB S_b`, the twist of body `b`
+/// per unit rate of its coordinate (`m_b` its mimic multiplier, 1 for an independent joint),
+/// at the world origin, angular rows first.
+pub fn joint_jacobians(model: &Model, data: &mut Data, q: &[f64]) -> Result<(), SizeError> {
+    forward_kinematics(model, data, q)?;
+    for i in 0..model.nbodies() {
+        let s = subspace(&model.kinds[i], model.multipliers[i]);
+        let s_W = data.x_world[i].act_motion(&s);
         data.joint_jacobian.fixed_view_mut::<3, 1>(0, i).copy_from(&s_W.angular);
         data.joint_jacobian.fixed_view_mut::<3, 1>(3, i).copy_from(&s_W.linear);
     }
+    Ok(())
 }

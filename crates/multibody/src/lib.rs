@@ -36,13 +36,13 @@
 //! let mut data = Data::new(&model);
 //! let q = [0.3];
 //! // A point mass 0.5 m below the hinge: H = m l².
-//! let h = mb::crba(&model, &mut data, &q);
+//! let h = mb::crba(&model, &mut data, &q)?;
 //! assert!((h[(0, 0)] - 0.5).abs() < 1e-12);
 //! // Gravity torque m g l sin(q), opposing the deflection.
 //! let g = Vector3::new(0.0, 0.0, -9.81);
-//! let tau = mb::nonlinear_effects(&model, &mut data, &q, &[0.0], &g);
+//! let tau = mb::nonlinear_effects(&model, &mut data, &q, &[0.0], &g)?;
 //! assert!((tau[0] - 2.0 * 9.81 * 0.5 * 0.3f64.sin()).abs() < 1e-12);
-//! # Ok::<(), softgrasp_multibody::ModelError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 mod data;
@@ -54,11 +54,16 @@ mod urdf;
 
 pub use data::Data;
 pub use dynamics::{
-    aba, crba, kinematics_and_dynamics, kinetic_energy, nonlinear_effects, potential_energy, rnea,
+    aba, crba, gravity_potential, kinematics_and_dynamics, kinetic_energy, nonlinear_effects,
+    potential_energy, rnea,
 };
-pub use error::ModelError;
+pub use error::{ModelError, SizeError};
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, frame_placement, joint_jacobians,
     point_bias_acceleration, point_jacobian, point_velocity,
 };
-pub use model::{Frame, FrameId, JointInfo, JointKind, JointLimits, Model};
+pub use model::{BodyId, Frame, FrameId, JointInfo, JointKind, JointLimits, MimicJoint, Model};
+pub use urdf::{
+    LoadOptions, MAX_ANGLE, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_MULTIPLIER, MAX_RATE,
+    MAX_URDF_BYTES, MAX_XML_DEPTH,
+};

@@ -53,17 +53,44 @@ pub struct JointLimits {
     pub velocity: f64,
 }
 
-/// Descriptive data of one joint (not used by the algorithms).
+/// Index of a body in the model's per-body arrays ([`Model::parents`], [`Data::x_world`],
+/// ...). A moving joint and the body it moves share this index.
+///
+/// [`Data::x_world`]: crate::Data::x_world
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, PartialOrd, Ord)]
+pub struct BodyId(pub usize);
+
+/// Descriptive data of one independent joint, i.e. one coordinate (not used by the
+/// algorithms).
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointInfo {
     pub name: String,
     /// Name of the URDF link moved by this joint (the body's own link).
     pub link: String,
+    /// The body this joint moves.
+    pub body: BodyId,
     /// `continuous` in the URDF: a revolute joint without position limits.
     pub continuous: bool,
     pub limits: JointLimits,
     pub damping: f64,
     pub friction: f64,
+}
+
+/// A URDF `<mimic>` joint: not a coordinate; its position is
+/// `multiplier · q[master] + offset` (and its rate `multiplier · q̇[master]`).
+#[derive(Clone, Debug, PartialEq)]
+pub struct MimicJoint {
+    pub name: String,
+    /// Name of the URDF link moved by this joint.
+    pub link: String,
+    /// The body this joint moves.
+    pub body: BodyId,
+    /// The coordinate it follows (an index into `q`, `v`, [`Model::joints`]).
+    pub master: usize,
+    pub multiplier: f64,
+    pub offset: f64,
+    /// Its own URDF limits (as data only).
+    pub limits: JointLimits,
 }
 
 /// Index of a frame in [`Model::frames`].
@@ -74,20 +101,23 @@ pub struct FrameId(pub usize);
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
     pub name: String,
-    pub body: Option<usize>,
+    pub body: Option<BodyId>,
     /// Placement of the frame in its body's frame.
     pub x_BF: Transform,
 }
 
-/// A tree of rigid bodies, each attached to its parent by one joint.
+/// A tree of rigid bodies, each attached to its parent by one moving joint.
 ///
-/// Body `i` is moved by joint `i` and its coordinate is `q[i]`; parents come before children.
-/// The hot data is stored as one array per quantity, the descriptive data in [`JointInfo`].
+/// Body `b` is moved by joint `b`; parents come before children. Its joint value is
+/// `multipliers[b] · q[coordinates[b]] + offsets[b]`: for an independent joint the multiplier
+/// is 1 and the offset 0, for a `<mimic>` joint they are the URDF's. So bodies can outnumber
+/// coordinates (`nbodies() ≥ nv()`). The hot data is stored as one array per body, the
+/// descriptive data in [`JointInfo`] (per coordinate) and [`MimicJoint`].
 #[derive(Clone, Debug)]
 pub struct Model {
     pub name: String,
     /// Parent body of each body, `None` for bodies attached to the world.
-    pub parents: Vec<Option<usize>>,
+    pub parents: Vec<Option<BodyId>>,
     /// Placement of each joint frame (= body frame at q = 0) in the parent body frame.
     pub x_parent_joint: Vec<Transform>,
     pub kinds: Vec<JointKind>,
@@ -95,22 +125,38 @@ pub struct Model {
     pub(crate) motions: Vec<JointMotion>,
     /// Spatial inertia of each body in its own frame, fixed-joint children merged.
     pub inertias: Vec<Inertia>,
+    /// The coordinate (index into `q` and `v`) that drives each body's joint.
+    pub coordinates: Vec<usize>,
+    /// Per body: joint value = `multiplier · q[coordinate] + offset`.
+    pub multipliers: Vec<f64>,
+    pub offsets: Vec<f64>,
+    /// The independent joints, in coordinate order (length `nv`).
     pub joints: Vec<JointInfo>,
+    /// The `<mimic>` joints, in body order.
+    pub mimics: Vec<MimicJoint>,
     pub frames: Vec<Frame>,
+    /// What the loader accepted but found doubtful (one line each, naming the file and the
+    /// link), e.g. an inertia that breaks the triangle inequality. The library never prints.
+    pub warnings: Vec<String>,
 }
 
 impl Model {
-    /// Number of position coordinates (one per moving joint).
+    /// Number of position coordinates (one per independent moving joint).
     pub fn nq(&self) -> usize {
-        self.parents.len()
+        self.joints.len()
     }
 
     /// Number of velocity coordinates (equal to [`Model::nq`]).
     pub fn nv(&self) -> usize {
+        self.joints.len()
+    }
+
+    /// Number of bodies (moving joints, mimic ones included).
+    pub fn nbodies(&self) -> usize {
         self.parents.len()
     }
 
-    /// Joint names in coordinate order.
+    /// Joint names in coordinate order (mimic joints excluded: see [`Model::mimics`]).
     pub fn joint_names(&self) -> impl Iterator<Item = &str> {
         self.joints.iter().map(|j| j.name.as_str())
     }
@@ -125,14 +171,19 @@ impl Model {
     }
 
     /// Whether body `ancestor` is `body` or lies on its path to the world.
-    pub fn supports(&self, ancestor: usize, body: usize) -> bool {
+    pub fn supports(&self, ancestor: BodyId, body: BodyId) -> bool {
         let mut b = Some(body);
         while let Some(i) = b {
             if i == ancestor {
                 return true;
             }
-            b = self.parents[i];
+            b = self.parents[i.0];
         }
         false
+    }
+
+    /// Whether any joint is a `<mimic>` joint.
+    pub fn has_mimics(&self) -> bool {
+        !self.mimics.is_empty()
     }
 }

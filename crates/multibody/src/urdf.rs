@@ -1,30 +1,151 @@
-//! Loading a [`Model`] from URDF (via urdf-rs), with every unsupported feature refused.
+//! Loading a [`Model`] from URDF (via urdf-rs): every number checked to be finite and in
+//! range, every unsupported feature refused, doubtful inertias loaded with a warning.
 
 use crate::ModelError;
-use crate::model::{Frame, JointInfo, JointKind, JointLimits, JointMotion, Model};
+use crate::model::{
+    BodyId, Frame, JointInfo, JointKind, JointLimits, JointMotion, MimicJoint, Model,
+};
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
 use spatial::{Inertia, Transform, so3};
 use std::collections::HashMap;
+use std::io::Read;
 use std::path::Path;
 
+/// Largest URDF accepted, in bytes (64 MiB).
+pub const MAX_URDF_BYTES: u64 = 64 << 20;
+/// Deepest element nesting accepted (a URDF needs 4; the parser recurses per level).
+pub const MAX_XML_DEPTH: usize = 64;
+/// Largest length (m), and position limit (m or rad), accepted: origins, limits, offsets.
+pub const MAX_LENGTH: f64 = 1e4;
+/// Largest `rpy` angle accepted (rad).
+pub const MAX_ANGLE: f64 = 1e4;
+/// Largest mass accepted (kg).
+pub const MAX_MASS: f64 = 1e6;
+/// Largest inertia-tensor entry accepted (kg m²).
+pub const MAX_INERTIA: f64 = 1e8;
+/// Largest effort, velocity limit, damping or friction accepted (SI units).
+pub const MAX_RATE: f64 = 1e10;
+/// Largest `|multiplier|` of a `<mimic>`.
+pub const MAX_MULTIPLIER: f64 = 1e3;
+
+/// Options of [`Model::from_urdf_file_with`] and [`Model::from_urdf_str_with`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct LoadOptions {
+    /// Refuse what is otherwise loaded with a warning (an inertia that breaks the triangle
+    /// inequality).
+    pub strict: bool,
+}
+
 impl Model {
-    /// Load a URDF file.
+    /// Load a URDF file with the default [`LoadOptions`].
     pub fn from_urdf_file(path: impl AsRef<Path>) -> Result<Model, ModelError> {
-        let path = path.as_ref();
-        let file = path.display().to_string();
-        let text = std::fs::read_to_string(path)
-            .map_err(|e| ModelError::Read { file: file.clone(), reason: e.to_string() })?;
-        Self::from_urdf_str(&text, &file)
+        Self::from_urdf_file_with(path, &LoadOptions::default())
     }
 
-    /// Load a URDF from its text; `file` names it in error messages.
-    pub fn from_urdf_str(text: &str, file: &str) -> Result<Model, ModelError> {
-        let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Read {
-            file: file.to_string(),
-            reason: one_line(&format!("not a readable URDF: {e}")),
-        })?;
-        Builder::new(&robot, file)?.build()
+    /// Load a URDF file: a regular file of at most [`MAX_URDF_BYTES`].
+    pub fn from_urdf_file_with(
+        path: impl AsRef<Path>,
+        options: &LoadOptions,
+    ) -> Result<Model, ModelError> {
+        let path = path.as_ref();
+        let file = path.display().to_string();
+        let read_err = |reason: String| ModelError::Read { file: file.clone(), reason };
+        let meta = std::fs::metadata(path).map_err(|e| read_err(e.to_string()))?;
+        if !meta.is_file() {
+            return Err(read_err("is not a regular file".into()));
+        }
+        let too_large = || read_err(format!("is larger than {MAX_URDF_BYTES} bytes (64 MiB)"));
+        if meta.len() > MAX_URDF_BYTES {
+            return Err(too_large());
+        }
+        // Read at most one byte past the limit, in case the file grows meanwhile.
+        let mut bytes = Vec::new();
+        std::fs::File::open(path)
+            .and_then(|f| f.take(MAX_URDF_BYTES + 1).read_to_end(&mut bytes))
+            .map_err(|e| read_err(e.to_string()))?;
+        if bytes.len() as u64 > MAX_URDF_BYTES {
+            return Err(too_large());
+        }
+        let text = String::from_utf8(bytes).map_err(|e| read_err(format!("is not UTF-8: {e}")))?;
+        Self::from_urdf_str_with(&text, &file, options)
     }
+
+    /// Load a URDF from its text with the default [`LoadOptions`]; `file` names it in error
+    /// messages and warnings.
+    pub fn from_urdf_str(text: &str, file: &str) -> Result<Model, ModelError> {
+        Self::from_urdf_str_with(text, file, &LoadOptions::default())
+    }
+
+    /// Load a URDF from its text; `file` names it in error messages and warnings.
+    pub fn from_urdf_str_with(
+        text: &str,
+        file: &str,
+        options: &LoadOptions,
+    ) -> Result<Model, ModelError> {
+        let read_err = |reason: String| ModelError::Read { file: file.to_string(), reason };
+        if text.len() as u64 > MAX_URDF_BYTES {
+            return Err(read_err(format!("is larger than {MAX_URDF_BYTES} bytes (64 MiB)")));
+        }
+        let depth = xml_depth(text);
+        if depth > MAX_XML_DEPTH {
+            return Err(read_err(format!(
+                "XML elements nested deeper than {MAX_XML_DEPTH} levels: not a URDF"
+            )));
+        }
+        let robot = urdf_rs::read_from_string(text)
+            .map_err(|e| read_err(one_line(&format!("not a readable URDF: {e}"))))?;
+        Builder::new(&robot, file, options)?.build()
+    }
+}
+
+/// Deepest element nesting of an XML text, by one non-recursive scan (comments, CDATA,
+/// declarations and quoted attribute values skipped). An upper bound is all it needs to be:
+/// it only protects the recursive parser's stack.
+fn xml_depth(text: &str) -> usize {
+    let b = text.as_bytes();
+    let (mut i, mut depth, mut max) = (0, 0usize, 0usize);
+    let skip_to = |from: usize, end: &[u8]| -> usize {
+        b[from..]
+            .windows(end.len())
+            .position(|w| w == end)
+            .map_or(b.len(), |p| from + p + end.len())
+    };
+    while i < b.len() {
+        if b[i] != b'<' {
+            i += 1;
+            continue;
+        }
+        let rest = &b[i..];
+        if rest.starts_with(b"<!--") {
+            i = skip_to(i + 4, b"-->");
+        } else if rest.starts_with(b"<![CDATA[") {
+            i = skip_to(i + 9, b"]]>");
+        } else if rest.starts_with(b"<?") || rest.starts_with(b"<!") {
+            i = skip_to(i + 2, b">");
+        } else {
+            let closing = rest.get(1) == Some(&b'/');
+            // The tag's end, outside quoted attribute values.
+            let (mut j, mut quote) = (i + 1, None);
+            while j < b.len() {
+                match (quote, b[j]) {
+                    (None, b'"' | b'\'') => quote = Some(b[j]),
+                    (Some(q), c) if c == q => quote = None,
+                    (None, b'>') => break,
+                    _ => {}
+                }
+                j += 1;
+            }
+            let self_closing = j > 0 && j < b.len() && b[j - 1] == b'/';
+            if closing {
+                depth = depth.saturating_sub(1);
+            } else if !self_closing {
+                depth += 1;
+                max = max.max(depth);
+            }
+            i = j + 1;
+        }
+    }
+    max
 }
 
 /// Collapse a multi-line message into one line.
@@ -41,14 +162,40 @@ fn pose(p: &urdf_rs::Pose) -> Transform {
     Transform::new(rot, Vector3::from(p.xyz.0))
 }
 
+/// A number as a person writes it: `3`, `-0.25`, `1e300`.
+fn num(x: f64) -> String {
+    let a = x.abs();
+    if a == 0.0 || !a.is_finite() || (1e-3..1e4).contains(&a) {
+        format!("{x}")
+    } else {
+        format!("{x:e}")
+    }
+}
+
+/// `value` of `attribute` when finite and within `[lo, hi]`, else the reason it is not.
+fn in_range(attribute: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
+    if !value.is_finite() {
+        Err(format!("{attribute} = {value} is not a finite number"))
+    } else if value < lo || value > hi {
+        let range = format!("[{}, {}] {unit}", num(lo), num(hi));
+        Err(format!("{attribute} = {} is out of range {}", num(value), range.trim_end()))
+    } else {
+        Ok(value)
+    }
+}
+
 struct Builder<'a> {
     robot: &'a urdf_rs::Robot,
     file: &'a str,
+    options: &'a LoadOptions,
     /// Index of each link in `robot.links`.
     links: HashMap<&'a str, usize>,
+    /// Index of each joint in `robot.joints`.
+    joints: HashMap<&'a str, usize>,
     /// Joints (indices into `robot.joints`) whose parent is each link, in file order.
     children: Vec<Vec<usize>>,
     root: usize,
+    warnings: Vec<String>,
 }
 
 impl<'a> Builder<'a> {
@@ -57,8 +204,21 @@ impl<'a> Builder<'a> {
     }
 
     /// Check names, connectivity and tree structure; find the root link.
-    fn new(robot: &'a urdf_rs::Robot, file: &'a str) -> Result<Self, ModelError> {
-        let mut b = Builder { robot, file, links: HashMap::new(), children: Vec::new(), root: 0 };
+    fn new(
+        robot: &'a urdf_rs::Robot,
+        file: &'a str,
+        options: &'a LoadOptions,
+    ) -> Result<Self, ModelError> {
+        let mut b = Builder {
+            robot,
+            file,
+            options,
+            links: HashMap::new(),
+            joints: HashMap::new(),
+            children: Vec::new(),
+            root: 0,
+            warnings: Vec::new(),
+        };
         if robot.links.is_empty() {
             return Err(b.err(format!("robot '{}'", robot.name), "has no <link>"));
         }
@@ -69,10 +229,9 @@ impl<'a> Builder<'a> {
         }
         b.children = vec![Vec::new(); robot.links.len()];
         let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
-        let mut joint_names = HashMap::new();
         for (j, joint) in robot.joints.iter().enumerate() {
             let element = format!("joint '{}'", joint.name);
-            if joint_names.insert(joint.name.as_str(), j).is_some() {
+            if b.joints.insert(joint.name.as_str(), j).is_some() {
                 return Err(b.err(element, "is defined twice"));
             }
             let link = |name: &str| {
@@ -107,36 +266,63 @@ impl<'a> Builder<'a> {
         Ok(b)
     }
 
+    /// A pose with finite `xyz` within [`MAX_LENGTH`] and `rpy` within [`MAX_ANGLE`].
+    fn checked_pose(&self, element: &str, p: &urdf_rs::Pose) -> Result<Transform, ModelError> {
+        for (attribute, values, max, unit) in
+            [("xyz", p.xyz.0, MAX_LENGTH, "m"), ("rpy", p.rpy.0, MAX_ANGLE, "rad")]
+        {
+            for x in values {
+                in_range(attribute, x, -max, max, unit).map_err(|reason| {
+                    self.err(format!("{element} <origin>"), format!("{reason} (in {values:?})"))
+                })?;
+            }
+        }
+        Ok(pose(p))
+    }
+
     /// Inertia of a link in its own frame, validated.
-    fn link_inertia(&self, link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
-        let element = || format!("link '{}' <inertial>", link.name);
+    fn link_inertia(&mut self, link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
+        let element = format!("link '{}' <inertial>", link.name);
         let inertial = &link.inertial;
-        let m = inertial.mass.value;
+        let x_LI = self.checked_pose(&element, &inertial.origin)?;
+        let m = in_range("<mass> value", inertial.mass.value, 0.0, MAX_MASS, "kg")
+            .map_err(|r| self.err(element.clone(), r))?;
         let i = &inertial.inertia;
+        for (name, x) in [
+            ("ixx", i.ixx),
+            ("ixy", i.ixy),
+            ("ixz", i.ixz),
+            ("iyy", i.iyy),
+            ("iyz", i.iyz),
+            ("izz", i.izz),
+        ] {
+            in_range(&format!("<inertia> {name}"), x, -MAX_INERTIA, MAX_INERTIA, "kg m²")
+                .map_err(|r| self.err(element.clone(), r))?;
+        }
         let i_com = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
-        if !m.is_finite() || m < 0.0 {
+        let eig = SymmetricEigen::new(i_com).eigenvalues;
+        // Round-off relative to the trace (the sum of the principal moments).
+        let tol = 1e-12 * i_com.trace().abs().max(f64::MIN_POSITIVE);
+        let (a, b, c) = (eig[0], eig[1], eig[2]);
+        let moments = format!("principal moments ({a:.6e}, {b:.6e}, {c:.6e})");
+        if eig.min() < -tol {
             return Err(
-                self.err(element(), format!("mass {m} is not a finite non-negative number"))
+                self.err(element, format!("inertia with {moments} is not positive semi-definite"))
             );
         }
-        if i_com.iter().any(|x| !x.is_finite()) {
-            return Err(self.err(element(), "inertia has a non-finite entry"));
+        if a + b < c - tol || b + c < a - tol || a + c < b - tol {
+            let reason = format!(
+                "inertia with {moments} breaks the triangle inequality (no rigid body has it)"
+            );
+            if self.options.strict {
+                return Err(self.err(element, reason));
+            }
+            self.warnings.push(format!("{}: {element}: {reason}; loaded as given", self.file));
         }
-        let eig = SymmetricEigen::new(i_com).eigenvalues;
-        let scale = eig.amax().max(f64::MIN_POSITIVE);
-        let tol = 1e-9 * scale;
-        let (a, b, c) = (eig[0], eig[1], eig[2]);
-        if eig.min() < -tol || a + b < c - tol || b + c < a - tol || a + c < b - tol {
-            return Err(self.err(
-                element(),
-                format!("inertia with principal moments ({a:.6e}, {b:.6e}, {c:.6e}) is not physical (needs positive semi-definite and the triangle inequality)"),
-            ));
-        }
-        let x_LI = pose(&inertial.origin);
         Ok(Inertia::from_com(m, Vector3::zeros(), i_com).transformed(&x_LI))
     }
 
-    fn build(self) -> Result<Model, ModelError> {
+    fn build(mut self) -> Result<Model, ModelError> {
         let robot = self.robot;
         let mut model = Model {
             name: robot.name.clone(),
@@ -145,9 +331,16 @@ impl<'a> Builder<'a> {
             kinds: Vec::new(),
             motions: Vec::new(),
             inertias: Vec::new(),
+            coordinates: Vec::new(),
+            multipliers: Vec::new(),
+            offsets: Vec::new(),
             joints: Vec::new(),
+            mimics: Vec::new(),
             frames: Vec::new(),
+            warnings: Vec::new(),
         };
+        // The URDF joint of each body.
+        let mut body_joint: Vec<usize> = Vec::new();
         // Depth-first from the root, joints in file order, so that each branch (an arm, a
         // finger) gets consecutive coordinates. Each entry: a joint to visit, the body its
         // parent link is fixed to, and the parent link's placement in that body.
@@ -157,14 +350,17 @@ impl<'a> Builder<'a> {
             body: None,
             x_BF: Transform::identity(),
         });
-        let mut stack: Vec<(usize, Option<usize>, Transform)> = self.children[self.root]
+        // The root link's own inertial is checked, although it moves nothing.
+        self.link_inertia(root)?;
+        let mut stack: Vec<(usize, Option<BodyId>, Transform)> = self.children[self.root]
             .iter()
             .rev()
             .map(|&j| (j, None, Transform::identity()))
             .collect();
         while let Some((j, body, x_BL)) = stack.pop() {
             let joint = &robot.joints[j];
-            let x_BJ = x_BL * pose(&joint.origin);
+            let element = format!("joint '{}'", joint.name);
+            let x_BJ = x_BL * self.checked_pose(&element, &joint.origin)?;
             let (child_body, x_child) = match self.joint_kind(joint)? {
                 None => (body, x_BJ),
                 Some(kind) => {
@@ -173,8 +369,8 @@ impl<'a> Builder<'a> {
                     model.motions.push(JointMotion::new(&kind));
                     model.kinds.push(kind);
                     model.inertias.push(Inertia::zeros());
-                    model.joints.push(self.joint_info(joint));
-                    (Some(model.parents.len() - 1), Transform::identity())
+                    body_joint.push(j);
+                    (Some(BodyId(model.parents.len() - 1)), Transform::identity())
                 }
             };
             let child = self.links[joint.child.link.as_str()];
@@ -182,7 +378,7 @@ impl<'a> Builder<'a> {
             // Links fixed to the world carry no dynamics; all others add to their body.
             let inertia = self.link_inertia(child_link)?;
             if let Some(cb) = child_body {
-                model.inertias[cb] += inertia.transformed(&x_child);
+                model.inertias[cb.0] += inertia.transformed(&x_child);
             }
             model.frames.push(Frame {
                 name: child_link.name.clone(),
@@ -197,28 +393,109 @@ impl<'a> Builder<'a> {
                 format!("is not connected to the root link '{}' (closed kinematic loops are not supported)", root.name),
             ));
         }
+        self.assign_coordinates(&mut model, &body_joint)?;
         self.check_every_joint_moves_mass(&model)?;
+        model.warnings = self.warnings;
         Ok(model)
+    }
+
+    /// Coordinates: one per independent joint, in body order; a `<mimic>` body follows its
+    /// master's coordinate.
+    fn assign_coordinates(
+        &self,
+        model: &mut Model,
+        body_joint: &[usize],
+    ) -> Result<(), ModelError> {
+        let robot = self.robot;
+        let mut coordinate_of_joint: HashMap<usize, usize> = HashMap::new();
+        for (b, &j) in body_joint.iter().enumerate() {
+            let joint = &robot.joints[j];
+            if joint.mimic.is_none() {
+                coordinate_of_joint.insert(j, model.joints.len());
+                model.joints.push(self.joint_info(joint, BodyId(b))?);
+            }
+        }
+        model.coordinates = vec![0; body_joint.len()];
+        model.multipliers = vec![1.0; body_joint.len()];
+        model.offsets = vec![0.0; body_joint.len()];
+        for (b, &j) in body_joint.iter().enumerate() {
+            let joint = &robot.joints[j];
+            let Some(mimic) = &joint.mimic else {
+                model.coordinates[b] = coordinate_of_joint[&j];
+                continue;
+            };
+            let element = format!("joint '{}' <mimic>", joint.name);
+            let master_name = mimic.joint.as_str();
+            let Some(&mj) = self.joints.get(master_name) else {
+                return Err(self.err(element, format!("joint '{master_name}' does not exist")));
+            };
+            let master = &robot.joints[mj];
+            let Some(&coordinate) = coordinate_of_joint.get(&mj) else {
+                let reason = if master.mimic.is_some() {
+                    format!(
+                        "joint '{master_name}' is itself a mimic joint: chains of mimics are not supported"
+                    )
+                } else if master.joint_type == urdf_rs::JointType::Fixed {
+                    format!("joint '{master_name}' is fixed: only a moving joint can be mimicked")
+                } else {
+                    format!("joint '{master_name}' is not a moving joint of the tree")
+                };
+                return Err(self.err(element, reason));
+            };
+            let continuous = |t: &urdf_rs::JointType| *t == urdf_rs::JointType::Continuous;
+            if continuous(&joint.joint_type) != continuous(&master.joint_type) {
+                return Err(self.err(
+                    element,
+                    format!(
+                        "joint '{master_name}' is {}continuous and this one is {}: a continuous joint can only mimic a continuous one (as in Pinocchio)",
+                        if continuous(&master.joint_type) { "" } else { "not " },
+                        if continuous(&joint.joint_type) { "" } else { "not" },
+                    ),
+                ));
+            }
+            let multiplier = in_range(
+                "multiplier",
+                mimic.multiplier.unwrap_or(1.0),
+                -MAX_MULTIPLIER,
+                MAX_MULTIPLIER,
+                "",
+            )
+            .map_err(|r| self.err(element.clone(), r))?;
+            let offset =
+                in_range("offset", mimic.offset.unwrap_or(0.0), -MAX_LENGTH, MAX_LENGTH, "")
+                    .map_err(|r| self.err(element.clone(), r))?;
+            model.coordinates[b] = coordinate;
+            model.multipliers[b] = multiplier;
+            model.offsets[b] = offset;
+            let info = self.joint_info(joint, BodyId(b))?;
+            model.mimics.push(MimicJoint {
+                name: joint.name.clone(),
+                link: joint.child.link.clone(),
+                body: BodyId(b),
+                master: coordinate,
+                multiplier,
+                offset,
+                limits: info.limits,
+            });
+        }
+        Ok(())
     }
 
     /// `None` for a fixed joint; the motion of a moving one; an error for the rest.
     fn joint_kind(&self, joint: &urdf_rs::Joint) -> Result<Option<JointKind>, ModelError> {
         use urdf_rs::JointType as T;
         let element = || format!("joint '{}'", joint.name);
-        if joint.mimic.is_some() {
-            return Err(self.err(
-                element(),
-                "<mimic> is not supported (every joint is an independent coordinate)",
-            ));
-        }
         let axis = || {
-            let a = Vector3::from(joint.axis.xyz.0);
+            let element = format!("joint '{}' <axis>", joint.name);
+            let a = joint.axis.xyz.0;
+            for x in a {
+                in_range("xyz", x, -MAX_LENGTH, MAX_LENGTH, "")
+                    .map_err(|r| self.err(element.clone(), format!("{r} (in {a:?})")))?;
+            }
+            let a = Vector3::from(a);
             let n = a.norm();
-            if !n.is_finite() || n < 1e-12 {
-                Err(self.err(
-                    format!("joint '{}' <axis>", joint.name),
-                    format!("xyz = {:?} is not a direction", joint.axis.xyz.0),
-                ))
+            if n < 1e-12 {
+                Err(self.err(element, format!("xyz = {:?} is not a direction", joint.axis.xyz.0)))
             } else {
                 Ok(a / n)
             }
@@ -241,27 +518,54 @@ impl<'a> Builder<'a> {
         })
     }
 
-    fn joint_info(&self, joint: &urdf_rs::Joint) -> JointInfo {
+    /// The joint's descriptive data, its numbers checked.
+    fn joint_info(&self, joint: &urdf_rs::Joint, body: BodyId) -> Result<JointInfo, ModelError> {
         let continuous = joint.joint_type == urdf_rs::JointType::Continuous;
         let l = &joint.limit;
-        let (lower, upper) =
-            if continuous { (f64::NEG_INFINITY, f64::INFINITY) } else { (l.lower, l.upper) };
-        let dynamics = joint.dynamics.as_ref();
-        JointInfo {
+        let element = format!("joint '{}' <limit>", joint.name);
+        let check = |attribute: &str, x: f64, lo: f64, hi: f64, unit: &str| {
+            in_range(attribute, x, lo, hi, unit).map_err(|r| self.err(element.clone(), r))
+        };
+        let effort = check("effort", l.effort, 0.0, MAX_RATE, "")?;
+        let velocity = check("velocity", l.velocity, 0.0, MAX_RATE, "")?;
+        let (lower, upper) = if continuous {
+            (f64::NEG_INFINITY, f64::INFINITY)
+        } else {
+            let lower = check("lower", l.lower, -MAX_LENGTH, MAX_LENGTH, "m or rad")?;
+            let upper = check("upper", l.upper, -MAX_LENGTH, MAX_LENGTH, "m or rad")?;
+            if lower > upper {
+                return Err(self.err(element, format!("lower = {lower} is above upper = {upper}")));
+            }
+            (lower, upper)
+        };
+        let (damping, friction) = match &joint.dynamics {
+            None => (0.0, 0.0),
+            Some(d) => {
+                let element = format!("joint '{}' <dynamics>", joint.name);
+                let check = |attribute: &str, x: f64| {
+                    in_range(attribute, x, 0.0, MAX_RATE, "")
+                        .map_err(|r| self.err(element.clone(), r))
+                };
+                (check("damping", d.damping)?, check("friction", d.friction)?)
+            }
+        };
+        Ok(JointInfo {
             name: joint.name.clone(),
             link: joint.child.link.clone(),
+            body,
             continuous,
-            limits: JointLimits { lower, upper, effort: l.effort, velocity: l.velocity },
-            damping: dynamics.map_or(0.0, |d| d.damping),
-            friction: dynamics.map_or(0.0, |d| d.friction),
-        }
+            limits: JointLimits { lower, upper, effort, velocity },
+            damping,
+            friction,
+        })
     }
 
-    /// A joint that moves no mass makes `H` singular: refuse it, naming the joint.
+    /// A coordinate that moves no mass makes `H` singular: refuse it, naming the joint.
     fn check_every_joint_moves_mass(&self, model: &Model) -> Result<(), ModelError> {
         let mut data = crate::Data::new(model);
         let q = vec![0.0; model.nq()];
-        let h = crate::crba(model, &mut data, &q);
+        let h = crate::crba(model, &mut data, &q)
+            .map_err(|e| self.err(format!("robot '{}'", model.name), e.to_string()))?;
         let scale = h.diagonal().amax().max(f64::MIN_POSITIVE);
         for (i, joint) in model.joints.iter().enumerate() {
             if h[(i, i)] <= 1e-12 * scale {

@@ -5,7 +5,7 @@ mod common;
 
 use common::{Rng, max_abs_diff, models, state};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
-use softgrasp_multibody::{self as mb, Data, FrameId, Model};
+use softgrasp_multibody::{self as mb, BodyId, Data, FrameId, Model};
 use spatial::so3;
 
 const SAMPLES: usize = 4;
@@ -34,7 +34,7 @@ fn point_pose(
     f: FrameId,
     p: &Vector3<f64>,
 ) -> (Vector3<f64>, nalgebra::Matrix3<f64>) {
-    mb::forward_kinematics(model, data, q);
+    mb::forward_kinematics(model, data, q).unwrap();
     let x = mb::frame_placement(model, data, f);
     (x.act_point(p), x.rotation)
 }
@@ -48,8 +48,8 @@ fn point_jacobians_match_finite_differences_of_kinematics() {
         for _ in 0..SAMPLES {
             let (q, _, _) = state(&mut rng, nv);
             for (f, p) in frame_points(&model, &mut rng) {
-                mb::forward_kinematics(&model, &mut data, &q);
-                mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja);
+                mb::forward_kinematics(&model, &mut data, &q).unwrap();
+                mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja).unwrap();
                 let h = 1e-6;
                 for k in 0..nv {
                     let e: Vec<f64> = (0..nv).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
@@ -69,33 +69,35 @@ fn point_jacobians_match_finite_differences_of_kinematics() {
     }
 }
 
+/// The point Jacobian assembled from the per-body joint Jacobian columns: each body `a`
+/// supporting the frame adds its column, shifted to the point, into column `coordinates[a]`.
 #[test]
 fn joint_jacobians_agree_with_point_jacobians() {
     for (name, model) in models() {
         let (nv, mut data) = (model.nv(), Data::new(&model));
         let mut rng = Rng::new(12);
         let (q, _, _) = state(&mut rng, nv);
-        mb::joint_jacobians(&model, &mut data, &q);
+        mb::joint_jacobians(&model, &mut data, &q).unwrap();
         let (mut jl, mut ja) = (Matrix3xX::zeros(nv), Matrix3xX::zeros(nv));
         for (f, p) in frame_points(&model, &mut rng) {
-            mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja);
+            mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja).unwrap();
             let p_W = mb::frame_placement(&model, &data, f).act_point(&p);
-            for k in 0..nv {
-                let col = data.joint_jacobian.column(k);
+            let (mut al, mut aa) = (Matrix3xX::zeros(nv), Matrix3xX::zeros(nv));
+            for a in 0..model.nbodies() {
+                if !model.frame(f).body.is_some_and(|b| model.supports(BodyId(a), b)) {
+                    continue;
+                }
+                let col = data.joint_jacobian.column(a);
                 let (w, v_o) =
                     (col.fixed_rows::<3>(0).into_owned(), col.fixed_rows::<3>(3).into_owned());
-                // A non-ancestor joint's column in the point Jacobian is zero.
-                let supports = model.frame(f).body.is_some_and(|b| model.supports(k, b));
-                let (w, v_p) = if supports {
-                    (w, v_o + w.cross(&p_W))
-                } else {
-                    (Vector3::zeros(), Vector3::zeros())
-                };
-                assert!(
-                    (w - ja.column(k)).amax() < 1e-12 && (v_p - jl.column(k)).amax() < 1e-12,
-                    "{name}: joint {k}"
-                );
+                let c = model.coordinates[a];
+                let mut l = al.column_mut(c);
+                l += v_o + w.cross(&p_W);
+                let mut r = aa.column_mut(c);
+                r += w;
             }
+            let err = (al - &jl).amax().max((aa - &ja).amax());
+            assert!(err < 1e-12, "{name}: frame {}: {err:e}", model.frame(f).name);
         }
     }
 }
@@ -111,21 +113,21 @@ fn velocity_and_bias_acceleration_match_differentiated_kinematics() {
             let (q, v, _) = state(&mut rng, nv);
             let vv = DVector::from_column_slice(&v);
             for (f, p) in frame_points(&model, &mut rng) {
-                mb::forward_kinematics_velocity(&model, &mut data, &q, &v);
+                mb::forward_kinematics_velocity(&model, &mut data, &q, &v).unwrap();
                 let (lin, ang) = mb::point_velocity(&model, &data, f, &p);
                 let (bl, ba) = mb::point_bias_acceleration(&model, &data, f, &p);
-                mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja);
+                mb::point_jacobian(&model, &data, f, &p, &mut jl, &mut ja).unwrap();
                 assert!(
                     (lin - &jl * &vv).amax() < 1e-12 && (ang - &ja * &vv).amax() < 1e-12,
                     "{name}: velocity"
                 );
                 // J̇ q̇ = d/dt (J(q) q̇) along q(t) = q + t q̇ with q̇ fixed (q̈ = 0).
                 let h = 1e-6;
-                mb::forward_kinematics(&model, &mut data, &step(&q, &v, h));
-                mb::point_jacobian(&model, &data, f, &p, &mut jl2, &mut ja2);
+                mb::forward_kinematics(&model, &mut data, &step(&q, &v, h)).unwrap();
+                mb::point_jacobian(&model, &data, f, &p, &mut jl2, &mut ja2).unwrap();
                 let (vp, wp) = (&jl2 * &vv, &ja2 * &vv);
-                mb::forward_kinematics(&model, &mut data, &step(&q, &v, -h));
-                mb::point_jacobian(&model, &data, f, &p, &mut jl2, &mut ja2);
+                mb::forward_kinematics(&model, &mut data, &step(&q, &v, -h)).unwrap();
+                mb::point_jacobian(&model, &data, f, &p, &mut jl2, &mut ja2).unwrap();
                 let (vm, wm) = (&jl2 * &vv, &ja2 * &vv);
                 let fd_lin = (vp - vm) / (2.0 * h);
                 let fd_ang = (wp - wm) / (2.0 * h);
@@ -150,12 +152,13 @@ fn mass_matrix_is_the_hessian_of_kinetic_energy() {
         let mut rng = Rng::new(14);
         for _ in 0..SAMPLES {
             let (q, _, _) = state(&mut rng, nv);
-            let h = mb::crba(&model, &mut data, &q).clone();
+            let h = mb::crba(&model, &mut data, &q).unwrap().clone();
             let unit = |i: usize| -> Vec<f64> {
                 (0..nv).map(|k| if k == i { 1.0 } else { 0.0 }).collect()
             };
-            let ke_i: Vec<f64> =
-                (0..nv).map(|i| mb::kinetic_energy(&model, &mut data, &q, &unit(i))).collect();
+            let ke_i: Vec<f64> = (0..nv)
+                .map(|i| mb::kinetic_energy(&model, &mut data, &q, &unit(i)).unwrap())
+                .collect();
             for i in 0..nv {
                 for j in 0..nv {
                     let expected = if i == j {
@@ -163,7 +166,9 @@ fn mass_matrix_is_the_hessian_of_kinetic_energy() {
                     } else {
                         let both: Vec<f64> =
                             (0..nv).map(|k| if k == i || k == j { 1.0 } else { 0.0 }).collect();
-                        mb::kinetic_energy(&model, &mut data, &q, &both) - ke_i[i] - ke_i[j]
+                        mb::kinetic_energy(&model, &mut data, &q, &both).unwrap()
+                            - ke_i[i]
+                            - ke_i[j]
                     };
                     assert!(
                         (h[(i, j)] - expected).abs() < 1e-11 * (1.0 + h[(i, i)]),
@@ -184,9 +189,9 @@ fn rnea_is_mass_matrix_times_acceleration_plus_bias() {
         let mut rng = Rng::new(15);
         for _ in 0..SAMPLES {
             let (q, v, a) = state(&mut rng, nv);
-            let tau = mb::rnea(&model, &mut data, &q, &v, &a, &g).clone();
-            let bias = mb::nonlinear_effects(&model, &mut data, &q, &v, &g).clone();
-            let h = mb::crba(&model, &mut data, &q);
+            let tau = mb::rnea(&model, &mut data, &q, &v, &a, &g).unwrap().clone();
+            let bias = mb::nonlinear_effects(&model, &mut data, &q, &v, &g).unwrap().clone();
+            let h = mb::crba(&model, &mut data, &q).unwrap();
             let expected = h * DVector::from_column_slice(&a) + bias;
             let err = max_abs_diff(tau.iter(), expected.iter());
             assert!(err < 1e-11 * (1.0 + tau.amax()), "{name}: {err:e}");
@@ -202,9 +207,9 @@ fn aba_inverts_crba_and_rnea() {
         let mut rng = Rng::new(16);
         for _ in 0..SAMPLES {
             let (q, v, tau) = state(&mut rng, nv);
-            let ddq = mb::aba(&model, &mut data, &q, &v, &tau, &g).clone();
-            let bias = mb::nonlinear_effects(&model, &mut data, &q, &v, &g).clone();
-            let h = mb::crba(&model, &mut data, &q).clone();
+            let ddq = mb::aba(&model, &mut data, &q, &v, &tau, &g).unwrap().clone();
+            let bias = mb::nonlinear_effects(&model, &mut data, &q, &v, &g).unwrap().clone();
+            let h = mb::crba(&model, &mut data, &q).unwrap().clone();
             let solved = h
                 .cholesky()
                 .expect("H is positive definite")
@@ -212,7 +217,7 @@ fn aba_inverts_crba_and_rnea() {
             let err = max_abs_diff(ddq.iter(), solved.iter());
             assert!(err < 1e-9 * (1.0 + solved.amax()), "{name}: {err:e}");
             // And RNEA of the result gives back τ.
-            let back = mb::rnea(&model, &mut data, &q, &v, ddq.as_slice(), &g);
+            let back = mb::rnea(&model, &mut data, &q, &v, ddq.as_slice(), &g).unwrap();
             let err = max_abs_diff(back.iter(), tau.iter());
             assert!(err < 1e-9 * (1.0 + back.amax()), "{name}: RNEA(ABA(τ)) - τ = {err:e}");
         }
@@ -226,8 +231,8 @@ fn mass_matrix_derivatives(model: &Model, data: &mut Data, q: &[f64]) -> Vec<DMa
     (0..nv)
         .map(|k| {
             let e: Vec<f64> = (0..nv).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
-            let hp = mb::crba(model, data, &step(q, &e, h)).clone();
-            let hm = mb::crba(model, data, &step(q, &e, -h)).clone();
+            let hp = mb::crba(model, data, &step(q, &e, h)).unwrap().clone();
+            let hm = mb::crba(model, data, &step(q, &e, -h)).unwrap().clone();
             (hp - hm) / (2.0 * h)
         })
         .collect()
@@ -253,7 +258,7 @@ fn coriolis_matrix_from_crba_matches_rnea_and_is_passive() {
                 }
             }
         }
-        let coriolis = mb::nonlinear_effects(&model, &mut data, &q, &v, &zero_g).clone();
+        let coriolis = mb::nonlinear_effects(&model, &mut data, &q, &v, &zero_g).unwrap().clone();
         let cv: DVector<f64> = &c * DVector::from_column_slice(&v);
         let scale = 1.0 + coriolis.amax();
         let err = max_abs_diff(cv.iter(), coriolis.iter());
@@ -277,12 +282,12 @@ fn gravity_torque_is_the_gradient_of_potential_energy() {
         let mut rng = Rng::new(18);
         let (q, _, _) = state(&mut rng, nv);
         let zeros = vec![0.0; nv];
-        let tau_g = mb::rnea(&model, &mut data, &q, &zeros, &zeros, &g).clone();
+        let tau_g = mb::rnea(&model, &mut data, &q, &zeros, &zeros, &g).unwrap().clone();
         for k in 0..nv {
             let e: Vec<f64> = (0..nv).map(|i| if i == k { 1.0 } else { 0.0 }).collect();
             let h = 1e-6;
-            let dp = (mb::potential_energy(&model, &mut data, &step(&q, &e, h), &g)
-                - mb::potential_energy(&model, &mut data, &step(&q, &e, -h), &g))
+            let dp = (mb::potential_energy(&model, &mut data, &step(&q, &e, h), &g).unwrap()
+                - mb::potential_energy(&model, &mut data, &step(&q, &e, -h), &g).unwrap())
                 / (2.0 * h);
             assert!(
                 (dp - tau_g[k]).abs() < 1e-6 * (1.0 + dp.abs()),
@@ -303,14 +308,15 @@ fn free_motion_conserves_energy_to_integrator_accuracy() {
         let mut rng = Rng::new(19);
         let (q0, v0, _) = state(&mut rng, nv);
         let energy = |data: &mut Data, q: &[f64], v: &[f64]| {
-            mb::kinetic_energy(&model, data, q, v) + mb::potential_energy(&model, data, q, &g)
+            mb::kinetic_energy(&model, data, q, v).unwrap()
+                + mb::potential_energy(&model, data, q, &g).unwrap()
         };
         let e0 = energy(&mut data, &q0, &v0);
         let drift = |dt: f64, data: &mut Data| {
             let (mut q, mut v) = (DVector::from_column_slice(&q0), DVector::from_column_slice(&v0));
             let tau = vec![0.0; nv];
             let mut f = |q: &DVector<f64>, v: &DVector<f64>| {
-                mb::aba(&model, data, q.as_slice(), v.as_slice(), &tau, &g).clone()
+                mb::aba(&model, data, q.as_slice(), v.as_slice(), &tau, &g).unwrap().clone()
             };
             for _ in 0..(0.5 / dt).round() as usize {
                 let (k1q, k1v) = (v.clone(), f(&q, &v));
@@ -329,7 +335,7 @@ fn free_motion_conserves_energy_to_integrator_accuracy() {
         let d1 = (energy(&mut data, q1.as_slice(), v1.as_slice()) - e0).abs();
         let (q2, v2) = drift(5e-4, &mut data);
         let d2 = (energy(&mut data, q2.as_slice(), v2.as_slice()) - e0).abs();
-        let scale = e0.abs() + mb::kinetic_energy(&model, &mut data, &q0, &v0);
+        let scale = e0.abs() + mb::kinetic_energy(&model, &mut data, &q0, &v0).unwrap();
         assert!(d1 < 1e-7 * scale, "{name}: drift {d1:e} of {scale:e}");
         // Fourth order: unless both drifts are at round-off, the ratio is near 16.
         if d1 > 1e-12 * scale {
@@ -347,14 +353,14 @@ fn kinematics_and_dynamics_equals_the_separate_algorithms() {
         let mut rng = Rng::new(23);
         for _ in 0..SAMPLES {
             let (q, v, _) = state(&mut rng, nv);
-            let (h, bias) = mb::kinematics_and_dynamics(&model, &mut fused, &q, &v, &g);
-            let err = max_abs_diff(h.iter(), mb::crba(&model, &mut data, &q).iter());
+            let (h, bias) = mb::kinematics_and_dynamics(&model, &mut fused, &q, &v, &g).unwrap();
+            let err = max_abs_diff(h.iter(), mb::crba(&model, &mut data, &q).unwrap().iter());
             assert!(err < 1e-12, "{name}: H {err:e}");
-            let expected = mb::nonlinear_effects(&model, &mut data, &q, &v, &g);
+            let expected = mb::nonlinear_effects(&model, &mut data, &q, &v, &g).unwrap();
             let err = max_abs_diff(bias.iter(), expected.iter());
             assert!(err < 1e-12, "{name}: h {err:e}");
-            mb::forward_kinematics_velocity(&model, &mut data, &q, &v);
-            for i in 0..nv {
+            mb::forward_kinematics_velocity(&model, &mut data, &q, &v).unwrap();
+            for i in 0..model.nbodies() {
                 let pairs = [
                     (data.x_world[i].rotation, fused.x_world[i].rotation),
                     (data.x_parent[i].rotation, fused.x_parent[i].rotation),

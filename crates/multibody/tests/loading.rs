@@ -5,7 +5,7 @@ mod common;
 
 use common::{Rng, random_urdf, robot_files, state};
 use nalgebra::{Matrix3, Vector3};
-use softgrasp_multibody::{self as mb, Data, Model, ModelError};
+use softgrasp_multibody::{self as mb, Data, LoadOptions, Model, ModelError};
 use spatial::so3;
 use std::path::PathBuf;
 
@@ -46,13 +46,45 @@ fn unsupported_joints_are_refused_naming_the_joint() {
             )
         );
     }
-    let mimic = robot(
+}
+
+#[test]
+fn mimic_joints_follow_their_master() {
+    let urdf = robot(
         &(link("a")
             + &link("b")
+            + &link("c")
             + &joint("j1", "revolute", "base", "a", "")
-            + &joint("j2", "revolute", "a", "b", "<mimic joint=\"j1\"/>")),
+            + &joint(
+                "j2",
+                "revolute",
+                "a",
+                "b",
+                "<mimic joint=\"j1\" multiplier=\"-2\" offset=\"0.5\"/>",
+            )
+            + &joint("j3", "prismatic", "base", "c", "<mimic joint=\"j1\"/>")),
     );
-    assert!(refused(&mimic).contains("joint 'j2': <mimic> is not supported"));
+    let model = Model::from_urdf_str(&urdf, "test.urdf").unwrap();
+    assert_eq!((model.nq(), model.nv(), model.nbodies()), (1, 1, 3));
+    assert_eq!(model.joint_names().collect::<Vec<_>>(), ["j1"]);
+    let names: Vec<&str> = model.mimics.iter().map(|m| m.name.as_str()).collect();
+    assert_eq!(names, ["j2", "j3"]);
+    let j2 = &model.mimics[0];
+    assert_eq!((j2.master, j2.multiplier, j2.offset), (0, -2.0, 0.5));
+    assert_eq!((model.mimics[1].multiplier, model.mimics[1].offset), (1.0, 0.0));
+    assert_eq!(model.coordinates, [0, 0, 0]);
+    // The mimic body's joint value: its frame turns by -2 q + 0.5 about z relative to a.
+    let mut data = Data::new(&model);
+    mb::forward_kinematics(&model, &mut data, &[0.3]).unwrap();
+    let (fa, fb) = (model.frame_id("a").unwrap(), model.frame_id("b").unwrap());
+    let r_ab = mb::frame_placement(&model, &data, fa).rotation.transpose()
+        * mb::frame_placement(&model, &data, fb).rotation;
+    let angle = so3::log(&r_ab);
+    assert!((angle - Vector3::new(0.0, 0.0, -2.0 * 0.3 + 0.5)).amax() < 1e-15, "{angle}");
+    // The fixture with a mimic loads as one coordinate.
+    let good = fixtures().join("good/mimic.urdf");
+    let model = Model::from_urdf_file(&good).unwrap();
+    assert_eq!((model.nv(), model.nbodies(), model.mimics[0].multiplier), (1, 2, -1.0));
 }
 
 #[test]
@@ -86,20 +118,90 @@ fn bad_axes_and_inertias_are_refused() {
         &(link("a").replace("mass value=\"1\"", "mass value=\"-1\"")
             + &joint("j", "revolute", "base", "a", "")),
     );
-    assert!(
-        refused(&negative)
-            .contains("link 'a' <inertial>: mass -1 is not a finite non-negative number")
+    assert_eq!(
+        refused(&negative),
+        "test.urdf: link 'a' <inertial>: <mass> value = -1 is out of range [0, 1e6] kg"
     );
-    let unphysical = robot(
-        &(link("a").replace("izz=\"0.1\"", "izz=\"0.5\"")
+    let huge = robot(
+        &(link("a").replace("mass value=\"1\"", "mass value=\"1e300\"")
             + &joint("j", "revolute", "base", "a", "")),
     );
-    assert!(refused(&unphysical).contains("is not physical"));
+    assert!(refused(&huge).contains("<mass> value = 1e300 is out of range [0, 1e6] kg"));
     // A joint that moves nothing: its link has no <inertial>.
     let massless = robot(
         "<link name=\"a\"/><joint name=\"j\" type=\"revolute\"><parent link=\"base\"/><child link=\"a\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>",
     );
     assert!(refused(&massless).contains("joint 'j': moves no mass at q = 0"));
+}
+
+/// Triangle-inequality violations load with a warning naming the file and the link, or are
+/// refused with `strict`; round-off below zero is accepted silently.
+#[test]
+fn doubtful_inertias_warn_and_strict_refuses_them() {
+    let triangle = robot(
+        &(link("a").replace("izz=\"0.1\"", "izz=\"0.5\"")
+            + &joint("j", "revolute", "base", "a", "")),
+    );
+    let model = Model::from_urdf_str(&triangle, "test.urdf").unwrap();
+    assert_eq!(model.warnings.len(), 1);
+    let w = &model.warnings[0];
+    assert!(
+        w.starts_with("test.urdf: link 'a' <inertial>: inertia with principal moments")
+            && w.contains("breaks the triangle inequality")
+            && !w.contains('\n'),
+        "{w}"
+    );
+    let strict = Model::from_urdf_str_with(&triangle, "test.urdf", &LoadOptions { strict: true })
+        .unwrap_err()
+        .to_string();
+    assert!(
+        strict.contains("breaks the triangle inequality") && !strict.contains("loaded"),
+        "{strict}"
+    );
+    // A principal moment of -2.2e-22 on a trace of 0.2 (hyq's round-off) is zero.
+    let round_off = robot(
+        &(link("a").replace("izz=\"0.1\"", "izz=\"-2.2e-22\"")
+            + &joint("j", "revolute", "base", "a", "")),
+    );
+    let model = Model::from_urdf_str(&round_off, "test.urdf").unwrap();
+    assert!(model.warnings.is_empty(), "{:?}", model.warnings);
+    assert!(
+        Model::from_urdf_str(&robot(&(link("a") + &joint("j", "revolute", "base", "a", ""))), "t")
+            .unwrap()
+            .warnings
+            .is_empty()
+    );
+}
+
+/// Deep nesting is refused before the (recursive) parser sees it; non-regular and oversized
+/// files are refused before they are read.
+#[test]
+fn hostile_input_is_refused_without_reading_it_all() {
+    let depth = 20_000;
+    let deep = format!(
+        "<robot name=\"r\"><link name=\"base\"/>{}{}</robot>",
+        "<a>".repeat(depth),
+        "</a>".repeat(depth)
+    );
+    assert!(refused(&deep).contains("XML elements nested deeper than 64 levels"));
+    // Comments, CDATA and quoted '>' do not count as elements.
+    let fine = robot(
+        &(link("a")
+            + "<!-- <x><y><z> --><![CDATA[<p><q>]]>"
+            + &joint("j", "revolute", "base", "a", "")),
+    )
+    .replace("<robot name=\"r\">", "<?xml version=\"1.0\"?><robot name=\"r>\">");
+    Model::from_urdf_str(&fine, "test.urdf").unwrap();
+    let dir = std::env::temp_dir().join(format!("softgrasp-loading-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let err = Model::from_urdf_file(&dir).unwrap_err().to_string();
+    assert!(err.ends_with(": is not a regular file"), "{err}");
+    let big = dir.join("big.urdf");
+    // A sparse file: no disk is used.
+    std::fs::File::create(&big).unwrap().set_len(mb::MAX_URDF_BYTES + 1).unwrap();
+    let err = Model::from_urdf_file(&big).unwrap_err().to_string();
+    assert!(err.contains("is larger than 67108864 bytes (64 MiB)"), "{err}");
+    std::fs::remove_dir_all(&dir).unwrap();
 }
 
 #[test]
@@ -109,17 +211,29 @@ fn missing_file_is_refused_naming_it() {
     assert!(err.to_string().starts_with("/nonexistent/robot.urdf: "));
 }
 
-/// Every file under `tests/fixtures/bad` is refused, with its own name in the message.
+fn fixtures() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures")
+}
+
+/// Every file under `tests/fixtures/bad` is refused, with its own name in the message and,
+/// where its comment has an `EXPECT: ...` line, that text in the message.
 #[test]
 fn bad_fixture_files_are_refused() {
-    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/fixtures/bad");
-    let Ok(entries) = std::fs::read_dir(&dir) else { return };
+    let entries = std::fs::read_dir(fixtures().join("bad")).expect("tests/fixtures/bad exists");
+    let mut count = 0;
     for path in entries.filter_map(|e| e.ok().map(|e| e.path())) {
         let err =
             Model::from_urdf_file(&path).expect_err(&format!("{} must be refused", path.display()));
         let text = err.to_string();
         assert!(text.starts_with(&path.display().to_string()) && !text.contains('\n'), "{text}");
+        let source = std::fs::read_to_string(&path).unwrap();
+        if let Some(expect) = source.lines().find_map(|l| l.trim().strip_prefix("EXPECT: ")) {
+            let expect = expect.trim_end_matches("-->").trim();
+            assert!(text.contains(expect), "{}: {text}\n  expected: {expect}", path.display());
+        }
+        count += 1;
     }
+    assert!(count >= 20, "{count} bad fixtures");
 }
 
 #[test]
@@ -144,7 +258,7 @@ fn joints_limits_and_frames_are_kept() {
     assert_eq!((j1.limits.lower, j1.limits.upper, j1.damping, j1.friction), (-1.0, 1.0, 0.5, 0.1));
     assert!(model.joints[1].continuous && model.joints[1].limits.upper == f64::INFINITY);
     let tip = model.frame(model.frame_id("tip").unwrap());
-    assert_eq!(tip.body, Some(1));
+    assert_eq!(tip.body, Some(mb::BodyId(1)));
     assert_eq!(tip.x_BF.translation, Vector3::new(0.0, 0.0, 0.3));
     assert_eq!(model.frame(model.frame_id("base").unwrap()).body, None);
 }
@@ -167,7 +281,7 @@ fn merged_inertias_give_the_kinetic_energy_of_the_links() {
         let mut data = Data::new(&model);
         let mut rng = Rng::new(3);
         let (q, v, _) = state(&mut rng, model.nv());
-        let ke_model = mb::kinetic_energy(&model, &mut data, &q, &v);
+        let ke_model = mb::kinetic_energy(&model, &mut data, &q, &v).unwrap();
         let mut ke_links = 0.0;
         for link in &robot.links {
             let f = model.frame_id(&link.name).unwrap();

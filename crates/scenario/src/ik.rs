@@ -33,13 +33,14 @@ pub fn solve_grasp(
     // Stacked error `p_i - x_0i(q)` (and optionally the Jacobian) at `q`.
     let mut residuals =
         |q: &DVector<f64>, jac: Option<&mut DMatrix<f64>>, err: &mut DVector<f64>| {
-            mb::forward_kinematics(model, &mut data, q.as_slice());
+            mb::forward_kinematics(model, &mut data, q.as_slice()).expect("q has the model's nq");
             let mut jac = jac;
             for (i, (frame, target)) in tips.iter().enumerate() {
                 let p = mb::frame_placement(model, &data, *frame).translation;
                 err.fixed_rows_mut::<3>(3 * i).copy_from(&(target - p));
                 if let Some(j) = jac.as_deref_mut() {
-                    mb::point_jacobian(model, &data, *frame, &Vector3::zeros(), &mut jl, &mut ja);
+                    mb::point_jacobian(model, &data, *frame, &Vector3::zeros(), &mut jl, &mut ja)
+                        .expect("Jacobians of the model's nv columns");
                     j.view_mut((3 * i, 0), (3, n)).copy_from(&jl);
                 }
             }

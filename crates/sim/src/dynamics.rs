@@ -206,7 +206,7 @@ fn solve(l: &DMatrix<f64>, b: MatMut<'_, f64>, stack: &mut MemBuffer) {
 /// `J_0i`, `J_Ωi`, `J̇_0i q̇`, `J̇_Ωi q̇` (model notes §1).
 /// Needs [`multibody::forward_kinematics_velocity`] (or the fused
 /// [`multibody::kinematics_and_dynamics`]) at `(q, q̇)` in `ws.multibody`.
-fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
+fn fingertip_kinematics(system: &System, ws: &mut Workspace) -> Result<(), SimError> {
     let model = system.model();
     for (finger, tip) in system.fingers().iter().zip(ws.fingertips.iter_mut()) {
         let data = &ws.multibody;
@@ -218,12 +218,19 @@ fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
             &finger.p_FC_F,
             &mut tip.jacobian_linear,
             &mut tip.jacobian_angular,
-        );
+        )
+        .map_err(size_error)?;
         (tip.v_W, tip.omega_W) =
             multibody::point_velocity(model, data, finger.frame, &finger.p_FC_F);
         (tip.bias_linear, tip.bias_angular) =
             multibody::point_bias_acceleration(model, data, finger.frame, &finger.p_FC_F);
     }
+    Ok(())
+}
+
+/// A multibody argument-size error as a [`SimError`].
+fn size_error(e: multibody::SizeError) -> SimError {
+    SimError::DimensionMismatch { what: e.argument, expected: e.expected, found: e.found }
 }
 
 /// Evaluates the closed loop at `state` (time `t`, for fault reports) and returns the
@@ -264,8 +271,8 @@ pub fn evaluate<'w>(
     // H, h and the kinematics on one set of placements.
     let model = system.model();
     let g = system.gravity();
-    multibody::kinematics_and_dynamics(model, &mut ws.multibody, q, qd, g);
-    fingertip_kinematics(system, ws);
+    multibody::kinematics_and_dynamics(model, &mut ws.multibody, q, qd, g).map_err(size_error)?;
+    fingertip_kinematics(system, ws)?;
     ws.object = state.object_state();
     compute_contacts(system.contact(), &mut ws.contact, &ws.object, &ws.fingertips)
         .map_err(|e| SimError::from_contact(t, e))?;
