@@ -3,7 +3,7 @@
 
 mod common;
 
-use common::{Rng, random_urdf, robot_files, state};
+use common::{Rng, random_urdf, random_urdf_with_mimics, robot_files, state};
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_multibody::{self as mb, Data, LoadOptions, Model, ModelError};
 use spatial::so3;
@@ -274,6 +274,7 @@ fn merged_inertias_give_the_kinetic_energy_of_the_links() {
         .collect();
     for seed in 21..26 {
         files.push((format!("random seed {seed}"), random_urdf(seed, 14)));
+        files.push((format!("random seed {seed} with mimics"), random_urdf_with_mimics(seed, 14)));
     }
     for (name, text) in files {
         let model = Model::from_urdf_str(&text, &name).unwrap();

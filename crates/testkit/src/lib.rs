@@ -5,7 +5,8 @@
 //!   reproducible from its seed;
 //! - [`CountingAllocator`] and [`allocations`]: a global allocator that counts heap
 //!   allocations per thread, for tests that assert a hot path allocates nothing;
-//! - [`random_urdf`]: random kinematic trees with every supported joint type.
+//! - [`random_urdf`], [`random_urdf_with_mimics`]: random kinematic trees with every
+//!   supported joint type, optionally with `<mimic>` joints.
 
 mod alloc;
 mod rng;
@@ -13,4 +14,4 @@ mod urdf;
 
 pub use alloc::{CountingAllocator, allocations};
 pub use rng::Rng;
-pub use urdf::random_urdf;
+pub use urdf::{random_urdf, random_urdf_with_mimics};

@@ -4,7 +4,7 @@
 use softgrasp_multibody::Model;
 use std::path::PathBuf;
 
-pub use testkit::{Rng, random_urdf};
+pub use testkit::{Rng, random_urdf, random_urdf_with_mimics};
 
 /// The project's robot files.
 pub fn robot_files() -> Vec<PathBuf> {
@@ -33,6 +33,13 @@ pub fn models() -> Vec<(String, Model)> {
         if m.nv() > 0 {
             out.push((format!("random tree seed {seed}, {links} links"), m));
         }
+    }
+    // Trees with mimic joints: bodies outnumber coordinates.
+    for (seed, links) in [(6, 8), (7, 14), (8, 20), (9, 26)] {
+        let urdf = random_urdf_with_mimics(seed, links);
+        let m = Model::from_urdf_str(&urdf, "mimic.urdf").unwrap_or_else(|e| panic!("{e}\n{urdf}"));
+        assert!(m.has_mimics(), "seed {seed} drew no mimic joint");
+        out.push((format!("random tree with mimics seed {seed}, {links} links"), m));
     }
     out
 }
