@@ -15,7 +15,8 @@ use std::path::Path;
 pub const MAX_URDF_BYTES: u64 = 64 << 20;
 /// Deepest element nesting accepted (a URDF needs 4; the parser recurses per level).
 pub const MAX_XML_DEPTH: usize = 64;
-/// Largest length (m), and position limit (m or rad), accepted: origins, limits, offsets.
+/// Largest length (m) accepted in origins, axes and mimic offsets; a joint position limit
+/// beyond it (m or rad) is read as no limit.
 pub const MAX_LENGTH: f64 = 1e4;
 /// Largest `rpy` angle accepted (rad).
 pub const MAX_ANGLE: f64 = 1e4;
@@ -25,6 +26,9 @@ pub const MAX_MASS: f64 = 1e6;
 pub const MAX_INERTIA: f64 = 1e8;
 /// Largest effort, velocity limit, damping or friction accepted (SI units).
 pub const MAX_RATE: f64 = 1e10;
+/// Round-off allowance of a principal moment per kg of the link's mass (kg m² / kg): the
+/// inertia of the mass spread over a micrometre.
+pub const INERTIA_FLOOR_M2: f64 = 1e-12;
 /// Largest `|multiplier|` of a `<mimic>`.
 pub const MAX_MULTIPLIER: f64 = 1e3;
 
@@ -92,38 +96,52 @@ impl Model {
                 "XML elements nested deeper than {MAX_XML_DEPTH} levels: not a URDF"
             )));
         }
-        let robot = urdf_rs::read_from_string(text)
+        let robot = urdf_rs::read_from_string(&without_unread_elements(text))
             .map_err(|e| read_err(one_line(&format!("not a readable URDF: {e}"))))?;
         Builder::new(&robot, file, options)?.build()
     }
 }
 
-/// Deepest element nesting of an XML text, by one non-recursive scan (comments, CDATA,
-/// declarations and quoted attribute values skipped). An upper bound is all it needs to be:
-/// it only protects the recursive parser's stack.
-fn xml_depth(text: &str) -> usize {
+/// One markup item of an XML text: its byte span and what it is.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Tag<'t> {
+    Open(&'t str),
+    Close,
+    SelfClosing(&'t str),
+    /// A comment, CDATA section, declaration or processing instruction.
+    Other,
+}
+
+/// The markup items of an XML text, in order, by a non-recursive scan (comments, CDATA,
+/// declarations and quoted attribute values skipped): `(start, end, tag)` byte spans.
+fn tags(text: &str) -> impl Iterator<Item = (usize, usize, Tag<'_>)> {
     let b = text.as_bytes();
-    let (mut i, mut depth, mut max) = (0, 0usize, 0usize);
-    let skip_to = |from: usize, end: &[u8]| -> usize {
-        b[from..]
+    let mut i = 0;
+    let skip_to = move |from: usize, end: &[u8]| -> usize {
+        b[from.min(b.len())..]
             .windows(end.len())
             .position(|w| w == end)
             .map_or(b.len(), |p| from + p + end.len())
     };
-    while i < b.len() {
-        if b[i] != b'<' {
+    std::iter::from_fn(move || {
+        while i < b.len() && b[i] != b'<' {
             i += 1;
-            continue;
         }
+        if i >= b.len() {
+            return None;
+        }
+        let start = i;
         let rest = &b[i..];
-        if rest.starts_with(b"<!--") {
+        let tag = if rest.starts_with(b"<!--") {
             i = skip_to(i + 4, b"-->");
+            Tag::Other
         } else if rest.starts_with(b"<![CDATA[") {
             i = skip_to(i + 9, b"]]>");
+            Tag::Other
         } else if rest.starts_with(b"<?") || rest.starts_with(b"<!") {
             i = skip_to(i + 2, b">");
+            Tag::Other
         } else {
-            let closing = rest.get(1) == Some(&b'/');
             // The tag's end, outside quoted attribute values.
             let (mut j, mut quote) = (i + 1, None);
             while j < b.len() {
@@ -135,17 +153,75 @@ fn xml_depth(text: &str) -> usize {
                 }
                 j += 1;
             }
-            let self_closing = j > 0 && j < b.len() && b[j - 1] == b'/';
-            if closing {
-                depth = depth.saturating_sub(1);
-            } else if !self_closing {
+            let name_end = (i + 1..j)
+                .find(|&k| b[k].is_ascii_whitespace() || b[k] == b'/' || b[k] == b'>')
+                .unwrap_or(j);
+            let name = text.get(i + 1..name_end).unwrap_or("");
+            let tag = if rest.get(1) == Some(&b'/') {
+                Tag::Close
+            } else if j < b.len() && b[j - 1] == b'/' {
+                Tag::SelfClosing(name)
+            } else {
+                Tag::Open(name)
+            };
+            i = (j + 1).min(b.len());
+            tag
+        };
+        Some((start, i, tag))
+    })
+}
+
+/// Deepest element nesting of an XML text. An upper bound is all it needs to be: it only
+/// protects the recursive parser's stack.
+fn xml_depth(text: &str) -> usize {
+    let (mut depth, mut max) = (0usize, 0usize);
+    for (_, _, tag) in tags(text) {
+        match tag {
+            Tag::Open(_) => {
                 depth += 1;
                 max = max.max(depth);
             }
-            i = j + 1;
+            Tag::Close => depth = depth.saturating_sub(1),
+            _ => {}
         }
     }
     max
+}
+
+/// Elements the model never reads: removed before parsing, so that their contents (meshes,
+/// textures) cannot make a URDF unreadable.
+const UNREAD: [&str; 3] = ["visual", "collision", "material"];
+
+/// The text without its [`UNREAD`] elements (with everything inside them).
+fn without_unread_elements(text: &str) -> String {
+    let mut out = String::with_capacity(text.len());
+    let (mut copied, mut skipping, mut depth) = (0, None::<usize>, 0usize);
+    for (start, end, tag) in tags(text) {
+        match (skipping, tag) {
+            (None, Tag::SelfClosing(name)) if UNREAD.contains(&name) => {
+                out.push_str(&text[copied..start]);
+                copied = end;
+            }
+            (None, Tag::Open(name)) if UNREAD.contains(&name) => {
+                out.push_str(&text[copied..start]);
+                skipping = Some(depth);
+                depth += 1;
+            }
+            (_, Tag::Open(_)) => depth += 1,
+            (_, Tag::Close) => {
+                depth = depth.saturating_sub(1);
+                if skipping == Some(depth) {
+                    skipping = None;
+                    copied = end;
+                }
+            }
+            _ => {}
+        }
+    }
+    if skipping.is_none() {
+        out.push_str(&text[copied..]);
+    }
+    out
 }
 
 /// Collapse a multi-line message into one line.
@@ -280,8 +356,13 @@ impl<'a> Builder<'a> {
         Ok(pose(p))
     }
 
-    /// Inertia of a link in its own frame, validated.
-    fn link_inertia(&mut self, link: &urdf_rs::Link) -> Result<Inertia, ModelError> {
+    /// Inertia of a link in its own frame, validated. A link fixed to the world (`on_world`)
+    /// moves nothing: an unphysical inertia there is only a warning.
+    fn link_inertia(
+        &mut self,
+        link: &urdf_rs::Link,
+        on_world: bool,
+    ) -> Result<Inertia, ModelError> {
         let element = format!("link '{}' <inertial>", link.name);
         let inertial = &link.inertial;
         let x_LI = self.checked_pose(&element, &inertial.origin)?;
@@ -301,24 +382,26 @@ impl<'a> Builder<'a> {
         }
         let i_com = Matrix3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
         let eig = SymmetricEigen::new(i_com).eigenvalues;
-        // Round-off relative to the trace (the sum of the principal moments).
-        let tol = 1e-12 * i_com.trace().abs().max(f64::MIN_POSITIVE);
+        // Round-off: relative to the trace (the sum of the principal moments), plus the
+        // inertia of the mass spread over a micrometre, for tensors that are zero but for
+        // noise (icub: ixz = 1.36e-20 alone).
+        let tol = 1e-12 * i_com.trace().abs() + m * INERTIA_FLOOR_M2;
         let (a, b, c) = (eig[0], eig[1], eig[2]);
         let moments = format!("principal moments ({a:.6e}, {b:.6e}, {c:.6e})");
-        if eig.min() < -tol {
-            return Err(
-                self.err(element, format!("inertia with {moments} is not positive semi-definite"))
-            );
+        let reason = if eig.min() < -tol {
+            format!("inertia with {moments} is not positive semi-definite")
+        } else if a + b < c - tol || b + c < a - tol || a + c < b - tol {
+            format!("inertia with {moments} breaks the triangle inequality (no rigid body has it)")
+        } else {
+            return Ok(Inertia::from_com(m, Vector3::zeros(), i_com).transformed(&x_LI));
+        };
+        if self.options.strict {
+            return Err(self.err(element, reason));
         }
-        if a + b < c - tol || b + c < a - tol || a + c < b - tol {
-            let reason = format!(
-                "inertia with {moments} breaks the triangle inequality (no rigid body has it)"
-            );
-            if self.options.strict {
-                return Err(self.err(element, reason));
-            }
-            self.warnings.push(format!("{}: {element}: {reason}; loaded as given", self.file));
-        }
+        // The mass matrix is checked to be positive definite once the model is built.
+        let effect =
+            if on_world { "fixed to the world, so without effect" } else { "loaded as given" };
+        self.warnings.push(format!("{}: {element}: {reason}; {effect}", self.file));
         Ok(Inertia::from_com(m, Vector3::zeros(), i_com).transformed(&x_LI))
     }
 
@@ -351,7 +434,7 @@ impl<'a> Builder<'a> {
             x_BF: Transform::identity(),
         });
         // The root link's own inertial is checked, although it moves nothing.
-        self.link_inertia(root)?;
+        self.link_inertia(root, true)?;
         let mut stack: Vec<(usize, Option<BodyId>, Transform)> = self.children[self.root]
             .iter()
             .rev()
@@ -376,7 +459,7 @@ impl<'a> Builder<'a> {
             let child = self.links[joint.child.link.as_str()];
             let child_link = &robot.links[child];
             // Links fixed to the world carry no dynamics; all others add to their body.
-            let inertia = self.link_inertia(child_link)?;
+            let inertia = self.link_inertia(child_link, child_body.is_none())?;
             if let Some(cb) = child_body {
                 model.inertias[cb.0] += inertia.transformed(&x_child);
             }
@@ -394,7 +477,7 @@ impl<'a> Builder<'a> {
             ));
         }
         self.assign_coordinates(&mut model, &body_joint)?;
-        self.check_every_joint_moves_mass(&model)?;
+        self.check_mass_matrix(&model)?;
         model.warnings = self.warnings;
         Ok(model)
     }
@@ -531,12 +614,14 @@ impl<'a> Builder<'a> {
         let (lower, upper) = if continuous {
             (f64::NEG_INFINITY, f64::INFINITY)
         } else {
-            let lower = check("lower", l.lower, -MAX_LENGTH, MAX_LENGTH, "m or rad")?;
-            let upper = check("upper", l.upper, -MAX_LENGTH, MAX_LENGTH, "m or rad")?;
+            // Any finite bound; one beyond ±MAX_LENGTH is how URDFs write "none".
+            let lower = check("lower", l.lower, f64::MIN, f64::MAX, "")?;
+            let upper = check("upper", l.upper, f64::MIN, f64::MAX, "")?;
             if lower > upper {
                 return Err(self.err(element, format!("lower = {lower} is above upper = {upper}")));
             }
-            (lower, upper)
+            let unbounded = |x: f64, inf: f64| if x.abs() > MAX_LENGTH { inf } else { x };
+            (unbounded(lower, f64::NEG_INFINITY), unbounded(upper, f64::INFINITY))
         };
         let (damping, friction) = match &joint.dynamics {
             None => (0.0, 0.0),
@@ -560,20 +645,37 @@ impl<'a> Builder<'a> {
         })
     }
 
-    /// A coordinate that moves no mass makes `H` singular: refuse it, naming the joint.
-    fn check_every_joint_moves_mass(&self, model: &Model) -> Result<(), ModelError> {
+    /// A coordinate that moves no mass at `q = 0` makes `H` singular everywhere along it
+    /// (refused naming the joint); and `H` must be positive definite at a generic
+    /// configuration (inertias that are not positive semi-definite can break it). A
+    /// configuration-dependent singularity (two axes aligned at `q = 0`) is no reason.
+    fn check_mass_matrix(&self, model: &Model) -> Result<(), ModelError> {
         let mut data = crate::Data::new(model);
-        let q = vec![0.0; model.nq()];
-        let h = crate::crba(model, &mut data, &q)
-            .map_err(|e| self.err(format!("robot '{}'", model.name), e.to_string()))?;
+        let robot = || format!("robot '{}'", model.name);
+        let size = |e: crate::SizeError| self.err(robot(), e.to_string());
+        let zero = vec![0.0; model.nq()];
+        let h = crate::crba(model, &mut data, &zero).map_err(size)?;
         let scale = h.diagonal().amax().max(f64::MIN_POSITIVE);
         for (i, joint) in model.joints.iter().enumerate() {
             if h[(i, i)] <= 1e-12 * scale {
-                return Err(self.err(
-                    format!("joint '{}'", joint.name),
-                    "moves no mass at q = 0 (its links have no <inertial>, or all their mass lies on its axis): the mass matrix would be singular",
-                ));
+                let reason = if h[(i, i)] < -1e-12 * scale {
+                    format!(
+                        "its mass-matrix entry at q = 0 is negative ({:e}): an inertia it moves is not positive semi-definite",
+                        h[(i, i)]
+                    )
+                } else {
+                    "moves no mass at q = 0 (its links have no <inertial>, or all their mass lies on its axis): the mass matrix would be singular".to_string()
+                };
+                return Err(self.err(format!("joint '{}'", joint.name), reason));
             }
+        }
+        let generic: Vec<f64> = (0..model.nq()).map(|i| (1.3 * i as f64 + 0.5).sin()).collect();
+        let h = crate::crba(model, &mut data, &generic).map_err(size)?;
+        if h.clone().cholesky().is_none() {
+            return Err(self.err(
+                robot(),
+                "the mass matrix is not positive definite (at q_i = sin(1.3 i + 0.5)): an inertia is not positive semi-definite",
+            ));
         }
         Ok(())
     }

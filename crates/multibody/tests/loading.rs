@@ -204,6 +204,32 @@ fn hostile_input_is_refused_without_reading_it_all() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// What the model never reads cannot refuse a URDF: visuals, collisions and materials (a
+/// `<texture/>` without a file, as in icub), and an unphysical inertia fixed to the world
+/// only warns. Limits beyond ±1e4 are how URDFs write "none".
+#[test]
+fn what_the_model_does_not_use_does_not_refuse_a_urdf() {
+    let visual = "<visual><geometry><mesh/></geometry><material name=\"m\"><texture/></material></visual><collision><geometry><box/></geometry></collision>";
+    let urdf = robot(
+        &(link("a").replace("</link>", &format!("{visual}</link>"))
+            + "<material name=\"top\"><texture/></material>"
+            + &joint("j", "revolute", "base", "a", "")
+                .replace("lower=\"-1\" upper=\"1\"", "lower=\"-1e16\" upper=\"1e16\"")
+            + &link("antenna").replace("ixx=\"0.1\" ixy=\"0\"", "ixx=\"0.1\" ixy=\"0.5\"")
+            + "<joint name=\"f\" type=\"fixed\"><parent link=\"base\"/><child link=\"antenna\"/></joint>"),
+    );
+    let model = Model::from_urdf_str(&urdf, "test.urdf").unwrap();
+    let l = model.joints[0].limits;
+    assert_eq!((l.lower, l.upper), (f64::NEG_INFINITY, f64::INFINITY));
+    assert_eq!(model.warnings.len(), 1, "{:?}", model.warnings);
+    assert!(
+        model.warnings[0].contains("link 'antenna' <inertial>")
+            && model.warnings[0].contains("is not positive semi-definite; fixed to the world"),
+        "{}",
+        model.warnings[0]
+    );
+}
+
 #[test]
 fn missing_file_is_refused_naming_it() {
     let err = Model::from_urdf_file("/nonexistent/robot.urdf").unwrap_err();
