@@ -3,15 +3,15 @@
 #
 #   tools/pin_bench.sh URDF [URDF...]
 #
-# Runs /tmp/pin_timings URDF and `softgrasp bench --urdf URDF --json` alternately, RUNS times
+# Runs .venv/pin_timings URDF (built by tools/setup_venv.sh) and `softgrasp bench --urdf URDF --json` alternately, RUNS times
 # each (default 3), and prints per kernel the median over the runs of each tool's median ns per
 # call, and the ratio softgrasp / pinocchio (< 1: softgrasp faster).
-# Environment: PIN_TIMINGS (default /tmp/pin_timings), SOFTGRASP (default
+# Environment: PIN_TIMINGS (default <repo>/.venv/pin_timings), SOFTGRASP (default
 # <repo>/target/release/softgrasp), RUNS (default 3). See tools/README.md for what each kernel
 # computes on both sides. Exit 2 if a tool is missing (the other side's numbers still print).
 set -u
 HERE=$(cd "$(dirname "$0")" && pwd)
-PIN_TIMINGS=${PIN_TIMINGS:-/tmp/pin_timings}
+PIN_TIMINGS=${PIN_TIMINGS:-$HERE/../.venv/pin_timings}
 SOFTGRASP=${SOFTGRASP:-$HERE/../target/release/softgrasp}
 RUNS=${RUNS:-3}
 PY=$(command -v python3) || { echo "pin_bench: python3 is needed to parse the outputs" >&2; exit 2; }
@@ -22,11 +22,11 @@ if [ $# -lt 1 ]; then
 fi
 status=0
 have_pin=1; have_sg=1
-[ -x "$PIN_TIMINGS" ] || { echo "pin_bench: $PIN_TIMINGS missing (build it: see tools/README.md)" >&2; have_pin=0; status=2; }
+[ -x "$PIN_TIMINGS" ] || { echo "pin_bench: $PIN_TIMINGS missing (build it: sh tools/setup_venv.sh)" >&2; have_pin=0; status=2; }
 [ -x "$SOFTGRASP" ] || { echo "pin_bench: softgrasp binary missing at $SOFTGRASP (cargo build --release -p softgrasp-cli)" >&2; have_sg=0; status=2; }
 [ $have_pin = 1 ] || [ $have_sg = 1 ] || exit 2
 
-tmp=$(mktemp -d /tmp/pin_bench.XXXXXX)
+tmp=$(mktemp -d)
 trap 'rm -rf "$tmp"' EXIT
 
 for urdf in "$@"; do

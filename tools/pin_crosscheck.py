@@ -3,14 +3,16 @@
 
 Usage (see tools/README.md for the venv set-up):
 
-    /tmp/pinenv/bin/python tools/pin_crosscheck.py robots/arm7.urdf [more.urdf | robots/] \
+    .venv/bin/python tools/pin_crosscheck.py robots/arm7.urdf [more.urdf | robots/] \
         [--samples 50] [--softgrasp target/release/softgrasp] [--tol 1e-9] [--seed 0]
-    /tmp/pinenv/bin/python tools/pin_crosscheck.py --self-test robots/*.urdf
+    .venv/bin/python tools/pin_crosscheck.py --self-test robots/*.urdf
 
 For each URDF it draws N seeded random (q, v, a, gravity) samples, runs
 `softgrasp dynamics --urdf F --q=.. --v=.. --a=.. --gravity=.. --frame=LINK ...` once per sample
 (every link of the URDF is requested as a frame), and compares every quantity in its JSON output
-against Pinocchio built from the same URDF. Sample 0 is q = v = a = 0 with gravity (0, 0, -9.81):
+against Pinocchio built from the same URDF with `<mimic>` honoured (`mimic=True`: a mimic joint
+is no coordinate; softgrasp's `mimic_joints` must list the same joints, masters, multipliers and
+offsets). Sample 0 is q = v = a = 0 with gravity (0, 0, -9.81):
 it is order-independent and is used to learn softgrasp's `joint_names` order.
 
 Error measure: per sample and per quantity, err = max|softgrasp - pinocchio| / max(1, max|pinocchio|)
@@ -39,8 +41,8 @@ import xml.etree.ElementTree as ET
 try:
     import numpy as np
 except ImportError as _e:
-    sys.stderr.write("pin_crosscheck: cannot import numpy (%s); run with /tmp/pinenv/bin/python, "
-                     "see tools/README.md\n" % _e)
+    sys.stderr.write("pin_crosscheck: cannot import numpy (%s); run with .venv/bin/python "
+                     "(sh tools/setup_venv.sh), see tools/README.md\n" % _e)
     sys.exit(2)
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -69,8 +71,8 @@ def import_pinocchio():
         return pinocchio
     except ImportError as e:  # one line, exit 2: prerequisite missing
         die(
-            "pin_crosscheck: cannot import pinocchio (%s); run with /tmp/pinenv/bin/python, "
-            "see tools/README.md" % e,
+            "pin_crosscheck: cannot import pinocchio (%s); run with .venv/bin/python "
+            "(sh tools/setup_venv.sh), see tools/README.md" % e,
             2,
         )
 
@@ -105,17 +107,23 @@ class PinRef:
     def __init__(self, pin, urdf):
         self.pin = pin
         self.urdf = urdf
-        self.model = pin.buildModelFromUrdf(urdf)
+        self.model = pin.buildModelFromUrdf(urdf, mimic=True)
         self.data = self.model.createData()
         self.links, self.urdf_joints = parse_urdf(urdf)
         m = self.model
         self.joint = {}  # name -> dict(iq, iv, continuous)
+        self.mimics = {}  # name -> (master name, multiplier, offset)
         self.unsupported = []
+        mimicked = dict(zip(list(m.mimicking_joints), list(m.mimicked_joints)))
         for jid in range(1, m.njoints):
             jm = m.joints[jid]
             name = m.names[jid]
             ujt = self.urdf_joints.get(name, {}).get("type")
-            if jm.nv == 1 and jm.nq == 2 and ujt == "continuous":
+            if jm.shortname() == "JointModelMimic":
+                e = jm.extract()
+                self.mimics[name] = (m.names[mimicked[jid]], float(e.scaling), float(e.offset))
+                continue
+            elif jm.nv == 1 and jm.nq == 2 and ujt == "continuous":
                 cont = True
             elif jm.nv == 1 and jm.nq == 1 and ujt in ("revolute", "prismatic"):
                 cont = False
@@ -177,7 +185,8 @@ class PinRef:
         for fname in frames:
             fid = self.frame_id[fname]
             oMf = d.oMf[fid]
-            J = pin.getFrameJacobian(m, d, fid, LWA)[:, P]
+            # (getFrameJacobian crashes Pinocchio 4.1.0 on a model with nv = 0.)
+            J = pin.getFrameJacobian(m, d, fid, LWA)[:, P] if m.nv else np.zeros((6, 0))
             fr[fname] = {
                 "position": oMf.translation.copy(),
                 "rotation": oMf.rotation.copy(),
@@ -206,8 +215,8 @@ def sample_q(ref, names, rng):
             j["type"] != "continuous"
             and lo is not None
             and hi is not None
-            and math.isfinite(lo)
-            and math.isfinite(hi)
+            and abs(lo) <= 1e4  # softgrasp reads bounds beyond +-1e4 as none
+            and abs(hi) <= 1e4
             and hi > lo
         )
         if finite:
@@ -290,6 +299,8 @@ class Stats:
         except (TypeError, ValueError):
             self.problems.append("%s: not numeric (%s)" % (key, where))
             return
+        if ref.size == 0 and got.size == 0:
+            got = ref  # an empty matrix is `[]` in JSON (nv = 0)
         if got.shape != ref.shape:
             self.problems.append(
                 "%s: shape %s, expected %s (%s)" % (key, got.shape, ref.shape, where))
@@ -338,8 +349,8 @@ def check_urdf(pin, urdf, cmd, nsamples, seed, tol):
     if ref.unsupported:
         print("  UNSUPPORTED joints (not compared): " + ", ".join(ref.unsupported))
         return False
-    if any(j["mimic"] for j in ref.urdf_joints.values()):
-        print("  note: URDF has <mimic> joints; Pinocchio treats them as independent joints")
+    if ref.mimics:
+        print("  mimic joints (Pinocchio mimic=True): %d" % len(ref.mimics))
     if ref.missing_links:
         print("  note: links that Pinocchio has no BODY frame for: " + ", ".join(ref.missing_links))
     frames = [l for l in ref.links if l in ref.frame_id]
@@ -362,6 +373,11 @@ def check_urdf(pin, urdf, cmd, nsamples, seed, tol):
                     or len(set(names)) != len(names)):
                 print("  FAIL: softgrasp joint_names %r != Pinocchio's moving joints %r"
                       % (names, ref.names_pin_order))
+                return False
+            got_mimics = {m.get("name"): (m.get("master"), m.get("multiplier"), m.get("offset"))
+                          for m in got.get("mimic_joints", [])}
+            if got_mimics != ref.mimics:
+                print("  FAIL: softgrasp mimic_joints %r != Pinocchio's %r" % (got_mimics, ref.mimics))
                 return False
         else:
             q = [qd[n] for n in names]
@@ -397,7 +413,12 @@ def check_urdf(pin, urdf, cmd, nsamples, seed, tol):
         print("  ... %d more problems" % (len(stats.problems) - 20))
     ok = ok and not stats.problems
     print("  %s (%d samples, tol %g)" % ("OK" if ok else "FAIL", len(samples), tol))
+    LAST["stats"] = stats
     return ok
+
+
+# The Stats of the last check_urdf call (for tools/erd_corpus.py).
+LAST = {}
 
 
 # ----------------------------------------------------------------------------------------------
@@ -416,9 +437,9 @@ def mock_cli(argv):
     ap.add_argument("--frame", action="append", default=[])
     o = ap.parse_args(argv)
     bug = os.environ.get("PIN_CROSSCHECK_MOCK_BUG", "")
-    model = pin.buildModelFromUrdf(o.urdf)
+    model = pin.buildModelFromUrdf(o.urdf, mimic=True)
     data = model.createData()
-    ids = [j for j in range(1, model.njoints)]
+    ids = [j for j in range(1, model.njoints) if model.joints[j].shortname() != "JointModelMimic"]
     rng = np.random.default_rng(12345)
     order = [int(j) for j in rng.permutation(ids)]  # the mock's own joint order (not Pinocchio's)
     names = [model.names[j] for j in order]
@@ -448,7 +469,14 @@ def mock_cli(argv):
         P[0], P[1] = P[1], P[0]
     Mu = pin.crba(model, data, qp, pin.Convention.WORLD)
     M = np.triu(Mu) + np.triu(Mu, 1).T
+    mimicked = dict(zip(list(model.mimicking_joints), list(model.mimicked_joints)))
+    mimic_joints = [{"name": model.names[j], "master": model.names[mimicked[j]],
+                     "multiplier": float(model.joints[j].extract().scaling),
+                     "offset": float(model.joints[j].extract().offset)}
+                    for j in range(1, model.njoints)
+                    if model.joints[j].shortname() == "JointModelMimic"]
     out = {"nq": len(names), "nv": len(names), "joint_names": names,
+           "mimic_joints": mimic_joints, "warnings": [],
            "mass_matrix": M[np.ix_(P, P)].tolist(),
            "bias": pin.rnea(model, data, qp, vp, np.zeros(model.nv))[P].tolist()}
     if a is not None:

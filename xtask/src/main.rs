@@ -1,9 +1,11 @@
 //! `cargo xtask TASK`: workspace tasks that drive the release binary and the dev-only tools.
 //!
 //! - `crosscheck [PYTHON]`: every `robots/*.urdf` against Pinocchio (`tools/pin_crosscheck.py`,
-//!   with a Python that has the `pin` wheel; default `/tmp/pinenv/bin/python`).
+//!   with a Python that has the `pin` wheel; default the repository's `.venv/bin/python`, set
+//!   up by `sh tools/setup_venv.sh`).
 //! - `pin-bench`: Pinocchio's C++ kernels and `softgrasp bench` side by side on the robots
-//!   (`tools/pin_bench.sh`, needs `/tmp/pin_timings`; see `tools/README.md`).
+//!   (`tools/pin_bench.sh`, needs `.venv/pin_timings` from `tools/setup_venv.sh`; see
+//!   `tools/README.md`).
 //! - `figures CSV [OUT_DIR]`: the paper's Figs. 6–10 and the energy, attitude-error and force
 //!   plots of one run's `timeseries.csv` (`docs/outputs.md`) as SVG files in `OUT_DIR` (default:
 //!   `figures/` beside the CSV).
@@ -175,7 +177,8 @@ fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let result = match args.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
         ["crosscheck", rest @ ..] if rest.len() <= 1 => {
-            let python = rest.first().copied().unwrap_or("/tmp/pinenv/bin/python");
+            let python =
+                rest.first().map(PathBuf::from).unwrap_or_else(|| root().join(".venv/bin/python"));
             build_release().and_then(|()| {
                 run(Command::new(python).arg("tools/pin_crosscheck.py").arg("robots/"))
             })

@@ -331,9 +331,14 @@ fn free_motion_conserves_energy_to_integrator_accuracy() {
             }
             (q, v)
         };
-        let (q1, v1) = drift(1e-3, &mut data);
+        // The step resolves the model's fastest motion: 1 ms for links of ~0.01 kg m² and
+        // more, shorter as sqrt of the smallest H_ii below that (the Allegro hand's gram-scale
+        // links are ~100 times faster than the project's robots).
+        let h_min = mb::crba(&model, &mut data, &q0).unwrap().diagonal().min();
+        let dt = 1e-3 * (h_min / 1e-2).sqrt().min(1.0);
+        let (q1, v1) = drift(dt, &mut data);
         let d1 = (energy(&mut data, q1.as_slice(), v1.as_slice()) - e0).abs();
-        let (q2, v2) = drift(5e-4, &mut data);
+        let (q2, v2) = drift(dt / 2.0, &mut data);
         let d2 = (energy(&mut data, q2.as_slice(), v2.as_slice()) - e0).abs();
         let scale = e0.abs() + mb::kinetic_energy(&model, &mut data, &q0, &v0).unwrap();
         assert!(d1 < 1e-7 * scale, "{name}: drift {d1:e} of {scale:e}");

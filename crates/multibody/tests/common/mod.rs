@@ -17,10 +17,26 @@ pub fn robot_files() -> Vec<PathBuf> {
     files
 }
 
-/// Every test model: the robots, and random trees of several sizes.
+/// The vendored robots from example-robot-data: `tests/robots/*/*.urdf`.
+pub fn vendored_robot_files() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/robots");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/robots exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|d| d.is_dir())
+        .flat_map(|d| std::fs::read_dir(d).unwrap().filter_map(|e| e.ok().map(|e| e.path())))
+        .filter(|p| p.extension().is_some_and(|e| e == "urdf"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 4, "{files:?}");
+    files
+}
+
+/// Every test model: the robots, the vendored robots, and random trees of several sizes.
 pub fn models() -> Vec<(String, Model)> {
     let mut out: Vec<(String, Model)> = robot_files()
         .into_iter()
+        .chain(vendored_robot_files())
         .map(|p| {
             let m = Model::from_urdf_file(&p).unwrap_or_else(|e| panic!("{e}"));
             (p.display().to_string(), m)
