@@ -171,7 +171,7 @@ class PinRef:
         ap = self.to_pin_v(names, a) if a is not None else None
         self.set_gravity(g)
         out = {"nq": self.n, "nv": self.n, "joint_names": list(names)}
-        M = pin.crba(m, d, qp).copy()
+        M = np.reshape(pin.crba(m, d, qp), (m.nv, m.nv)).copy()
         M = np.triu(M) + np.triu(M, 1).T
         out["mass_matrix"] = M[np.ix_(P, P)]
         out["bias"] = pin.nonLinearEffects(m, d, qp, vp).copy()[P]
@@ -186,7 +186,9 @@ class PinRef:
             fid = self.frame_id[fname]
             oMf = d.oMf[fid]
             # (getFrameJacobian crashes Pinocchio 4.1.0 on a model with nv = 0.)
-            J = pin.getFrameJacobian(m, d, fid, LWA)[:, P] if m.nv else np.zeros((6, 0))
+            # (eigenpy returns a 6 x 1 matrix as a vector: reshape.)
+            J = np.reshape(pin.getFrameJacobian(m, d, fid, LWA), (6, m.nv))[:, P] if m.nv \
+                else np.zeros((6, 0))
             fr[fname] = {
                 "position": oMf.translation.copy(),
                 "rotation": oMf.rotation.copy(),
@@ -467,7 +469,7 @@ def mock_cli(argv):
     P = [model.joints[j].idx_v for j in order]
     if bug == "swap_columns" and len(P) >= 2:
         P[0], P[1] = P[1], P[0]
-    Mu = pin.crba(model, data, qp, pin.Convention.WORLD)
+    Mu = np.reshape(pin.crba(model, data, qp, pin.Convention.WORLD), (model.nv, model.nv))
     M = np.triu(Mu) + np.triu(Mu, 1).T
     mimicked = dict(zip(list(model.mimicking_joints), list(model.mimicked_joints)))
     mimic_joints = [{"name": model.names[j], "master": model.names[mimicked[j]],
@@ -490,7 +492,7 @@ def mock_cli(argv):
             return 3
         pin.framesForwardKinematics(model, data, qp)
         oMf = data.oMf[fid]
-        Jw = pin.computeFrameJacobian(model, data, qp, fid, WORLD)[:, P]
+        Jw = np.reshape(pin.computeFrameJacobian(model, data, qp, fid, WORLD), (6, model.nv))[:, P]
         # WORLD -> LOCAL_WORLD_ALIGNED by hand: v_point = v_origin + w x p
         Jlin = Jw[:3] + np.cross(Jw[3:].T, oMf.translation).T
         pin.forwardKinematics(model, data, qp, vp, np.zeros(model.nv))
@@ -574,7 +576,12 @@ def self_test_urdf(pin, urdf, nsamples, seed):
         h = 1e-6
         # (3) gravity torque = dU/dq (FD through the mapping and the (cos, sin) conversion)
         ref.set_gravity(g)
-        U = lambda qq: pin.computePotentialEnergy(m, ref.data, ref.to_pin_q(names, qq))
+        def U(qq):
+            # -g . sum m_i c_i over the joints' bodies (computePotentialEnergy refuses mimic
+            # joints in Pinocchio 4.1.0; forwardKinematics handles them)
+            pin.forwardKinematics(m, ref.data, ref.to_pin_q(names, qq))
+            return -sum(Y.mass * np.dot(m.gravity.linear, ref.data.oMi[i].act(Y.lever))
+                        for i, Y in enumerate(m.inertias))
         dU = np.array([(U(q + h * np.eye(n)[j]) - U(q - h * np.eye(n)[j])) / (2 * h) for j in range(n)])
         note("gravity torque vs FD dU/dq (rel)", np.max(np.abs(dU - r0["bias"]))
              / max(1, np.max(np.abs(dU))))

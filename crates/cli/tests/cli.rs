@@ -92,9 +92,12 @@ fn bench_reports_every_kernel_as_json() {
     let out = softgrasp(&["bench", "--urdf", &robot("arm7.urdf"), "--json"]);
     assert!(out.status.success());
     let json: Value = serde_json::from_slice(&out.stdout).unwrap();
-    for k in ["fk_ns", "jacobians_ns", "crba_ns", "rnea_ns", "aba_ns"] {
-        assert!(json[k].as_f64().is_some_and(|t| t > 0.0), "{k}");
+    for k in ["fk", "jacobians", "crba", "rnea", "aba"] {
+        assert!(json[format!("{k}_ns")].as_f64().is_some_and(|t| t > 0.0), "{k}");
+        // arm7 is small: full batches of 2000 calls fit the time budget.
+        assert_eq!(json[format!("{k}_calls_per_batch")], 2000, "{k}");
     }
+    assert_eq!(json["warnings"], serde_json::json!([]));
 }
 
 fn scenario(name: &str) -> String {
@@ -203,4 +206,103 @@ fn a_run_ending_between_rows_records_its_end_and_its_duration() {
     assert_eq!(resolved["parameters"]["simulation"]["duration"], 0.015);
     assert!(std::path::Path::new(resolved["urdf"].as_str().unwrap()).is_absolute());
     std::fs::remove_dir_all(&out).unwrap();
+}
+
+fn fixture(path: &str) -> String {
+    format!("{}/../../tests/{path}", env!("CARGO_MANIFEST_DIR"))
+}
+
+#[test]
+fn dynamics_lists_mimic_joints_and_warnings() {
+    let out =
+        softgrasp(&["dynamics", "--urdf", &fixture("fixtures/good/mimic.urdf"), "--q", "0.3"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!((json["nq"].as_u64(), json["nv"].as_u64()), (Some(1), Some(1)));
+    assert_eq!(json["joint_names"], serde_json::json!(["j1"]));
+    let mimic = &json["mimic_joints"][0];
+    assert_eq!((mimic["name"].as_str(), mimic["master"].as_str()), (Some("j2"), Some("j1")));
+    assert_eq!((mimic["multiplier"].as_f64(), mimic["offset"].as_f64()), (Some(-1.0), Some(0.0)));
+    assert_eq!(json["warnings"], serde_json::json!([]));
+    assert!(out.stderr.is_empty());
+    // The Allegro hand's triangle-inequality inertias: one stderr line and one entry each.
+    let allegro = fixture("robots/allegro_right_hand/allegro_right_hand.urdf");
+    let out = softgrasp(&["dynamics", "--urdf", &allegro]);
+    assert!(out.status.success());
+    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let warnings = json["warnings"].as_array().unwrap();
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(!warnings.is_empty() && stderr.lines().count() == warnings.len(), "{stderr}");
+    for (line, w) in stderr.lines().zip(warnings) {
+        assert_eq!(line, format!("softgrasp: warning: {}", w.as_str().unwrap()));
+        assert!(line.contains("link '") && line.contains("allegro_right_hand.urdf: "), "{line}");
+    }
+    for command in ["dynamics", "bench"] {
+        let e = one_line_error(&[command, "--urdf", &allegro, "--strict"]);
+        assert!(e.contains("breaks the triangle inequality"), "{e}");
+    }
+}
+
+#[test]
+fn out_of_range_inputs_are_refused_and_json_has_no_null() {
+    let urdf = robot("arm7.urdf");
+    let e = one_line_error(&["dynamics", "--urdf", &urdf, "--v=1e200,0,0,0,0,0,0"]);
+    assert!(e.contains("--v: 1e200 is out of range (|x| ≤ 1e4)"), "{e}");
+    let e = one_line_error(&["dynamics", "--urdf", &urdf, "--gravity=0,0,-1e308"]);
+    assert!(e.contains("--gravity: -1e308 is out of range (|x| ≤ 1e3)"), "{e}");
+    let e = one_line_error(&["dynamics", "--urdf", &urdf, "--q=1e5,0,0,0,0,0,0"]);
+    assert!(e.contains("--q: 1e5 is out of range"), "{e}");
+    // At the bounds every number is finite.
+    let big = "1e4,-1e4,1e4,-1e4,1e4,-1e4,1e4";
+    let out = softgrasp(&[
+        "dynamics",
+        "--urdf",
+        &urdf,
+        "--q",
+        big,
+        "--v",
+        big,
+        "--a=1e6,1e6,1e6,1e6,1e6,1e6,1e6",
+        "--gravity=1e3,-1e3,1e3",
+        "--frame",
+        "tool",
+    ]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let text = String::from_utf8(out.stdout).unwrap();
+    assert!(!text.contains("null"), "{text}");
+}
+
+#[test]
+fn hostile_urdfs_are_refused_by_every_command() {
+    let dir = temp_dir("hostile");
+    std::fs::create_dir_all(&dir).unwrap();
+    let deep = dir.join("deep.urdf");
+    let depth = 20_000;
+    let text = format!(
+        "<robot name=\"r\"><link name=\"base\"/>{}{}</robot>",
+        "<a>".repeat(depth),
+        "</a>".repeat(depth)
+    );
+    std::fs::write(&deep, text).unwrap();
+    let deep = deep.to_str().unwrap();
+    for command in ["dynamics", "bench"] {
+        let e = one_line_error(&[command, "--urdf", deep]);
+        assert!(e.contains("XML elements nested deeper than 64 levels"), "{e}");
+    }
+    let scenario_text = std::fs::read_to_string(scenario("paper.toml"))
+        .unwrap()
+        .replace("../robots/paper_hand_arm.urdf", deep);
+    let toml = dir.join("deep.toml");
+    std::fs::write(&toml, scenario_text).unwrap();
+    let out_dir = dir.join("out");
+    let e = one_line_error(&["run", toml.to_str().unwrap(), "--out", out_dir.to_str().unwrap()]);
+    assert!(e.contains("XML elements nested deeper than 64 levels"), "{e}");
+    // Not a regular file: refused at once instead of read forever.
+    for path in ["/dev/zero", dir.to_str().unwrap()] {
+        if std::path::Path::new(path).exists() {
+            let e = one_line_error(&["dynamics", "--urdf", path]);
+            assert!(e.ends_with(": is not a regular file\n"), "{e}");
+        }
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
 }
