@@ -68,18 +68,31 @@ fn composite_mass_matrix(model: &Model, data: &mut Data) {
     }
     // Entries of bodies on different branches stay zero.
     data.mass_matrix.as_mut_slice().fill(0.0);
+    let mimics = model.has_mimics();
     for i in (0..model.nbodies()).rev() {
-        let (c_i, m_i) = (model.coordinates[i], model.multipliers[i]);
         let f = data.composite[i].mul_motion(&data.subspace_world[i]);
-        data.mass_matrix[(c_i, c_i)] += m_i * m_i * data.subspace_world[i].dot(&f);
-        let mut j = i;
-        while let Some(p) = model.parents[j] {
-            j = p.0;
-            let (c_j, m_j) = (model.coordinates[j], model.multipliers[j]);
-            let h_ij = m_i * m_j * data.subspace_world[j].dot(&f);
-            // With c_i == c_j (a mimic below its master) both land on the diagonal.
-            data.mass_matrix[(c_i, c_j)] += h_ij;
-            data.mass_matrix[(c_j, c_i)] += h_ij;
+        if mimics {
+            let (c_i, m_i) = (model.coordinates[i], model.multipliers[i]);
+            data.mass_matrix[(c_i, c_i)] += m_i * m_i * data.subspace_world[i].dot(&f);
+            let mut j = i;
+            while let Some(p) = model.parents[j] {
+                j = p.0;
+                let (c_j, m_j) = (model.coordinates[j], model.multipliers[j]);
+                let h_ij = m_i * m_j * data.subspace_world[j].dot(&f);
+                // With c_i == c_j (a mimic below its master) both land on the diagonal.
+                data.mass_matrix[(c_i, c_j)] += h_ij;
+                data.mass_matrix[(c_j, c_i)] += h_ij;
+            }
+        } else {
+            // Body i is coordinate i: each entry is written once.
+            data.mass_matrix[(i, i)] = data.subspace_world[i].dot(&f);
+            let mut j = i;
+            while let Some(p) = model.parents[j] {
+                j = p.0;
+                let h_ij = data.subspace_world[j].dot(&f);
+                data.mass_matrix[(i, j)] = h_ij;
+                data.mass_matrix[(j, i)] = h_ij;
+            }
         }
         if let Some(p) = model.parents[i] {
             let ic = data.composite[i];
