@@ -50,14 +50,20 @@ int main(int argc, char** argv) {
   const Eigen::VectorXd v = Eigen::VectorXd::Random(model.nv);
   const Eigen::VectorXd a = Eigen::VectorXd::Random(model.nv);
   const Eigen::VectorXd tau = Eigen::VectorXd::Random(model.nv);
-  std::cout << "model " << argv[1] << " nq=" << model.nq << " nv=" << model.nv << "\n";
-  std::cout << "fk_ns " << median_ns([&] { pin::forwardKinematics(model, data, q); }) << "\n";
-  std::cout << "rnea_ns " << median_ns([&] { pin::rnea(model, data, q, v, a); }) << "\n";
+  std::cout << "model " << argv[1] << " nq=" << model.nq << " nv=" << model.nv << std::endl;
+  std::cout << "fk_ns " << median_ns([&] { pin::forwardKinematics(model, data, q); }) << std::endl;
+  std::cout << "rnea_ns " << median_ns([&] { pin::rnea(model, data, q, v, a); }) << std::endl;
   std::cout << "crba_ns "
-            << median_ns([&] { pin::crba(model, data, q, pin::Convention::WORLD); }) << "\n";
-  std::cout << "aba_ns "
-            << median_ns([&] { pin::aba(model, data, q, v, tau, pin::Convention::WORLD); }) << "\n";
+            << median_ns([&] { pin::crba(model, data, q, pin::Convention::WORLD); }) << std::endl;
+  // Pinocchio 4.1's aba refuses models with mimic joints ("This algorithm does not support
+  // Joint Mimic type"; without its checks it crashes): not timed there.
+  if (model.mimicking_joints.empty())
+    std::cout << "aba_ns "
+              << median_ns([&] { pin::aba(model, data, q, v, tau, pin::Convention::WORLD); })
+              << std::endl;
+  else
+    std::cout << "aba_ns unsupported (mimic joints)" << std::endl;
   std::cout << "jacobians_ns " << median_ns([&] { pin::computeJointJacobians(model, data, q); })
-            << "\n";
+            << std::endl;
   return 0;
 }
