@@ -15,11 +15,17 @@
 //! | [`rnea`], [`nonlinear_effects`] | inverse dynamics `τ = H q̈ + h(q, q̇)` and the bias `h` |
 //! | [`aba`] | forward dynamics `q̈ = H⁻¹ (τ - h)` |
 //! | [`kinematics_and_dynamics`] | `forward_kinematics_velocity`, `H` and `h` on one set of placements |
-//! | [`kinetic_energy`], [`potential_energy`] | energies |
+//! | [`kinetic_energy`], [`potential_energy`], [`gravity_potential`] | energies (the last from the placements already in `data`) |
+//!
+//! Every algorithm that takes vectors checks their sizes (also in release builds) and returns
+//! a [`SizeError`] naming the argument instead of panicking.
 //!
 //! Joints: revolute, continuous and prismatic ones are degrees of freedom (one coordinate
 //! each, in the order of [`Model::joint_names`]); fixed joints merge their child link into the
-//! parent body, and every link stays a [`Frame`] that can be queried.
+//! parent body, and every link stays a [`Frame`] that can be queried. A `<mimic>` joint moves
+//! a body ([`BodyId`]) but is no coordinate: its value is `multiplier · q[master] + offset`
+//! ([`Model::mimics`]), so bodies can outnumber coordinates. Loading checks every number's
+//! range; doubtful inertias load with [`Model::warnings`] unless [`LoadOptions::strict`].
 //!
 //! ```
 //! use nalgebra::{DVector, Vector3};
