@@ -12,11 +12,6 @@ use std::path::PathBuf;
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
-#[command(
-    long_about = "Time forward kinematics, joint Jacobians, CRBA, RNEA and ABA: the median over \
-31 batches of the mean ns per call. A batch is 2000 calls, or fewer on a large model so that \
-each kernel takes about 2 s (the whole command about 10 s plus loading)."
-)]
 pub struct Args {
     /// The robot's URDF.
     #[arg(long)]
@@ -36,18 +31,26 @@ const OUTER: usize = 31;
 /// Time budget of one kernel, in seconds (warm-up and the 31 batches).
 pub const BUDGET_S: f64 = 2.0;
 
+/// [`timed`] within [`BUDGET_S`].
+fn median_ns(f: impl FnMut() -> Result<(), mb::SizeError>) -> Result<(f64, usize), String> {
+    timed(BUDGET_S, f)
+}
+
 /// Median over `OUTER` batches of the mean time of the calls of one batch, in ns, and the
-/// calls per batch: `INNER`, or fewer so that the warm-up and `OUTER` batches fit `BUDGET_S`.
-fn median_ns(mut f: impl FnMut() -> Result<(), mb::SizeError>) -> Result<(f64, usize), String> {
+/// calls per batch: `INNER`, or fewer so that the warm-up and `OUTER` batches fit `budget_s`.
+fn timed(
+    budget_s: f64,
+    mut f: impl FnMut() -> Result<(), mb::SizeError>,
+) -> Result<(f64, usize), String> {
     // Estimate the time per call from calls filling 1% of the budget (at least one).
-    let probe = Duration::from_secs_f64(BUDGET_S / 100.0);
+    let probe = Duration::from_secs_f64(budget_s / 100.0);
     let (start, mut calls) = (Instant::now(), 0usize);
     while calls < INNER && (calls == 0 || start.elapsed() < probe) {
         f().map_err(|e| e.to_string())?;
         calls += 1;
     }
     let per_call = start.elapsed().as_secs_f64() / calls as f64;
-    let inner = ((BUDGET_S / ((OUTER + 1) as f64 * per_call)) as usize).clamp(1, INNER);
+    let inner = ((budget_s / ((OUTER + 1) as f64 * per_call)) as usize).clamp(1, INNER);
     for _ in 0..inner {
         f().map_err(|e| e.to_string())?;
     }
@@ -123,4 +126,27 @@ pub fn run(args: &Args) -> Result<(), String> {
         crate::print_line(&table)?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_slow_kernel_gets_fewer_calls_within_the_budget() {
+        // 1 ms per call, 0.1 s budget: 3 calls per batch (0.1 / (32 x 1 ms)).
+        let start = Instant::now();
+        let (ns, calls) = timed(0.1, || {
+            std::thread::sleep(Duration::from_millis(1));
+            Ok(())
+        })
+        .unwrap();
+        assert!((1..=3).contains(&calls), "{calls}");
+        assert!(ns >= 1e6, "{ns}");
+        // Probe, warm-up and 31 batches: well under a second, not 31 x 2000 ms.
+        assert!(start.elapsed() < Duration::from_secs(1), "{:?}", start.elapsed());
+        // A fast kernel keeps full batches.
+        let (_, calls) = timed(0.1, || Ok(())).unwrap();
+        assert_eq!(calls, INNER);
+    }
 }

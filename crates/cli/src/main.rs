@@ -36,7 +36,11 @@ struct Cli {
 enum Command {
     /// Print a robot's dynamics at one state as JSON.
     Dynamics(dynamics::Args),
-    /// Time the dynamics kernels on a robot (median ns per call).
+    /// Time the dynamics kernels on a robot (median ns per call, about 2 s per kernel).
+    ///
+    /// Forward kinematics, joint Jacobians, CRBA, RNEA and ABA: the median over 31 batches of
+    /// the mean ns per call. A batch is 2000 calls, or fewer on a large model so that each
+    /// kernel takes about 2 s (the whole command about 10 s, plus loading).
     Bench(bench::Args),
     /// Run a scenario file: initial grasp, optional settling, attitude control; write the record.
     Run(run::Args),
