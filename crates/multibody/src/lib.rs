@@ -15,11 +15,17 @@
 //! | [`rnea`], [`nonlinear_effects`] | inverse dynamics `τ = H q̈ + h(q, q̇)` and the bias `h` |
 //! | [`aba`] | forward dynamics `q̈ = H⁻¹ (τ - h)` |
 //! | [`kinematics_and_dynamics`] | `forward_kinematics_velocity`, `H` and `h` on one set of placements |
-//! | [`kinetic_energy`], [`potential_energy`] | energies |
+//! | [`kinetic_energy`], [`potential_energy`], [`gravity_potential`] | energies (the last from the placements already in `data`) |
+//!
+//! Every algorithm that takes vectors checks their sizes (also in release builds) and returns
+//! a [`SizeError`] naming the argument instead of panicking.
 //!
 //! Joints: revolute, continuous and prismatic ones are degrees of freedom (one coordinate
 //! each, in the order of [`Model::joint_names`]); fixed joints merge their child link into the
-//! parent body, and every link stays a [`Frame`] that can be queried.
+//! parent body, and every link stays a [`Frame`] that can be queried. A `<mimic>` joint moves
+//! a body ([`BodyId`]) but is no coordinate: its value is `multiplier · q[master] + offset`
+//! ([`Model::mimics`]), so bodies can outnumber coordinates. Loading checks every number's
+//! range; doubtful inertias load with [`Model::warnings`] unless [`LoadOptions::strict`].
 //!
 //! ```
 //! use nalgebra::{DVector, Vector3};
@@ -36,13 +42,13 @@
 //! let mut data = Data::new(&model);
 //! let q = [0.3];
 //! // A point mass 0.5 m below the hinge: H = m l².
-//! let h = mb::crba(&model, &mut data, &q);
+//! let h = mb::crba(&model, &mut data, &q)?;
 //! assert!((h[(0, 0)] - 0.5).abs() < 1e-12);
 //! // Gravity torque m g l sin(q), opposing the deflection.
 //! let g = Vector3::new(0.0, 0.0, -9.81);
-//! let tau = mb::nonlinear_effects(&model, &mut data, &q, &[0.0], &g);
+//! let tau = mb::nonlinear_effects(&model, &mut data, &q, &[0.0], &g)?;
 //! assert!((tau[0] - 2.0 * 9.81 * 0.5 * 0.3f64.sin()).abs() < 1e-12);
-//! # Ok::<(), softgrasp_multibody::ModelError>(())
+//! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
 mod data;
@@ -54,11 +60,16 @@ mod urdf;
 
 pub use data::Data;
 pub use dynamics::{
-    aba, crba, kinematics_and_dynamics, kinetic_energy, nonlinear_effects, potential_energy, rnea,
+    aba, crba, gravity_potential, kinematics_and_dynamics, kinetic_energy, nonlinear_effects,
+    potential_energy, rnea,
 };
-pub use error::ModelError;
+pub use error::{ModelError, SizeError};
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, frame_placement, joint_jacobians,
     point_bias_acceleration, point_jacobian, point_velocity,
 };
-pub use model::{Frame, FrameId, JointInfo, JointKind, JointLimits, Model};
+pub use model::{BodyId, Frame, FrameId, JointInfo, JointKind, JointLimits, MimicJoint, Model};
+pub use urdf::{
+    INERTIA_FLOOR_M2, LoadOptions, MAX_ANGLE, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_MULTIPLIER,
+    MAX_RATE, MAX_URDF_BYTES, MAX_XML_DEPTH,
+};

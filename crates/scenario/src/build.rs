@@ -508,7 +508,8 @@ impl Builder {
             Some(q) => DVector::from_column_slice(q),
             None => DVector::zeros(n),
         };
-        let grasp = solve_grasp(system.model(), targets, &q_guess, 500, 1e-13);
+        let grasp = solve_grasp(system.model(), targets, &q_guess, 500, 1e-13)
+            .map_err(|e| self.err("initial.q_guess", e.to_string()))?;
         if grasp.residual >= IK_TOLERANCE {
             return Err(self.err(
                 "fingers",

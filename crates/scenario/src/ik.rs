@@ -1,7 +1,7 @@
 //! The initial grasp: joint angles that put every fingertip centre at its target point.
 
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
-use softgrasp_multibody::{self as mb, Data, FrameId, Model};
+use softgrasp_multibody::{self as mb, Data, FrameId, Model, SizeError};
 
 /// Outcome of [`solve_grasp`].
 #[derive(Debug, Clone, PartialEq)]
@@ -24,7 +24,7 @@ pub fn solve_grasp(
     q_guess: &DVector<f64>,
     max_iterations: usize,
     tolerance: f64,
-) -> GraspSolution {
+) -> Result<GraspSolution, SizeError> {
     let (n, m) = (model.nv(), 3 * tips.len());
     let mut data = Data::new(model);
     let (mut jl, mut ja) = (Matrix3xX::zeros(n), Matrix3xX::zeros(n));
@@ -33,18 +33,18 @@ pub fn solve_grasp(
     // Stacked error `p_i - x_0i(q)` (and optionally the Jacobian) at `q`.
     let mut residuals =
         |q: &DVector<f64>, jac: Option<&mut DMatrix<f64>>, err: &mut DVector<f64>| {
-            mb::forward_kinematics(model, &mut data, q.as_slice());
+            mb::forward_kinematics(model, &mut data, q.as_slice())?;
             let mut jac = jac;
             for (i, (frame, target)) in tips.iter().enumerate() {
                 let p = mb::frame_placement(model, &data, *frame).translation;
                 err.fixed_rows_mut::<3>(3 * i).copy_from(&(target - p));
                 if let Some(j) = jac.as_deref_mut() {
-                    mb::point_jacobian(model, &data, *frame, &Vector3::zeros(), &mut jl, &mut ja);
+                    mb::point_jacobian(model, &data, *frame, &Vector3::zeros(), &mut jl, &mut ja)?;
                     j.view_mut((3 * i, 0), (3, n)).copy_from(&jl);
                 }
             }
             // The largest distance of a tip centre from its target.
-            (0..tips.len()).map(|i| err.fixed_rows::<3>(3 * i).norm()).fold(0.0, f64::max)
+            Ok((0..tips.len()).map(|i| err.fixed_rows::<3>(3 * i).norm()).fold(0.0, f64::max))
         };
     // An empty range (a URDF `<limit>` without bounds reads as 0..0) is no limit.
     let clamp = |q: &mut DVector<f64>| {
@@ -56,7 +56,7 @@ pub fn solve_grasp(
     };
     let mut q = q_guess.clone();
     clamp(&mut q);
-    let mut norm = residuals(&q, Some(&mut jac), &mut err);
+    let mut norm = residuals(&q, Some(&mut jac), &mut err)?;
     let mut mu = 1e-2;
     let mut iterations = 0;
     // A non-finite residual (a NaN in the model) cannot improve: stop at once.
@@ -70,16 +70,16 @@ pub fn solve_grasp(
         let mut trial = &q + jac.transpose() * chol.solve(&err);
         clamp(&mut trial);
         let mut trial_err = DVector::zeros(m);
-        let trial_norm = residuals(&trial, None, &mut trial_err);
+        let trial_norm = residuals(&trial, None, &mut trial_err)?;
         if trial_norm < norm {
             q = trial;
-            norm = residuals(&q, Some(&mut jac), &mut err);
+            norm = residuals(&q, Some(&mut jac), &mut err)?;
             mu = (mu / 3.0).max(1e-12);
         } else {
             mu = (mu * 4.0).min(1e3);
         }
     }
-    residuals(&q, Some(&mut jac), &mut err);
+    residuals(&q, Some(&mut jac), &mut err)?;
     // The caller refuses robots without joints; an empty Jacobian has no singular values. The
     // SVD's iterations are capped (it would not end on a NaN); no answer counts as singular.
     // (The tolerance is that of nalgebra's `singular_values`.)
@@ -88,5 +88,5 @@ pub fn solve_grasp(
         _ => (0.0, 0.0),
     };
     let residual = if norm.is_finite() { norm } else { f64::INFINITY };
-    GraspSolution { q, residual, iterations, jacobian_singular_values: sv }
+    Ok(GraspSolution { q, residual, iterations, jacobian_singular_values: sv })
 }

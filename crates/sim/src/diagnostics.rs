@@ -129,16 +129,12 @@ pub fn compute_energy<C: Controller + ?Sized>(
     let mut terms = EnergyTerms { energy: out.kinetic_energy, dissipation: -0.0, other: -0.0 };
     controller.energy(&input, ws.control.as_slice(), &state.omega_WO(), &mut terms);
 
-    // P (eq. 12) and gravity: -gᵀ Σ m_i p_WCi over the bodies (placements from evaluate).
+    // P (eq. 12) and gravity: -gᵀ Σ m_b p_WCb over every body (placements from evaluate; the
+    // workspace's multibody data is the system model's, so its size is right).
     out.elastic_energy = ws.contact.elastic_energy();
     let g = system.gravity();
-    let model = system.model();
-    let robot: f64 = (0..n)
-        .map(|i| {
-            let (x_WB, inertia) = (&ws.multibody.x_world[i], &model.inertias[i]);
-            -g.dot(&(x_WB.rotation * inertia.first_moment + x_WB.translation * inertia.mass))
-        })
-        .sum();
+    let robot = softgrasp_multibody::gravity_potential(system.model(), &ws.multibody, g)
+        .unwrap_or(f64::NAN);
     out.gravity_potential = robot - system.contact().object().mass() * g.dot(&state.p_WO);
     out.energy = terms.energy + out.elastic_energy + out.gravity_potential;
 

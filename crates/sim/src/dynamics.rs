@@ -210,7 +210,7 @@ fn solve(l: &DMatrix<f64>, b: MatMut<'_, f64>, stack: &mut MemBuffer) {
 /// `J_0i`, `J_Ωi`, `J̇_0i q̇`, `J̇_Ωi q̇` (docs/model.md §1).
 /// Needs [`softgrasp_multibody::forward_kinematics_velocity`] (or the fused
 /// [`softgrasp_multibody::kinematics_and_dynamics`]) at `(q, q̇)` in `ws.multibody`.
-fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
+fn fingertip_kinematics(system: &System, ws: &mut Workspace) -> Result<(), SimError> {
     let model = system.model();
     for (finger, tip) in system.fingers().iter().zip(ws.fingertips.iter_mut()) {
         let data = &ws.multibody;
@@ -223,12 +223,19 @@ fn fingertip_kinematics(system: &System, ws: &mut Workspace) {
             &finger.p_FC_F,
             &mut tip.jacobian_linear,
             &mut tip.jacobian_angular,
-        );
+        )
+        .map_err(size_error)?;
         (tip.v_W, tip.omega_W) =
             softgrasp_multibody::point_velocity(model, data, finger.frame, &finger.p_FC_F);
         (tip.bias_linear, tip.bias_angular) =
             softgrasp_multibody::point_bias_acceleration(model, data, finger.frame, &finger.p_FC_F);
     }
+    Ok(())
+}
+
+/// A multibody argument-size error as a [`SimError`].
+fn size_error(e: softgrasp_multibody::SizeError) -> SimError {
+    SimError::DimensionMismatch { what: e.argument, expected: e.expected, found: e.found }
 }
 
 /// Evaluates the closed loop of `system` and `controller` at `state` and time `t`, and returns
@@ -271,8 +278,9 @@ pub fn evaluate<'w, C: Controller + ?Sized>(
     // H, h and the kinematics on one set of placements.
     let model = system.model();
     let g = system.gravity();
-    softgrasp_multibody::kinematics_and_dynamics(model, &mut ws.multibody, q, qd, g);
-    fingertip_kinematics(system, ws);
+    softgrasp_multibody::kinematics_and_dynamics(model, &mut ws.multibody, q, qd, g)
+        .map_err(size_error)?;
+    fingertip_kinematics(system, ws)?;
     ws.object = state.object_state();
     compute_contacts(system.contact(), &mut ws.contact, &ws.object, &ws.fingertips)
         .map_err(SimError::Contact)?;

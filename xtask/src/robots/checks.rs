@@ -12,16 +12,8 @@ pub struct Posed<'a> {
 
 impl<'a> Posed<'a> {
     pub fn new(model: &'a Model, q: &[f64]) -> Result<Self, String> {
-        if q.len() != model.nq() {
-            return Err(format!(
-                "{}: {} joint angles for {} joints",
-                model.name,
-                q.len(),
-                model.nq()
-            ));
-        }
         let mut data = Data::new(model);
-        mb::forward_kinematics(model, &mut data, q);
+        mb::forward_kinematics(model, &mut data, q).map_err(|e| format!("{}: {e}", model.name))?;
         Ok(Self { model, data })
     }
 

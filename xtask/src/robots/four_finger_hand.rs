@@ -339,8 +339,8 @@ pub fn check_grasp(model: &Model, report: &mut Report) -> Result<(), String> {
     // The documented angles are rounded to 1e-6 rad: the IK from them must reach the exact
     // targets without moving them by more than that rounding (times the finger's 1/σ).
     let q0 = DVector::from_vec(q);
-    let start = solve_grasp(model, &targets, &q0, 0, 0.0);
-    let exact = solve_grasp(model, &targets, &q0, 100, 1e-13);
+    let start = solve_grasp(model, &targets, &q0, 0, 0.0).map_err(|e| e.to_string())?;
+    let exact = solve_grasp(model, &targets, &q0, 100, 1e-13).map_err(|e| e.to_string())?;
     let moved = (&exact.q - &q0).amax();
     let (s_min, s_max) = exact.jacobian_singular_values;
     report.check(

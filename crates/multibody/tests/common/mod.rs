@@ -4,7 +4,7 @@
 use softgrasp_multibody::Model;
 use std::path::PathBuf;
 
-pub use softgrasp_testkit::{Rng, random_urdf};
+pub use softgrasp_testkit::{Rng, random_urdf, random_urdf_with_mimics};
 
 /// The project's robot files.
 pub fn robot_files() -> Vec<PathBuf> {
@@ -17,10 +17,26 @@ pub fn robot_files() -> Vec<PathBuf> {
     files
 }
 
-/// Every test model: the robots, and random trees of several sizes.
+/// The vendored robots from example-robot-data: `tests/robots/*/*.urdf`.
+pub fn vendored_robot_files() -> Vec<PathBuf> {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../tests/robots");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(&dir)
+        .expect("tests/robots exists")
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|d| d.is_dir())
+        .flat_map(|d| std::fs::read_dir(d).unwrap().filter_map(|e| e.ok().map(|e| e.path())))
+        .filter(|p| p.extension().is_some_and(|e| e == "urdf"))
+        .collect();
+    files.sort();
+    assert_eq!(files.len(), 4, "{files:?}");
+    files
+}
+
+/// Every test model: the robots, the vendored robots, and random trees of several sizes.
 pub fn models() -> Vec<(String, Model)> {
     let mut out: Vec<(String, Model)> = robot_files()
         .into_iter()
+        .chain(vendored_robot_files())
         .map(|p| {
             let m = Model::from_urdf_file(&p).unwrap_or_else(|e| panic!("{e}"));
             (p.display().to_string(), m)
@@ -33,6 +49,13 @@ pub fn models() -> Vec<(String, Model)> {
         if m.nv() > 0 {
             out.push((format!("random tree seed {seed}, {links} links"), m));
         }
+    }
+    // Trees with mimic joints: bodies outnumber coordinates.
+    for (seed, links) in [(6, 8), (7, 14), (8, 20), (9, 26)] {
+        let urdf = random_urdf_with_mimics(seed, links);
+        let m = Model::from_urdf_str(&urdf, "mimic.urdf").unwrap_or_else(|e| panic!("{e}\n{urdf}"));
+        assert!(m.has_mimics(), "seed {seed} drew no mimic joint");
+        out.push((format!("random tree with mimics seed {seed}, {links} links"), m));
     }
     out
 }
