@@ -85,6 +85,10 @@ pub enum SimError {
     /// The controller rejected its input (sizes).
     #[error("controller: {0}")]
     Control(ControlError),
+    /// An iterative analysis did not converge: the equilibrium Newton iteration
+    /// ([`crate::find_equilibrium`]), the eigenvalue solver, or a gain bisection.
+    #[error("{what} did not converge after {iterations} iterations (residual {})", Num(*.residual))]
+    NotConverged { what: &'static str, iterations: usize, residual: f64 },
     /// A fault event at time `t`: the run stops there, and whatever was recorded before stays
     /// with the caller.
     #[error("t = {} s: {source}", time(.t))]
@@ -120,6 +124,7 @@ impl SimError {
             Self::InvalidParameter { .. } => "InvalidParameter",
             Self::Contact(_) => "Contact",
             Self::Control(_) => "Control",
+            Self::NotConverged { .. } => "NotConverged",
             Self::Fault { source, .. } => source.kind(),
         }
     }

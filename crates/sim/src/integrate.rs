@@ -183,7 +183,7 @@ impl<C: Controller> Stepper<C> {
 }
 
 /// `out = base ⊕ δ`: `q₀ + Δq`, `x₀ + Δx`, `exp(θ) R₀`, `v₀ + Δv`.
-fn retract(base: &State, delta: &DVector<f64>, out: &mut State) {
+pub(crate) fn retract(base: &State, delta: &DVector<f64>, out: &mut State) {
     let n = base.q.len();
     let nv = base.v.len();
     out.q.copy_from(&base.q);

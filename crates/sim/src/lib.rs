@@ -76,6 +76,7 @@ mod diagnostics;
 mod dynamics;
 mod error;
 mod integrate;
+mod linearize;
 mod simulator;
 mod state;
 mod system;
@@ -86,6 +87,11 @@ pub use diagnostics::{
 pub use dynamics::{Workspace, evaluate};
 pub use error::{Fault, KktBlock, SimError};
 pub use integrate::{DORMAND_PRINCE, RK4, Tableau, dexp_inv};
+pub use linearize::{
+    CriticalGain, DEFAULT_STEP, DEFAULT_ZERO_TOLERANCE, Equilibrium, EquilibriumSettings,
+    Linearization, Mode, ModeKind, Spectrum, Stability, StabilitySettings, critical_gain,
+    eigenvalues, find_equilibrium, linearize, linearize_checked, stability,
+};
 pub use nalgebra;
 pub use simulator::{AdaptiveSettings, Integration, Simulator};
 pub use state::State;
