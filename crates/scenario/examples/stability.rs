@@ -80,6 +80,28 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
     }
 
+    // The settled start run at K_o = 0.024 with Table II's damping (predicted unstable).
+    {
+        let c = build_controller(0.024, 1.0)?;
+        let start = settle(&scenario)?.state;
+        let mut sim = Simulator::new(system.clone(), c, scenario.integration, start, 0.0)?;
+        print!("\nrun from the settled start at K_o = 0.024, 1x damping: attitude error");
+        for k in 1..=12 {
+            match sim.run_until(5.0 * k as f64, |_| ControlFlow::Continue(())) {
+                Ok(_) => print!(
+                    " {:.0}s:{:.2e}",
+                    sim.t(),
+                    softgrasp_spatial::so3::log(&(sim.state().R_WO * r_d.transpose())).norm()
+                ),
+                Err(e) => {
+                    print!(" -- {e}");
+                    break;
+                }
+            }
+        }
+        println!();
+    }
+
     // The rightmost dynamic mode, simulated from a small perturbation along it.
     for (k_o, scale, duration) in [(0.024, 10.0, 20.0), (0.24, 1.0, 1.5), (0.024, 1.0, 10.0)] {
         let mut c = build_controller(k_o, scale)?;
@@ -112,10 +134,21 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         }
         let build = |k: f64| Ok((system.clone(), build_controller(k, scale)?, end.clone()));
         match critical_gain(build, (0.001, 0.5), 1e-4, &settings) {
-            Ok(k) => println!(
-                "  K_o* (damping x{scale}) = {:.6} (bracket {:.6}..{:.6}, abscissa {:+.3e} / {:+.3e}, {} analyses)",
-                k.gain, k.bracket.0, k.bracket.1, k.abscissa.0, k.abscissa.1, k.evaluations
-            ),
+            Ok(k) => {
+                println!(
+                    "  K_o* (damping x{scale}) = {:.6} (bracket {:.6}..{:.6}, abscissa {:+.3e} / {:+.3e}, {} analyses)",
+                    k.gain, k.bracket.0, k.bracket.1, k.abscissa.0, k.abscissa.1, k.evaluations
+                );
+                let mut c = build_controller(k.bracket.1, scale)?;
+                let st = stability(&system, &mut c, &end, 0.0, &settings)?;
+                let l = st.spectrum.of_kind(ModeKind::Dynamic).next().expect("a dynamic mode");
+                println!(
+                    "  crossing eigenvalue at K_o*: {:+.3e}{:+.5e}i ({:.4} Hz)",
+                    l.re,
+                    l.im,
+                    l.im.abs() / (2.0 * std::f64::consts::PI)
+                );
+            }
             Err(e) => println!("  K_o* (damping x{scale}): {e}"),
         }
     }
@@ -237,6 +270,19 @@ fn describe_equilibrium(
         tips_fixed.ncols(),
         theta_rank
     );
+    // The object-only neutral direction, in the object frame.
+    let p = z.rows(n, 6).into_owned();
+    let pp = &p * p.transpose(); // projector of the family onto object-only coordinates
+    let e = pp.symmetric_eigen();
+    let k = e.eigenvalues.imax();
+    let dir = e.eigenvectors.column(k);
+    let dx = nalgebra::Vector3::new(dir[0], dir[1], dir[2]);
+    println!(
+        "  most object-only family direction (weight {:.3}): dx in the object frame {:.3?}, theta {:.1e}",
+        e.eigenvalues[k],
+        (eq.state.R_WO.transpose() * dx).as_slice(),
+        nalgebra::Vector3::new(dir[3], dir[4], dir[5]).norm()
+    );
     let theta_sv = z.rows(n + 3, 3).into_owned().svd(false, false).singular_values;
     println!("  singular values of the family's attitude rows: {:.2e}", theta_sv.transpose());
     // Whole-grasp rigid motions: fingertip centres and object moved together (translation d,
@@ -263,6 +309,11 @@ fn describe_equilibrium(
         basis.view_mut((0, 3), (nq, self_motion.ncols())).copy_from(&self_motion);
         basis
     };
+    println!(
+        "  self-motions ∩ rolling-admissible: {}; whole-grasp translations ∩ rolling-admissible: {}",
+        intersection_dim(&self_motion, &rolling),
+        intersection_dim(&rigid(false), &rolling) - intersection_dim(&self_motion, &rolling),
+    );
     println!(
         "  family ∩ (whole-grasp translations + self-motions): {} (of {}); ∩ (whole-grasp rotations + self-motions): {}",
         intersection_dim(z, &rigid(false)),

@@ -19,6 +19,12 @@
 //! - [`diagnostics`]: `E = ½vᵀMv + V_c + P` (`V_c` the controller's potentials), every
 //!   dissipation term, the exact power balance, `Δλ` from eqs. (36)-(38) and from the
 //!   accelerations (the paper's law), `|A v|`, attitude error.
+//! - Local stability by linearization: [`find_equilibrium`] (a rest state, minimum-norm
+//!   Gauss-Newton, with the dimension of its family of equilibria), [`linearize()`] /
+//!   [`linearize_checked`] (the closed-loop Jacobian in the integrators' local coordinates, by
+//!   central differences, restricted to the constraint manifold), [`Spectrum`] (zero, Baumgarte
+//!   and dynamic modes, [`Spectrum::spectral_abscissa`]), [`stability`] and [`critical_gain`];
+//!   the zero modes explained and the paper geometry's numbers are in [`mod@linearize`].
 //! - [`SimError`]: setup errors, and the fault events that stop a run
 //!   ([`SimError::Fault`]: contact lost, contact off its face, singular KKT system, non-finite
 //!   state), each with its time.
@@ -76,7 +82,7 @@ mod diagnostics;
 mod dynamics;
 mod error;
 mod integrate;
-mod linearize;
+pub mod linearize;
 mod simulator;
 mod state;
 mod system;

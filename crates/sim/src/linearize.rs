@@ -1,7 +1,104 @@
-//! Local stability of a grasp equilibrium: the closed loop linearized at rest, its spectrum,
-//! its zero modes, and the critical attitude gain.
+//! Local stability of a grasp equilibrium: the closed loop of eqs. (13)-(19) linearized at
+//! rest, its eigenvalues, its zero modes and the critical attitude gain.
 //!
-//! DOCS: see the end of the file's header, written after the measurements.
+//! # Coordinates and steps
+//!
+//! A state is `(q, x, R; v)`, `v = (q̇, ẋ, ω)`, `ω` in world coordinates ([`State`]). Near a
+//! base state the local coordinates are `δ = (δq, δx, θ, δv)` (`2(n+6)` of them) with
+//! `R = exp(θ) R₀`, the integrators' retraction, and the closed-loop vector field is
+//! `f(δ) = (q̇, ẋ, dexp⁻¹_θ ω, v̇)` with `v̇` from [`evaluate`] ([`crate::dexp_inv`]). At rest
+//! (`v = 0`) its Jacobian is `A_lin = [[0, I], [K, D]]`, `K = ∂v̇/∂(δq, δx, θ)`,
+//! `D = ∂v̇/∂v`.
+//!
+//! 1. [`find_equilibrium`]: Gauss-Newton with minimum-norm steps on `(δq, δx, θ)` at `v = 0`
+//!    until `v̇ = 0`, from a nearly converged state; it reports the residual, the iterations,
+//!    the attitude error `|log(R R_dᵀ)|` and the rank deficiency of `K` (the dimension of the
+//!    family of equilibria through the point, with a basis of its tangent).
+//! 2. [`linearize`] / [`linearize_checked`]: `A_lin` by central differences of [`evaluate`]
+//!    (the checked one at `h` and `h/2`, Richardson-combined, with their relative difference),
+//!    the constraint Jacobian `G = ∂(A v)/∂δ` and the restriction to the constraint manifold.
+//! 3. [`Spectrum`]: the eigenvalues ([`eigenvalues`], faer's eigen solver) classified as
+//!    [`ModeKind::Zero`], [`ModeKind::Baumgarte`] or [`ModeKind::Dynamic`], with
+//!    [`Spectrum::spectral_abscissa`] over the dynamic ones; [`Linearization::mode`] gives a
+//!    mode's eigenvectors, to perturb along it and to read its amplitude.
+//! 4. [`stability`] (1-3 in one call) and [`critical_gain`]: bisection on a gain for the zero
+//!    crossing of the spectral abscissa.
+//!
+//! # Baumgarte modes: `2N` eigenvalues at `-α`
+//!
+//! The rolling constraints `A v = 0` (eq. 8, `2N` rows) are enforced as
+//! `A v̇ = -Ȧ v - α A v`, so `d(A v)/dt = -α A v` holds exactly along every motion, on the
+//! constraint manifold or off it. Linearized: `G A_lin = -α G`, the `2N` rows of `G` (at rest
+//! `G = [0, A]`) are left eigenvectors of `A_lin` for `-α`. These modes measure drift off the
+//! manifold, not physics. Their complement `ker G`, the tangent space of the state manifold
+//! `{(q, x, R, v) : A(q, x, R) v = 0}` at rest (configuration tangent ⊕ `null(A)`, dimension
+//! `2(n+6) - 2N`), is invariant; with an orthonormal basis `T` of it,
+//! [`Linearization::reduced`] `= Tᵀ A_lin T` carries the physical motion, and the spectrum of
+//! `A_lin` is that of the restriction plus `2N` times `-α`. [`Spectrum::new`] classifies by
+//! exactly this: every eigenvalue of the restriction takes the nearest eigenvalue of `A_lin`,
+//! and the `2N` left over are the Baumgarte modes (tested: they sit at `-α` to 1e-11 and move
+//! with `α` while the restriction's spectrum does not).
+//!
+//! # Zero modes: the family of equilibria
+//!
+//! A zero eigenvalue of the restriction has an eigenvector `(δc, 0)` with `K δc = 0`: a
+//! configuration displacement that stays at rest, a tangent of the set of equilibria. So the
+//! number of zero modes equals the family's dimension `dim ker K` when the zero eigenvalue is
+//! semisimple; numerically it is (two-finger grasp: 7 and 7; paper geometry: 13 and 13), and
+//! no Jordan block shows: the zero eigenvalues sit at `1e-13` (two-finger) to `1e-8` (paper)
+//! of `max|λ|`, the size of the difference error, not its square root (which a perturbed
+//! 2 × 2 block would give), and far below the smallest dynamic `|λ|` (`1e-3`, `1e-4`).
+//!
+//! *A lower bound from the rolling constraints.* At rest `M v̇ = τ(c) - Aᵀ λ` with the `2N`
+//! multipliers `λ` (the tangential contact forces of eqs. 13-15) free: rest needs only
+//! `τ(c) ∈ range Aᵀ(c)`, `n + 6 - 2N` conditions on `n + 6` coordinates, so the equilibria form
+//! a family of dimension at least `2N` (equivalently `rank K ≤ n + 6 - 2N`, as `v̇ ∈ null(A)`
+//! at rest). This is *not* "every configuration reachable by rolling is an equilibrium":
+//! most rolling directions change the forces (two-finger grasp: 3 of its 8 rolling-admissible
+//! directions are neutral; paper geometry: 7 of 18), and several neutral directions need slip
+//! (they are not admissible velocities). The families found are larger than `2N` because the
+//! forces are invariant under whole groups of displacements:
+//!
+//! *Two-finger test grasp* (`tests/common`: `n = 6`, `N = 2`, `2N = 4`; 7 zero modes):
+//! - 3 — fingertips and object translated together: `V_s` depends only on the fingertip
+//!   separation and `P` (eq. 12) on the tip-to-face distances `Δr_i` (not rolling-admissible:
+//!   a three-joint fingertip turns as its centre moves, so its contact point slips);
+//! - 2 — the object sliding within the planes of its two parallel faces: every `Δr_i` and
+//!   normal is unchanged (needs slip);
+//! - 1 — the object's spin about the line through both contacts, the contact normal: the faces
+//!   turn in their planes, and no joint axis of these fingers has a component along it, so
+//!   `u_o` of eq. (18) cannot act on it (`J_Ωᵀ e = 0`); the twist about a contact normal has
+//!   only the viscous term of eq. (10), no stiffness;
+//! - 1 — a turn of the object about the yaw axes together with both yaw joints, along which the
+//!   attitude torque `K_o J_Ωᵀ Σ r_k × r_kd` on the yaw joints is balanced at rest: equilibria
+//!   with `R ≠ R_d` (for `R_d` turned 0.01 rad about that axis Newton finds rest 0.0101 rad
+//!   from it; about the contact line, 0.0100). The rest attitude is not unique.
+//!
+//! *Paper geometry* (`scenarios/paper_converging.toml`: `n = 18`, `N = 3`, `2N = 6`; 13 zero
+//! modes, with Table II's and the converging gains alike):
+//! - 9 — self-motions of the arm-hand with the fingertip centres and the object fixed: at the
+//!   equilibrium the contact forces are normal (`|λ| ≈ 5e-12 N`) and `u_o = 0` with zero
+//!   `q`-derivative at `R = R_d`, so nothing depends on `q` beyond `x_0i` to first order; 3 of
+//!   them (the fingertips' twists about their contact normals) are rolling-admissible;
+//! - 3 — fingertips and object translated together;
+//! - 1 — the object sliding along the prism axis, the one direction parallel to all three
+//!   faces.
+//!
+//! Whole-grasp rotations are not neutral there, and the family spans no attitude direction (the
+//! attitude rows of its tangent are below 1e-7): `R = R_d` is locally the only rest attitude.
+//! Newton from the end of the converged run (error 3.8e-4 rad) lands 7e-13 rad from `R_d`.
+//!
+//! # What the paper geometry gives (`crates/scenario/examples/stability.rs`)
+//!
+//! At the equilibrium refined from the converged run: `K_o = 0.024` with 10x damping has
+//! spectral abscissa `-0.0955/s` (a real mode; a perturbation along it decays at the rate
+//! measured in simulation to 1e-4); Table II (`K_o = 0.24`, 1x damping) has `+4.26/s`
+//! (`4.26 ± 13.1i`, and `3.08 ± 9.35i`): the equilibrium at `R = R_d` is locally unstable, an
+//! oscillatory (Hopf-type) instability. It needs `K_o`: without the attitude term
+//! `dE/dt ≤ 0` (model notes §5), so it is consistent with the sign-indefinite `D` of eq. (25)
+//! outweighing the damping. The critical
+//! gain is `K_o* = 0.0161` at 1x damping and `0.0972` at 10x, crossing at `±3.01i` and
+//! `±9.82i`.
 
 use std::ops::Range;
 
@@ -218,7 +315,9 @@ fn min_norm_step(
 /// The velocities of `guess` are ignored.
 ///
 /// Errors: bad settings; a fault at the guess; [`SimError::NotConverged`] when `‖v̇‖₂` does not
-/// reach `settings.tolerance` within `settings.max_iterations` steps or a step cannot reduce it.
+/// reach `settings.tolerance` within `settings.max_iterations` steps or a step cannot reduce it;
+/// with [`EquilibriumSettings::hold_attitude`], [`SimError::InvalidParameter`] for a controller
+/// without a desired attitude.
 pub fn find_equilibrium<C: Controller + ?Sized>(
     system: &System,
     controller: &mut C,
