@@ -240,7 +240,7 @@ impl<'a, C: Controller + ?Sized> Field<'a, C> {
         Ok(())
     }
 
-    /// `‖v̇‖₂` and `v̇` at `base` itself.
+    /// `v̇` at `base` itself.
     fn accel_at(&mut self, base: &State) -> Result<DVector<f64>, SimError> {
         self.delta.fill(0.0);
         self.eval(base)?;
@@ -280,6 +280,19 @@ impl<'a, C: Controller + ?Sized> Field<'a, C> {
     }
 }
 
+/// Refuses a state whose sizes do not fit `system`.
+fn check_size(system: &System, state: &State) -> Result<(), SimError> {
+    let n = system.n_joints();
+    if state.q.len() != n || state.v.len() != n + 6 {
+        return Err(SimError::DimensionMismatch {
+            what: "state joints",
+            expected: n,
+            found: state.q.len(),
+        });
+    }
+    Ok(())
+}
+
 /// The same state at rest.
 fn at_rest(state: &State) -> State {
     let mut s = state.clone();
@@ -310,11 +323,11 @@ fn min_norm_step(
 /// Gauss-Newton on the configuration in local coordinates `(δq, δx, θ)`, `R = exp(θ) R`, with
 /// the Jacobian `∂v̇/∂(δq, δx, θ)` by central differences and **minimum-norm** steps (truncated
 /// pseudo-inverse): the equilibria form a family (see the module docs), so the Jacobian is rank
-/// deficient and the step picks the nearest point of the family. Each step is halved until the
+/// deficient and the step heads for the nearest point of the family (to first order). Each step is halved until the
 /// residual falls (up to 30 times; a step into an invalid contact state counts as not falling).
 /// The velocities of `guess` are ignored.
 ///
-/// Errors: bad settings; a fault at the guess; [`SimError::NotConverged`] when `‖v̇‖₂` does not
+/// Errors: bad settings or state size; a fault at the guess; [`SimError::NotConverged`] when `‖v̇‖₂` does not
 /// reach `settings.tolerance` within `settings.max_iterations` steps or a step cannot reduce it;
 /// with [`EquilibriumSettings::hold_attitude`], [`SimError::InvalidParameter`] for a controller
 /// without a desired attitude.
@@ -326,6 +339,7 @@ pub fn find_equilibrium<C: Controller + ?Sized>(
     settings: &EquilibriumSettings,
 ) -> Result<Equilibrium, SimError> {
     settings.validate()?;
+    check_size(system, guess)?;
     let nq = system.n_generalized();
     let r_d = controller.desired_attitude(t);
     let mut state = at_rest(guess);
@@ -558,9 +572,9 @@ impl Linearization {
 /// Jacobian `A_lin` of `δ̇ = f(δ)`, `δ = (δq, δx, θ, δv)`, `R = exp(θ) R_eq`,
 /// `f = (q̇, ẋ, dexp⁻¹_θ ω, v̇)` (the integrators' coordinates), `v̇` from [`evaluate`]
 /// (eqs. 13-19 with the Baumgarte-stabilized eq. 8); and its restriction to the constraint
-/// manifold (see [`Linearization`]). `4 · 2(n+6)` evaluations.
+/// manifold (see [`Linearization`]). `4(n+6) + 1` evaluations.
 ///
-/// Errors: a bad step; a fault at a difference point (a state at the edge of the contact
+/// Errors: a bad step or state size; a fault at a difference point (a state at the edge of the contact
 /// model's validity); a constraint Jacobian of rank below `2N`.
 pub fn linearize<C: Controller + ?Sized>(
     system: &System,
@@ -607,8 +621,8 @@ fn differences<C: Controller + ?Sized>(
             expected: "finite, > 0",
         });
     }
+    check_size(system, state)?;
     let mut field = Field::new(system, controller, t);
-    field.delta.fill(0.0);
     field.eval(state)?;
     let rate = field.rate.norm();
     let dim = field.delta.len();

@@ -107,6 +107,11 @@ fn newton_reports_failure_and_holds_the_attitude_on_request() {
     assert_eq!(err.kind(), "NotConverged");
     assert!(matches!(err, SimError::NotConverged { iterations: 1, .. }), "{err}");
     println!("{err}");
+    let short = State::at_rest(DVector::zeros(5), Vector3::zeros(), Matrix3::identity());
+    let err = find_equilibrium(&s.system, &mut s.controller, &short, 0.0, &capped).unwrap_err();
+    assert_eq!(err.kind(), "DimensionMismatch");
+    let err = linearize(&s.system, &mut s.controller, &short, 0.0, 1e-6).unwrap_err();
+    assert_eq!(err.kind(), "DimensionMismatch");
 
     // R_d turned 0.01 rad about y, the axis through both contacts: no finger joint can turn
     // the object about it (J_Ωᵀ e_y = 0), so the attitude error stays where the guess has it,
