@@ -3,7 +3,7 @@
 use crate::Model;
 use crate::error::{SizeError, check_size};
 use nalgebra::{DMatrix, DVector, Matrix6, Matrix6xX, Vector6};
-use spatial::{Force, Inertia, Motion, Transform};
+use softgrasp_spatial::{Force, Inertia, Motion, Transform};
 
 /// Results and workspaces of the algorithms, one entry per body (index [`crate::BodyId`]`.0`).
 ///

@@ -12,7 +12,7 @@ use crate::kinematics::{
 };
 use crate::{Data, Model};
 use nalgebra::{DMatrix, DVector, Vector3};
-use spatial::{Force, Motion};
+use softgrasp_spatial::{Force, Motion};
 
 /// The spatial acceleration that stands in for gravity at the root: `a_0 = (0, -g)`.
 #[inline]

@@ -5,7 +5,7 @@ use crate::error::{SizeError, check_size};
 use crate::model::JointMotion;
 use crate::{BodyId, Data, FrameId, JointKind, Model};
 use nalgebra::{Matrix3, Matrix3xX, Vector3};
-use spatial::{Force, Motion, Transform};
+use softgrasp_spatial::{Force, Motion, Transform};
 
 /// Motion subspace of a joint times a rate: `S s`.
 #[inline]

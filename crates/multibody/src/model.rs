@@ -1,7 +1,7 @@
 //! The immutable multibody model: a tree of bodies, one degree of freedom each, and frames.
 
 use nalgebra::{Matrix3, Vector3};
-use spatial::{Inertia, Transform};
+use softgrasp_spatial::{Inertia, Transform};
 
 /// The motion a joint allows, about or along a unit `axis` given in the body frame.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -36,7 +36,7 @@ impl JointMotion {
             JointKind::Revolute { axis } if *axis == Vector3::y() => Self::RevoluteY,
             JointKind::Revolute { axis } if *axis == Vector3::z() => Self::RevoluteZ,
             JointKind::Revolute { axis } => {
-                let k = spatial::so3::skew(axis);
+                let k = softgrasp_spatial::so3::skew(axis);
                 Self::Revolute { k, k2: k * k }
             }
             JointKind::Prismatic { axis } => Self::Prismatic { axis: *axis },

@@ -6,7 +6,7 @@ use crate::model::{
     BodyId, Frame, JointInfo, JointKind, JointLimits, JointMotion, MimicJoint, Model,
 };
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
-use spatial::{Inertia, Transform, so3};
+use softgrasp_spatial::{Inertia, Transform, so3};
 use std::collections::HashMap;
 use std::io::Read;
 use std::path::Path;
@@ -96,8 +96,9 @@ impl Model {
                 "XML elements nested deeper than {MAX_XML_DEPTH} levels: not a URDF"
             )));
         }
-        let robot = urdf_rs::read_from_string(&without_unread_elements(text))
-            .map_err(|e| read_err(one_line(&format!("not a readable URDF: {e}"))))?;
+        let robot = urdf_rs::read_from_string(&without_unread_elements(text)).map_err(|e| {
+            read_err(softgrasp_message::one_line(&format!("not a readable URDF: {e}")))
+        })?;
         Builder::new(&robot, file, options)?.build()
     }
 }
@@ -222,11 +223,6 @@ fn without_unread_elements(text: &str) -> String {
         out.push_str(&text[copied..]);
     }
     out
-}
-
-/// Collapse a multi-line message into one line.
-fn one_line(s: &str) -> String {
-    s.split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
 /// URDF `rpy` + `xyz` as a placement: `R = Rz(yaw) Ry(pitch) Rx(roll)`.

@@ -6,7 +6,7 @@ mod common;
 use common::{Rng, max_abs_diff, models, state};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 use softgrasp_multibody::{self as mb, BodyId, Data, FrameId, Model};
-use spatial::so3;
+use softgrasp_spatial::so3;
 
 const SAMPLES: usize = 4;
 

@@ -6,7 +6,7 @@ mod common;
 use common::{Rng, random_urdf, random_urdf_with_mimics, robot_files, state};
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_multibody::{self as mb, Data, LoadOptions, Model, ModelError};
-use spatial::so3;
+use softgrasp_spatial::so3;
 use std::path::PathBuf;
 
 fn link(name: &str) -> String {
