@@ -37,7 +37,11 @@ pub use error::ScenarioError;
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
 pub use record::{
-    COLUMNS, ColumnGroup, Presence, Record, Repeat, RowStats, format_number, markdown_table,
+    ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, CONSTRAINT_RESIDUAL, ColumnGroup,
+    DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DESIRED_ATTITUDE, DL_MISMATCH, ENERGY, FORCE,
+    JOINT_DISSIPATION, JOINT_POSITION, JOINT_VELOCITY, NORMAL_DISSIPATION, OBJECT_VELOCITY,
+    OTHER_POWER, PENETRATION, POWER_RESIDUAL, Presence, Record, Repeat, RowStats, TIME,
+    TWIST_DISSIPATION, format_number, markdown_table,
 };
 pub use run::{Phase, RunOutcome, Settled, run, run_settled, settle};
 pub use summary::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, Summary, resolved};

@@ -66,7 +66,7 @@ impl ColumnGroup {
     }
 
     /// The group's column names for these joints and `n_fingers` fingers.
-    fn names(&self, joints: &[&str], n_fingers: usize) -> Vec<String> {
+    pub fn names(&self, joints: &[&str], n_fingers: usize) -> Vec<String> {
         let fingers = 1..=n_fingers;
         match self.repeat {
             Repeat::Once => vec![self.key.to_string()],
@@ -104,22 +104,8 @@ fn rows3(m: &Matrix3<f64>, out: &mut Vec<f64>) {
 /// compares).
 pub const COLUMNS: &[ColumnGroup] = &[
     TIME,
-    ColumnGroup {
-        key: "q_",
-        repeat: Repeat::PerJoint,
-        unit: "rad or m",
-        meaning: "joint positions",
-        presence: Presence::Always,
-        values: |r, v| v.extend(r.state.q.iter()),
-    },
-    ColumnGroup {
-        key: "qd_",
-        repeat: Repeat::PerJoint,
-        unit: "rad/s or m/s",
-        meaning: "joint velocities",
-        presence: Presence::Always,
-        values: |r, v| v.extend(r.state.v.rows(0, r.n_joints).iter()),
-    },
+    JOINT_POSITION,
+    JOINT_VELOCITY,
     ColumnGroup {
         key: "x_",
         repeat: Repeat::Xyz,
@@ -128,38 +114,10 @@ pub const COLUMNS: &[ColumnGroup] = &[
         presence: Presence::Always,
         values: |r, v| v.extend(r.state.p_WO.iter()),
     },
-    ColumnGroup {
-        key: "xd_",
-        repeat: Repeat::Xyz,
-        unit: "m/s",
-        meaning: "its velocity",
-        presence: Presence::Always,
-        values: |r, v| v.extend(r.state.v.rows(r.n_joints, 3).iter()),
-    },
-    ColumnGroup {
-        key: "R_",
-        repeat: Repeat::Matrix,
-        unit: "",
-        meaning: "object attitude (world from object), row-major; column k is `r_k`",
-        presence: Presence::Always,
-        values: |r, v| rows3(&r.state.R_WO, v),
-    },
-    ColumnGroup {
-        key: "Rd_",
-        repeat: Repeat::Matrix,
-        unit: "",
-        meaning: "desired attitude, row-major",
-        presence: Presence::DesiredAttitude,
-        values: |r, v| rows3(&r.desired_attitude.unwrap_or_else(Matrix3::zeros), v),
-    },
-    ColumnGroup {
-        key: "w_",
-        repeat: Repeat::Xyz,
-        unit: "rad/s",
-        meaning: "object angular velocity, world",
-        presence: Presence::Always,
-        values: |r, v| v.extend(r.state.v.rows(r.n_joints + 3, 3).iter()),
-    },
+    OBJECT_VELOCITY,
+    ATTITUDE,
+    DESIRED_ATTITUDE,
+    ANGULAR_VELOCITY,
     ATTITUDE_ERROR,
     FORCE,
     ColumnGroup {
@@ -170,83 +128,15 @@ pub const COLUMNS: &[ColumnGroup] = &[
         presence: Presence::Always,
         values: |r, v| v.extend(r.ws.lambda.iter()),
     },
-    ColumnGroup {
-        key: "dr_",
-        repeat: Repeat::PerFinger,
-        unit: "m",
-        meaning: "`Δr_i`, fingertip centre to face",
-        presence: Presence::Always,
-        values: |r, v| v.extend(r.ws.contact.contacts.iter().map(|c| c.delta_r)),
-    },
+    PENETRATION,
     ENERGY,
-    ColumnGroup {
-        key: "diss_joint",
-        repeat: Repeat::Once,
-        unit: "W",
-        meaning: "power the controller dissipates: `q̇ᵀ C q̇` for the paper's law",
-        presence: Presence::Always,
-        values: |r, v| v.push(r.diag.control_dissipation),
-    },
-    ColumnGroup {
-        key: "diss_twist",
-        repeat: Repeat::Once,
-        unit: "W",
-        meaning: "`Σ b_i (C_iYᵀ(ω − ω_i))²` (eq. 10)",
-        presence: Presence::Always,
-        values: |r, v| v.push(r.diag.twist_power),
-    },
-    ColumnGroup {
-        key: "diss_normal",
-        repeat: Repeat::Once,
-        unit: "W",
-        meaning: "`Σ ξ_i Δṙ_i²` (eq. 9)",
-        presence: Presence::Always,
-        values: |r, v| v.push(r.diag.normal_damping_power),
-    },
-    ColumnGroup {
-        key: "D",
-        repeat: Repeat::Once,
-        unit: "W",
-        meaning: "the rest of the controller's power, of either sign: `K_o Σ (ω_i − ω)ᵀ B` for the paper's law, `−q̇ᵀu` for a controller that declares no potential",
-        presence: Presence::Always,
-        values: |r, v| v.push(r.diag.control_other_power),
-    },
-    ColumnGroup {
-        key: "dlq_",
-        repeat: Repeat::PerJoint,
-        unit: "N·m or N",
-        meaning: "`Δλ_q` from eq. (36)",
-        presence: Presence::NominalForces,
-        values: |r, v| {
-            if let Some(f) = &r.diag.nominal_forces {
-                v.extend(f.printed.rows(0, r.n_joints).iter());
-            }
-        },
-    },
-    ColumnGroup {
-        key: "dlx_",
-        repeat: Repeat::Xyz,
-        unit: "N",
-        meaning: "`Δλ_x` from eq. (37)",
-        presence: Presence::NominalForces,
-        values: |r, v| {
-            if let Some(f) = &r.diag.nominal_forces {
-                v.extend(f.printed.rows(r.n_joints, 3).iter());
-            }
-        },
-    },
-    ColumnGroup {
-        key: "dlw_",
-        repeat: Repeat::Xyz,
-        unit: "N·m",
-        meaning: "`Δλ_ω` from eq. (38)",
-        presence: Presence::NominalForces,
-        values: |r, v| {
-            if let Some(f) = &r.diag.nominal_forces {
-                v.extend(f.printed.rows(r.n_joints + 3, 3).iter());
-            }
-        },
-    },
+    JOINT_DISSIPATION,
+    TWIST_DISSIPATION,
+    NORMAL_DISSIPATION,
+    OTHER_POWER,
+    DELTA_LAMBDA_Q,
+    DELTA_LAMBDA_X,
+    DELTA_LAMBDA_W,
     DL_MISMATCH,
     POWER_RESIDUAL,
     CONSTRAINT_RESIDUAL,
@@ -260,6 +150,60 @@ pub const TIME: ColumnGroup = ColumnGroup {
     meaning: "time since the start of attitude control",
     presence: Presence::Always,
     values: |r, v| v.push(r.t),
+};
+/// `q_<joint>`.
+pub const JOINT_POSITION: ColumnGroup = ColumnGroup {
+    key: "q_",
+    repeat: Repeat::PerJoint,
+    unit: "rad or m",
+    meaning: "joint positions",
+    presence: Presence::Always,
+    values: |r, v| v.extend(r.state.q.iter()),
+};
+/// `qd_<joint>`.
+pub const JOINT_VELOCITY: ColumnGroup = ColumnGroup {
+    key: "qd_",
+    repeat: Repeat::PerJoint,
+    unit: "rad/s or m/s",
+    meaning: "joint velocities",
+    presence: Presence::Always,
+    values: |r, v| v.extend(r.state.v.rows(0, r.n_joints).iter()),
+};
+/// `xd_x`, `xd_y`, `xd_z`.
+pub const OBJECT_VELOCITY: ColumnGroup = ColumnGroup {
+    key: "xd_",
+    repeat: Repeat::Xyz,
+    unit: "m/s",
+    meaning: "its velocity",
+    presence: Presence::Always,
+    values: |r, v| v.extend(r.state.v.rows(r.n_joints, 3).iter()),
+};
+/// `R_00` … `R_22`.
+pub const ATTITUDE: ColumnGroup = ColumnGroup {
+    key: "R_",
+    repeat: Repeat::Matrix,
+    unit: "",
+    meaning: "object attitude (world from object), row-major; column k is `r_k`",
+    presence: Presence::Always,
+    values: |r, v| rows3(&r.state.R_WO, v),
+};
+/// `Rd_00` … `Rd_22`.
+pub const DESIRED_ATTITUDE: ColumnGroup = ColumnGroup {
+    key: "Rd_",
+    repeat: Repeat::Matrix,
+    unit: "",
+    meaning: "desired attitude, row-major",
+    presence: Presence::DesiredAttitude,
+    values: |r, v| rows3(&r.desired_attitude.unwrap_or_else(Matrix3::zeros), v),
+};
+/// `w_x`, `w_y`, `w_z`.
+pub const ANGULAR_VELOCITY: ColumnGroup = ColumnGroup {
+    key: "w_",
+    repeat: Repeat::Xyz,
+    unit: "rad/s",
+    meaning: "object angular velocity, world",
+    presence: Presence::Always,
+    values: |r, v| v.extend(r.state.v.rows(r.n_joints + 3, 3).iter()),
 };
 /// `attitude_error`.
 pub const ATTITUDE_ERROR: ColumnGroup = ColumnGroup {
@@ -279,6 +223,15 @@ pub const FORCE: ColumnGroup = ColumnGroup {
     presence: Presence::Always,
     values: |r, v| v.extend(r.ws.contact.contacts.iter().map(|c| c.normal_force)),
 };
+/// `dr_<i>`.
+pub const PENETRATION: ColumnGroup = ColumnGroup {
+    key: "dr_",
+    repeat: Repeat::PerFinger,
+    unit: "m",
+    meaning: "`Δr_i`, fingertip centre to face",
+    presence: Presence::Always,
+    values: |r, v| v.extend(r.ws.contact.contacts.iter().map(|c| c.delta_r)),
+};
 /// `E`.
 pub const ENERGY: ColumnGroup = ColumnGroup {
     key: "E",
@@ -287,6 +240,81 @@ pub const ENERGY: ColumnGroup = ColumnGroup {
     meaning: "total energy `½vᵀMv + V_c + P` (`V_c` the controller's potentials, `V_s + V_o` for the paper's law; + the gravity potential when gravity is on)",
     presence: Presence::Always,
     values: |r, v| v.push(r.diag.energy),
+};
+/// `diss_joint`.
+pub const JOINT_DISSIPATION: ColumnGroup = ColumnGroup {
+    key: "diss_joint",
+    repeat: Repeat::Once,
+    unit: "W",
+    meaning: "power the controller dissipates: `q̇ᵀ C q̇` for the paper's law",
+    presence: Presence::Always,
+    values: |r, v| v.push(r.diag.control_dissipation),
+};
+/// `diss_twist`.
+pub const TWIST_DISSIPATION: ColumnGroup = ColumnGroup {
+    key: "diss_twist",
+    repeat: Repeat::Once,
+    unit: "W",
+    meaning: "`Σ b_i (C_iYᵀ(ω − ω_i))²` (eq. 10)",
+    presence: Presence::Always,
+    values: |r, v| v.push(r.diag.twist_power),
+};
+/// `diss_normal`.
+pub const NORMAL_DISSIPATION: ColumnGroup = ColumnGroup {
+    key: "diss_normal",
+    repeat: Repeat::Once,
+    unit: "W",
+    meaning: "`Σ ξ_i Δṙ_i²` (eq. 9)",
+    presence: Presence::Always,
+    values: |r, v| v.push(r.diag.normal_damping_power),
+};
+/// `D`.
+pub const OTHER_POWER: ColumnGroup = ColumnGroup {
+    key: "D",
+    repeat: Repeat::Once,
+    unit: "W",
+    meaning: "the rest of the controller's power, of either sign: `K_o Σ (ω_i − ω)ᵀ B` for the paper's law, `−q̇ᵀu` for a controller that declares no potential",
+    presence: Presence::Always,
+    values: |r, v| v.push(r.diag.control_other_power),
+};
+/// `dlq_<joint>`.
+pub const DELTA_LAMBDA_Q: ColumnGroup = ColumnGroup {
+    key: "dlq_",
+    repeat: Repeat::PerJoint,
+    unit: "N·m or N",
+    meaning: "`Δλ_q` from eq. (36)",
+    presence: Presence::NominalForces,
+    values: |r, v| {
+        if let Some(f) = &r.diag.nominal_forces {
+            v.extend(f.printed.rows(0, r.n_joints).iter());
+        }
+    },
+};
+/// `dlx_x`, `dlx_y`, `dlx_z`.
+pub const DELTA_LAMBDA_X: ColumnGroup = ColumnGroup {
+    key: "dlx_",
+    repeat: Repeat::Xyz,
+    unit: "N",
+    meaning: "`Δλ_x` from eq. (37)",
+    presence: Presence::NominalForces,
+    values: |r, v| {
+        if let Some(f) = &r.diag.nominal_forces {
+            v.extend(f.printed.rows(r.n_joints, 3).iter());
+        }
+    },
+};
+/// `dlw_x`, `dlw_y`, `dlw_z`.
+pub const DELTA_LAMBDA_W: ColumnGroup = ColumnGroup {
+    key: "dlw_",
+    repeat: Repeat::Xyz,
+    unit: "N·m",
+    meaning: "`Δλ_ω` from eq. (38)",
+    presence: Presence::NominalForces,
+    values: |r, v| {
+        if let Some(f) = &r.diag.nominal_forces {
+            v.extend(f.printed.rows(r.n_joints + 3, 3).iter());
+        }
+    },
 };
 /// `dl_mismatch`.
 pub const DL_MISMATCH: ColumnGroup = ColumnGroup {
