@@ -5,8 +5,12 @@
 //! - `pin-bench`: Pinocchio's C++ kernels and `softgrasp bench` side by side on the robots
 //!   (`tools/pin_bench.sh`, needs `/tmp/pin_timings`; see `tools/README.md`).
 //! - `figures CSV [OUT_DIR]`: the paper's Figs. 6–10 and the energy, attitude-error and force
-//!   plots of one run's `timeseries.csv` (`docs/outputs.md`) as SVG files in `OUT_DIR` (default:
-//!   `figures/` beside the CSV).
+//!   plots of one run's `timeseries.csv` (`docs/outputs.md`) as SVG and PNG files in `OUT_DIR`
+//!   (default: `figures/` beside the CSV).
+//! - `stability-map SWEEP_CSV [OUT_DIR]`: the outcome map of a two-parameter `softgrasp sweep`
+//!   (`stability_map.svg`, `.png`; default `OUT_DIR`: `figures/` beside the CSV).
+//! - `spectral-abscissa CSV [OUT_DIR]`: the heat map of an
+//!   `attitude_gain,damping_scale,spectral_abscissa` CSV with its zero contour.
 //! - `reproduce`: `softgrasp run` on each of [`SCENARIOS`] into `out/<stem>`, its figures into
 //!   `out/<stem>/figures`, and a one-line summary of each run from `out/<stem>/summary.json`.
 
@@ -18,7 +22,9 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
 
 const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-bench | \
-                     cargo xtask figures CSV [OUT_DIR] | cargo xtask reproduce | \
+                     cargo xtask figures CSV [OUT_DIR] | \
+                     cargo xtask stability-map SWEEP_CSV [OUT_DIR] | \
+                     cargo xtask spectral-abscissa CSV [OUT_DIR] | cargo xtask reproduce | \
                      cargo xtask robots [--check]";
 
 /// The scenarios `reproduce` runs, relative to the workspace root.
@@ -83,15 +89,26 @@ fn run_reporting(cmd: &mut Command, dir: &Path) -> Result<(), String> {
     }
 }
 
-/// `figures CSV [OUT_DIR]`: the title names the run's directory (`out/<stem>/timeseries.csv`).
-fn figures_task(csv: &Path, out: Option<&Path>) -> Result<(), String> {
+/// `OUT_DIR`, by default `figures/` beside `csv`, and the name of `csv`'s directory (for titles).
+fn out_and_name(csv: &Path, out: Option<&Path>) -> (PathBuf, String) {
     let dir = csv.parent().unwrap_or(Path::new("."));
     let out = out.map_or_else(|| dir.join("figures"), Path::to_path_buf);
     let name = std::fs::canonicalize(dir)
         .ok()
         .and_then(|d| d.file_name().map(|n| n.to_string_lossy().into_owned()))
         .unwrap_or_else(|| csv.display().to_string());
-    for file in figures::plot_run(csv, &out, &name)? {
+    (out, name)
+}
+
+/// `figures`, `stability-map`, `spectral-abscissa`: print the files written.
+fn figures_task(task: &str, csv: &Path, out: Option<&Path>) -> Result<(), String> {
+    let (out, name) = out_and_name(csv, out);
+    let files = match task {
+        "figures" => figures::plot_run(csv, &out, &name, &[])?,
+        "stability-map" => figures::plot_stability_map(csv, &[], &out, &name)?,
+        _ => figures::plot_spectral_abscissa(csv, &out)?,
+    };
+    for file in files {
         println!("{}", file.display());
     }
     Ok(())
@@ -145,6 +162,7 @@ fn reproduce_with(dir: &Path, bin: &Path, scenarios: &[&str]) -> Result<(), Stri
             &dir.join(&out).join("timeseries.csv"),
             &dir.join(&figures_dir),
             &stem,
+            &[],
         )?;
         let summary_path = dir.join(&out).join("summary.json");
         let summary: serde_json::Value = std::fs::read_to_string(&summary_path)
@@ -185,8 +203,10 @@ fn main() -> ExitCode {
         ["pin-bench"] => build_release()
             .and_then(|()| robots())
             .and_then(|files| run(Command::new("bash").arg("tools/pin_bench.sh").args(files))),
-        ["figures", csv, rest @ ..] if rest.len() <= 1 => {
-            figures_task(Path::new(csv), rest.first().map(Path::new))
+        [task @ ("figures" | "stability-map" | "spectral-abscissa"), csv, rest @ ..]
+            if rest.len() <= 1 =>
+        {
+            figures_task(task, Path::new(csv), rest.first().map(Path::new))
         }
         ["reproduce"] => reproduce(),
         ["robots", flag @ ..] if matches!(flag, [] | ["--check"]) => {
@@ -262,7 +282,7 @@ mod tests {
         reproduce_with(&dir, &bin, &["scenarios/a.toml", "scenarios/b.toml"]).unwrap();
         for stem in ["a", "b"] {
             let figs = dir.join("out").join(stem).join("figures");
-            assert_eq!(std::fs::read_dir(&figs).unwrap().count(), 8, "{}", figs.display());
+            assert_eq!(std::fs::read_dir(&figs).unwrap().count(), 16, "{}", figs.display());
         }
         let err = reproduce_with(&dir, &bin, &["scenarios/fails.toml"]).unwrap_err();
         assert!(!err.contains('\n'), "{err}");

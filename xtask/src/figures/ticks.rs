@@ -1,0 +1,187 @@
+//! Tick labels. Linear axes: short numbers. Log axes: decades (`1e-3`), every 2nd, 3rd, …
+//! when many are in range, so that labels never overlap; 2 and 5 (then every digit) only
+//! when fewer than three decades are.
+
+use std::ops::Range;
+
+/// The smallest distance between two tick labels of a log axis, in pixels (labels are 14 px).
+pub const LABEL_GAP: f64 = 24.0;
+
+/// A linear axis' tick label on an axis spanning `span`: plain for ordinary magnitudes,
+/// scientific otherwise; rounding noise (`-1.1e-16` for a zero tick) is zero.
+pub fn linear(v: f64, span: f64) -> String {
+    let a = v.abs();
+    if a <= 1e-9 * span {
+        "0".to_string()
+    } else if !(1e-3..1e4).contains(&a) {
+        format!("{v:.1e}").replace(".0e", "e")
+    } else {
+        let s = format!("{v:.4}");
+        s.trim_end_matches('0').trim_end_matches('.').to_string()
+    }
+}
+
+/// `m · 10^k`, correctly rounded.
+fn value(m: u32, k: i32) -> f64 {
+    format!("{m}e{k}").parse().unwrap_or(f64::NAN)
+}
+
+/// The ticks of a log axis over `range` (`0 < start < end`) drawn `pixels` long: no two closer
+/// than [`LABEL_GAP`].
+pub fn log_ticks(range: &Range<f64>, pixels: f64) -> Vec<f64> {
+    let (lo, hi) = (range.start.log10(), range.end.log10());
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return Vec::new();
+    }
+    let per_decade = pixels / (hi - lo);
+    let inside = |v: &f64| (lo - 1e-9..=hi + 1e-9).contains(&v.log10());
+    let fits = |ticks: &[f64]| {
+        ticks.windows(2).all(|w| (w[1] / w[0]).log10() * per_decade >= LABEL_GAP - 1e-9)
+    };
+    let (k0, k1) = ((lo - 1e-9).ceil() as i32, (hi + 1e-9).floor() as i32);
+    // Decades, every `step`-th: the smallest step of 1, 2, 3, 4, 5, 10, 20, … that fits.
+    let step = (0..)
+        .flat_map(|e| [1, 2, 3, 4, 5].map(|m| m * 10_i32.saturating_pow(e)))
+        .find(|&s| f64::from(s) * per_decade >= LABEL_GAP - 1e-9 || s >= 1 << 20)
+        .unwrap_or(1);
+    let mut decades: Vec<f64> =
+        (k0..=k1).filter(|k| k.rem_euclid(step) == 0).map(|k| value(1, k)).collect();
+    if decades.len() < 2 && k1 - k0 >= step {
+        decades = (k0..=k1).step_by(step as usize).map(|k| value(1, k)).collect();
+    }
+    if decades.len() >= 3 {
+        return decades;
+    }
+    // Fewer than three decades: more mantissas, while they fit.
+    let mut best = decades;
+    for mantissas in [&[1, 2, 5][..], &[1, 2, 3, 4, 5, 6, 7, 8, 9]] {
+        let ticks: Vec<f64> = (k0 - 1..=k1)
+            .flat_map(|k| mantissas.iter().map(move |&m| value(m, k)))
+            .filter(inside)
+            .collect();
+        if !fits(&ticks) {
+            break;
+        }
+        if ticks.len() > best.len() {
+            best = ticks;
+        }
+        if best.len() >= 3 {
+            break;
+        }
+    }
+    best
+}
+
+/// The light grid lines of a log axis: every decade, and every digit when few decades are in
+/// range.
+pub fn log_grid(range: &Range<f64>) -> Vec<f64> {
+    let (lo, hi) = (range.start.log10(), range.end.log10());
+    if !(lo.is_finite() && hi.is_finite() && hi > lo) {
+        return Vec::new();
+    }
+    let digits: &[u32] = if hi - lo <= 3.0 { &[1, 2, 3, 4, 5, 6, 7, 8, 9] } else { &[1] };
+    (lo.floor() as i32..=hi.ceil() as i32)
+        .flat_map(|k| digits.iter().map(move |&m| value(m, k)))
+        .filter(|v| (range.start..=range.end).contains(v))
+        .collect()
+}
+
+/// The label of a log tick `m · 10^k`: `1e-3`, `2e-1`, `1`, `5`.
+pub fn log_label(v: f64) -> String {
+    if !(v.is_finite() && v > 0.0) {
+        return String::new();
+    }
+    let mut k = v.log10().floor() as i32;
+    let mut m = (v / value(1, k)).round() as u32;
+    if m >= 10 {
+        (k, m) = (k + 1, 1);
+    }
+    match k {
+        0 => m.to_string(),
+        _ => format!("{m}e{k}"),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn linear_ticks_are_short() {
+        assert_eq!(linear(0.0, 1.0), "0");
+        assert_eq!(linear(-1.1e-16, 1.6), "0");
+        assert_eq!(linear(0.25, 1.0), "0.25");
+        assert_eq!(linear(2.0, 1.0), "2");
+        assert_eq!(linear(1e-6, 1e-5), "1e-6");
+        assert_eq!(linear(2.5e-6, 0.0), "2.5e-6");
+        assert_eq!(linear(-12345.0, 1e5), "-1.2e4");
+    }
+
+    #[test]
+    fn log_labels() {
+        assert_eq!(log_label(1e-3), "1e-3");
+        assert_eq!(log_label(value(1, -16)), "1e-16");
+        assert_eq!(log_label(1.0), "1");
+        assert_eq!(log_label(0.5), "5e-1");
+        assert_eq!(log_label(2.0), "2");
+        assert_eq!(log_label(1e5), "1e5");
+        assert_eq!(log_label(0.09999999999999999), "1e-1");
+    }
+
+    /// Every range from sixteen decades to a factor of four, on short and tall axes: labels in
+    /// range, increasing, distinct, never closer than the gap; decades only when there are
+    /// three or more; at least two labels (one for a range narrower than a factor of two).
+    #[test]
+    fn log_ticks_never_overlap() {
+        let ranges = [
+            (1e-16, 1.0),
+            (3e-17, 2.0),
+            (1e-300, 1e300),
+            (1e-9, 1e-3),
+            (1e-6, 1e3),
+            (1e-3, 10.0),
+            (0.002, 0.5),
+            (0.3, 1.2),
+            (0.5, 2.0),
+            (0.55, 0.9),
+        ];
+        for (lo, hi) in ranges {
+            for pixels in [120.0, 260.0, 600.0] {
+                let ticks = log_ticks(&(lo..hi), pixels);
+                let case = format!("{lo:e}..{hi:e} on {pixels} px: {ticks:?}");
+                assert!(ticks.iter().all(|t| (lo..=hi).contains(t)), "{case}");
+                assert!(ticks.windows(2).all(|w| w[0] < w[1]), "{case}");
+                let gap =
+                    |a: f64, b: f64| (b.log10() - a.log10()) / (hi.log10() - lo.log10()) * pixels;
+                assert!(ticks.windows(2).all(|w| gap(w[0], w[1]) >= LABEL_GAP - 1e-6), "{case}");
+                let labels: Vec<String> = ticks.iter().map(|t| log_label(*t)).collect();
+                let mut distinct = labels.clone();
+                distinct.dedup();
+                assert_eq!(distinct, labels, "{case}");
+                let decades_in_range = (hi.log10().floor() - lo.log10().ceil()) as i32 + 1;
+                if decades_in_range >= 3 {
+                    assert!(labels.iter().all(|l| l == "1" || l.starts_with("1e")), "{case}");
+                }
+                let wanted = if hi / lo >= 2.0 { 2 } else { 1 };
+                assert!(ticks.len() >= wanted, "{case}");
+            }
+        }
+        // Sixteen decades: every 2nd decade on a tall axis, every 5th on a short one.
+        let ticks: Vec<String> =
+            log_ticks(&(1e-16..1.0), 260.0).iter().map(|t| log_label(*t)).collect();
+        let every_2nd: Vec<String> = (0..=8).rev().map(|k| log_label(value(1, -2 * k))).collect();
+        assert_eq!(ticks, every_2nd);
+        let ticks: Vec<String> =
+            log_ticks(&(1e-16..1.0), 120.0).iter().map(|t| log_label(*t)).collect();
+        assert_eq!(ticks, ["1e-16", "1e-12", "1e-8", "1e-4", "1"]);
+        let ticks: Vec<String> =
+            log_ticks(&(0.5..2.0), 260.0).iter().map(|t| log_label(*t)).collect();
+        assert_eq!(ticks, ["5e-1", "1", "2"]);
+    }
+
+    #[test]
+    fn log_grid_is_decades_or_digits() {
+        assert_eq!(log_grid(&(1e-16..1.0)).len(), 17);
+        assert_eq!(log_grid(&(0.15..2.5)).len(), 10);
+    }
+}
