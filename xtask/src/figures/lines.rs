@@ -218,22 +218,24 @@ fn draw_panel<DB: DrawingBackend>(
     }
     let y = y_range(panel);
     let x_span = x.end - x.start;
+    let caption_h = if panel.caption.is_some() { CAPTION_H } else { 0 };
+    let pixels =
+        f64::from(plot.dim_in_pixel().1.saturating_sub(2 * MARGIN + X_LABEL_AREA + caption_h));
     if panel.log_y {
-        let caption_h = if panel.caption.is_some() { CAPTION_H } else { 0 };
-        let pixels = plot.dim_in_pixel().1.saturating_sub(2 * MARGIN + X_LABEL_AREA + caption_h);
         let coord = y
             .clone()
             .log_scale()
-            .with_key_points(ticks::log_ticks(&y, f64::from(pixels)))
+            .with_key_points(ticks::log_ticks(&y, pixels))
             .with_light_points(ticks::log_grid(&y));
         let chart = builder.build_cartesian_2d(x.clone(), coord).map_err(err)?;
-        draw_chart(chart, panel, (x_label, x_span), &|v| ticks::log_label(*v))
+        draw_chart(chart, panel, (x_label, x_span), (&|v| ticks::log_label(*v), 10))
     } else {
         let y_span = y.end - y.start;
         let chart = builder
             .build_cartesian_2d::<RangedCoordf64, RangedCoordf64>(x.clone().into(), y.into())
             .map_err(err)?;
-        draw_chart(chart, panel, (x_label, x_span), &|v| ticks::linear(*v, y_span))
+        let count = ticks::linear_count(pixels);
+        draw_chart(chart, panel, (x_label, x_span), (&|v| ticks::linear(*v, y_span), count))
     }
 }
 
@@ -241,7 +243,7 @@ fn draw_chart<DB: DrawingBackend, Y>(
     mut chart: ChartContext<'_, DB, Cartesian2d<RangedCoordf64, Y>>,
     panel: &Panel,
     (x_label, x_span): (&str, f64),
-    y_label: &dyn Fn(&f64) -> String,
+    (y_label, y_count): (&dyn Fn(&f64) -> String, usize),
 ) -> Result<(), String>
 where
     Y: Ranged<ValueType = f64> + ValueFormatter<f64>,
@@ -252,6 +254,7 @@ where
         .y_desc(panel.y_label.as_str())
         .x_label_formatter(&|v| ticks::linear(*v, x_span))
         .y_label_formatter(y_label)
+        .y_labels(y_count)
         .label_style((FAMILY, 14))
         .axis_desc_style((FAMILY, 16))
         .light_line_style(RGBColor(235, 235, 235))

@@ -145,16 +145,26 @@ pub fn plot_stability_map(
         })
         .collect::<Result<_, _>>()?;
 
-    // Shade: log of the final error, over the runs that have one.
-    let logs: Vec<f64> =
-        final_error.iter().filter(|e| e.is_finite() && **e > 0.0).map(|e| e.log10()).collect();
-    let (lo, hi) =
-        logs.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &v| (lo.min(v), hi.max(v)));
-    let shade = |e: f64| {
-        if hi > lo && e.is_finite() && e > 0.0 { 0.65 * (e.log10() - lo) / (hi - lo) } else { 0.0 }
-    };
-    let colors: Vec<RGBColor> =
-        classes.iter().zip(final_error).map(|(c, e)| lighter(c.color(), shade(*e))).collect();
+    // Shade within each class: lighter for a larger final error (log scale).
+    let log_error = |e: f64| (e.is_finite() && e > 0.0).then(|| e.log10());
+    let spans = Class::ALL.map(|class| {
+        let logs = classes.iter().zip(final_error).filter(|(c, _)| **c == class);
+        let (lo, hi) = logs
+            .filter_map(|(_, e)| log_error(*e))
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), v| (lo.min(v), hi.max(v)));
+        (hi > lo).then_some((lo, hi))
+    });
+    let colors: Vec<RGBColor> = classes
+        .iter()
+        .zip(final_error)
+        .map(|(c, e)| {
+            let t = match (spans[*c as usize], log_error(*e)) {
+                (Some((lo, hi)), Some(v)) => 0.55 * (v - lo) / (hi - lo),
+                _ => 0.0,
+            };
+            lighter(c.color(), t)
+        })
+        .collect();
 
     let mut legend = Vec::new();
     for class in Class::ALL {
@@ -170,15 +180,14 @@ pub fn plot_stability_map(
             kinds.dedup();
             label = format!("fault: {} ({n})", kinds.join(", "));
         }
+        if let Some((lo, hi)) = spans[class as usize] {
+            let e = |v: f64| ticks::scientific(10f64.powf(v));
+            label += &format!(", final error {} … {} rad", e(lo), e(hi));
+        }
         legend.push(Entry::new(Key::Cell(class.color()), label));
     }
-    if hi > lo {
-        let range = format!(
-            "{} … {}",
-            ticks::linear(10f64.powf(lo), 0.0),
-            ticks::linear(10f64.powf(hi), 0.0)
-        );
-        legend.push(Entry::new(Key::None, format!("lighter: larger final error ({range} rad)")));
+    if spans.iter().any(Option::is_some) {
+        legend.push(Entry::new(Key::None, "lighter: larger final error"));
     }
     let mut drawn = Vec::new();
     for (k, (name, points)) in curves.iter().enumerate() {
@@ -242,7 +251,11 @@ pub fn plot_spectral_abscissa(csv: &Path, out_dir: &Path) -> Result<Vec<PathBuf>
         legend.push(Entry::new(Key::Cell(color(f64::NAN)), "no value"));
     }
     let mut figure = MapFigure {
-        title: format!("spectral abscissa σ of the linearized closed loop ({})", csv.display()),
+        title: format!(
+            "{}: spectral abscissa σ [1/s] of the linearized closed loop",
+            csv.file_name()
+                .map_or_else(|| csv.display().to_string(), |n| n.to_string_lossy().into())
+        ),
         x_label: GAIN.to_string(),
         y_label: DAMPING.to_string(),
         cells: Vec::new(),
@@ -357,7 +370,7 @@ mod tests {
         let svg = check_pair(&written[0], "paper_map");
         let texts = svg_texts(&svg);
         for label in [
-            "converged (12)",
+            "converged (12), final error 1e-7 … 1e-3 rad",
             "slow (3)",
             "diverged (3)",
             "fault: ContactLost (1)",
@@ -368,7 +381,7 @@ mod tests {
         ] {
             assert!(texts.iter().any(|t| t == label), "no {label:?} in {texts:?}");
         }
-        assert!(texts.iter().any(|t| t.starts_with("lighter: larger final error")), "{texts:?}");
+        assert!(texts.iter().any(|t| t == "lighter: larger final error"), "{texts:?}");
         // 20 cells and 5 legend swatches (twice: fill and frame), beside the frame and mesh.
         assert!(svg.matches("<rect").count() >= 20 + 10, "{}", svg.matches("<rect").count());
         // The curve breaks at its NaN point: two lines, a marker at each of the 4 other points,

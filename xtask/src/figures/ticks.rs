@@ -7,18 +7,29 @@ use std::ops::Range;
 /// The smallest distance between two tick labels of a log axis, in pixels (labels are 14 px).
 pub const LABEL_GAP: f64 = 24.0;
 
+/// The most labels a linear axis `pixels` long gets (plotters picks round steps within it).
+pub fn linear_count(pixels: f64) -> usize {
+    ((pixels / 30.0) as usize).clamp(2, 10)
+}
+
 /// A linear axis' tick label on an axis spanning `span`: plain for ordinary magnitudes,
-/// scientific otherwise; rounding noise (`-1.1e-16` for a zero tick) is zero.
+/// scientific otherwise and on every tick of an axis spanning less than 0.01 (so one axis does
+/// not mix `0.001` and `8e-4`); rounding noise (`-1.1e-16` for a zero tick) is zero.
 pub fn linear(v: f64, span: f64) -> String {
     let a = v.abs();
     if a <= 1e-9 * span {
         "0".to_string()
-    } else if !(1e-3..1e4).contains(&a) {
-        format!("{v:.1e}").replace(".0e", "e")
+    } else if !(1e-3..1e4).contains(&a) || span < 1e-2 {
+        scientific(v)
     } else {
         let s = format!("{v:.4}");
         s.trim_end_matches('0').trim_end_matches('.').to_string()
     }
+}
+
+/// `v` in scientific notation with two digits: `1e-3`, `-1.2e4`.
+pub fn scientific(v: f64) -> String {
+    format!("{v:.1e}").replace(".0e", "e")
 }
 
 /// `m · 10^k`, correctly rounded.
@@ -115,6 +126,10 @@ mod tests {
         assert_eq!(linear(1e-6, 1e-5), "1e-6");
         assert_eq!(linear(2.5e-6, 0.0), "2.5e-6");
         assert_eq!(linear(-12345.0, 1e5), "-1.2e4");
+        assert_eq!(linear(0.0012, 0.002), "1.2e-3");
+        assert_eq!(linear(8e-4, 0.002), "8e-4");
+        assert_eq!(linear(0.03, 0.1), "0.03");
+        assert_eq!((linear_count(60.0), linear_count(170.0), linear_count(900.0)), (2, 5, 10));
     }
 
     #[test]
