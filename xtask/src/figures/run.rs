@@ -329,13 +329,19 @@ pub(crate) mod tests {
         ((info.width, info.height), inked as f64 / (bytes.len() / channels) as f64)
     }
 
-    /// Each SVG has a title, a time axis and a PNG twin of its size with something drawn.
+    /// An SVG has `title`, every character of its texts in the embedded font (no boxes in the
+    /// PNG), and a PNG twin of its size with something drawn; returns the SVG.
     pub(crate) fn check_pair(svg_path: &Path, title: &str) -> String {
+        use ab_glyph::Font;
         let text = std::fs::read_to_string(svg_path).unwrap();
         let name = svg_path.display();
         assert!(text.starts_with("<svg") && text.len() > 1000, "{name} is empty");
         let texts = svg_texts(&text);
         assert!(texts.iter().any(|t| t.contains(title)), "{name} has no title");
+        let font = ab_glyph::FontRef::try_from_slice(font::TTF).unwrap();
+        for c in texts.iter().flat_map(|t| t.chars()).filter(|c| !c.is_whitespace()) {
+            assert_ne!(font.glyph_id(c).0, 0, "{name}: no glyph for {c:?}");
+        }
         let png = svg_path.with_extension("png");
         let bytes = std::fs::read(&png).unwrap();
         assert!(bytes.starts_with(b"\x89PNG\r\n\x1a\n"), "{} is not a PNG", png.display());
@@ -486,44 +492,21 @@ pub(crate) mod tests {
         let out = dir.join("figures");
         plot_run(&csv, &out, "log", &[]).unwrap();
         let svg = std::fs::read_to_string(out.join("attitude_error.svg")).unwrap();
-        // The y labels: right-aligned texts that are powers of ten.
-        let mut ys: Vec<f64> = svg
+        // The y labels: the right-aligned texts.
+        let labels: Vec<(String, f64)> = svg
             .split("<text")
             .skip(1)
             .filter(|t| t.contains("text-anchor=\"end\""))
             .filter_map(|t| {
-                let body = t[t.find('>')? + 1..t.find("</text>")?].trim();
-                let y = t.split("y=\"").nth(1)?.split('"').next()?.parse().ok()?;
-                (body == "1" || body.starts_with("1e-")).then_some(y)
+                let body = t[t.find('>')? + 1..t.find("</text>")?].trim().to_string();
+                Some((body, t.split("y=\"").nth(1)?.split('"').next()?.parse().ok()?))
             })
             .collect();
+        assert!(labels.iter().all(|(l, _)| l == "1" || l.starts_with("1e-")), "{labels:?}");
+        let mut ys: Vec<f64> = labels.iter().map(|l| l.1).collect();
         ys.sort_by(f64::total_cmp);
-        assert!(ys.len() >= 4, "{ys:?}");
-        assert!(ys.windows(2).all(|w| w[1] - w[0] >= 20.0), "{ys:?}");
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    /// Every character of every text drawn has a glyph in the embedded font (no boxes in PNGs).
-    #[test]
-    fn the_font_has_every_glyph_drawn() {
-        use ab_glyph::Font;
-        let font = ab_glyph::FontRef::try_from_slice(font::TTF).unwrap();
-        let dir = temp_dir("glyphs");
-        let csv = write_csv(&dir, &header(), 20);
-        for svg in plot_run(&csv, &dir.join("figures"), "glyphs", &[]).unwrap() {
-            if svg.extension().is_some_and(|e| e == "svg") {
-                for text in svg_texts(&std::fs::read_to_string(&svg).unwrap()) {
-                    for c in text.chars().filter(|c| !c.is_whitespace()) {
-                        assert_ne!(
-                            font.glyph_id(c).0,
-                            0,
-                            "{}: no glyph for {c:?} in {text:?}",
-                            svg.display()
-                        );
-                    }
-                }
-            }
-        }
+        assert!(ys.len() >= 4, "{labels:?}");
+        assert!(ys.windows(2).all(|w| w[1] - w[0] >= 20.0), "{labels:?}");
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
