@@ -217,7 +217,6 @@ fn draw_panel<DB: DrawingBackend>(
         builder.caption(caption, (FAMILY, 16));
     }
     let y = y_range(panel);
-    let x_span = x.end - x.start;
     let caption_h = if panel.caption.is_some() { CAPTION_H } else { 0 };
     let pixels =
         f64::from(plot.dim_in_pixel().1.saturating_sub(2 * MARGIN + X_LABEL_AREA + caption_h));
@@ -228,21 +227,23 @@ fn draw_panel<DB: DrawingBackend>(
             .with_key_points(ticks::log_ticks(&y, pixels))
             .with_light_points(ticks::log_grid(&y));
         let chart = builder.build_cartesian_2d(x.clone(), coord).map_err(err)?;
-        draw_chart(chart, panel, (x_label, x_span), (&|v| ticks::log_label(*v), 10))
+        draw_chart(chart, panel, (x_label, x), (&|v| ticks::log_label(*v), 10))
     } else {
-        let y_span = y.end - y.start;
         let chart = builder
-            .build_cartesian_2d::<RangedCoordf64, RangedCoordf64>(x.clone().into(), y.into())
+            .build_cartesian_2d::<RangedCoordf64, RangedCoordf64>(
+                x.clone().into(),
+                y.clone().into(),
+            )
             .map_err(err)?;
         let count = ticks::linear_count(pixels);
-        draw_chart(chart, panel, (x_label, x_span), (&|v| ticks::linear(*v, y_span), count))
+        draw_chart(chart, panel, (x_label, x), (&|v| ticks::linear(*v, &y), count))
     }
 }
 
 fn draw_chart<DB: DrawingBackend, Y>(
     mut chart: ChartContext<'_, DB, Cartesian2d<RangedCoordf64, Y>>,
     panel: &Panel,
-    (x_label, x_span): (&str, f64),
+    (x_label, x): (&str, &Range<f64>),
     (y_label, y_count): (&dyn Fn(&f64) -> String, usize),
 ) -> Result<(), String>
 where
@@ -252,7 +253,7 @@ where
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(panel.y_label.as_str())
-        .x_label_formatter(&|v| ticks::linear(*v, x_span))
+        .x_label_formatter(&|v| ticks::linear(*v, x))
         .y_label_formatter(y_label)
         .y_labels(y_count)
         .label_style((FAMILY, 14))

@@ -242,7 +242,7 @@ pub fn plot_spectral_abscissa(csv: &Path, out_dir: &Path) -> Result<Vec<PathBuf>
                 let s = sign * f * max;
                 legend.push(Entry::new(
                     Key::Cell(color(s)),
-                    format!("σ = {}", ticks::linear(s, max)),
+                    format!("σ = {}", ticks::linear(s, &(0.0..max))),
                 ));
             }
         }

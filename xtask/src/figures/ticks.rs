@@ -12,18 +12,29 @@ pub fn linear_count(pixels: f64) -> usize {
     ((pixels / 30.0) as usize).clamp(2, 10)
 }
 
-/// A linear axis' tick label on an axis spanning `span`: plain for ordinary magnitudes,
-/// scientific otherwise and on every tick of an axis spanning less than 0.01 (so one axis does
-/// not mix `0.001` and `8e-4`); rounding noise (`-1.1e-16` for a zero tick) is zero.
-pub fn linear(v: f64, span: f64) -> String {
-    let a = v.abs();
-    if a <= 1e-9 * span {
-        "0".to_string()
-    } else if !(1e-3..1e4).contains(&a) || span < 1e-2 {
-        scientific(v)
+/// A tick label of a linear axis over `range`: plain, or scientific for the whole axis when
+/// its largest magnitude is below 0.01 or from 1e4 on (one axis never mixes `0.001` and
+/// `8e-4`); digits down to a tenth of the span's decade, so neighbouring ticks differ;
+/// rounding noise (`-1.1e-16` for a zero tick) is zero.
+pub fn linear(v: f64, range: &Range<f64>) -> String {
+    let span = (range.end - range.start).abs();
+    let magnitude = range.start.abs().max(range.end.abs());
+    if v.abs() <= 1e-9 * span || v == 0.0 {
+        return "0".to_string();
+    }
+    // The finest digit shown: 10^k at or below a tenth of the span.
+    let digit =
+        if span > 0.0 { (span / 10.0).log10().floor() } else { v.abs().log10().floor() - 3.0 };
+    let trim = |s: String| {
+        if s.contains('.') { s.trim_end_matches('0').trim_end_matches('.').to_string() } else { s }
+    };
+    if (1e-2..1e4).contains(&magnitude) {
+        trim(format!("{v:.*}", (-digit).max(0.0) as usize))
     } else {
-        let s = format!("{v:.4}");
-        s.trim_end_matches('0').trim_end_matches('.').to_string()
+        let e = v.abs().log10().floor();
+        let s = format!("{v:.*e}", (e - digit).clamp(0.0, 15.0) as usize);
+        let (mantissa, exp) = s.split_once('e').unwrap_or((&s, "0"));
+        format!("{}e{exp}", trim(mantissa.to_string()))
     }
 }
 
@@ -118,18 +129,55 @@ mod tests {
     use super::*;
 
     #[test]
-    fn linear_ticks_are_short() {
-        assert_eq!(linear(0.0, 1.0), "0");
-        assert_eq!(linear(-1.1e-16, 1.6), "0");
-        assert_eq!(linear(0.25, 1.0), "0.25");
-        assert_eq!(linear(2.0, 1.0), "2");
-        assert_eq!(linear(1e-6, 1e-5), "1e-6");
-        assert_eq!(linear(2.5e-6, 0.0), "2.5e-6");
-        assert_eq!(linear(-12345.0, 1e5), "-1.2e4");
-        assert_eq!(linear(0.0012, 0.002), "1.2e-3");
-        assert_eq!(linear(8e-4, 0.002), "8e-4");
-        assert_eq!(linear(0.03, 0.1), "0.03");
+    fn linear_ticks_are_short_and_distinct() {
+        let t = |v: f64, lo: f64, hi: f64| linear(v, &(lo..hi));
+        assert_eq!(t(0.0, 0.0, 1.0), "0");
+        assert_eq!(t(-1.1e-16, -0.8, 0.8), "0");
+        assert_eq!(t(0.2, 0.0, 1.0), "0.2");
+        assert_eq!(t(0.25, 0.0, 0.5), "0.25");
+        assert_eq!(t(2.0, 0.0, 3.0), "2");
+        assert_eq!(t(-1e4, -2e4, 8e4), "-1e4");
+        assert_eq!(t(-12345.0, -2e4, -1e4), "-1.2e4");
+        // An axis below 0.01: scientific throughout, as many digits as its ticks need.
+        assert_eq!(t(0.0012, -6e-4, 0.0014), "1.2e-3");
+        assert_eq!(t(8e-4, -6e-4, 0.0014), "8e-4");
+        assert_eq!(t(-2.5e-3, -2.8e-3, 6e-4), "-2.5e-3");
+        assert_eq!(t(1e-6, 0.0, 1e-5), "1e-6");
+        assert_eq!(t(0.03, -0.07, 0.03), "0.03");
+        // A narrow range far from zero: enough digits to tell ticks apart.
+        assert_eq!(t(0.33905, 0.3389, 0.3392), "0.33905");
+        assert_eq!(t(0.339, 0.3389, 0.3392), "0.339");
+        assert_eq!(t(12005.0, 12000.0, 12010.0), "1.2005e4");
+        assert_eq!(t(0.5, 0.5, 0.5), "0.5");
         assert_eq!((linear_count(60.0), linear_count(170.0), linear_count(900.0)), (2, 5, 10));
+    }
+
+    /// On the ticks plotters picks, neighbouring labels differ, whatever the range.
+    #[test]
+    fn linear_labels_of_plotters_ticks_are_distinct() {
+        use plotters::coord::ranged1d::Ranged;
+        use plotters::coord::types::RangedCoordf64;
+        let ranges = [
+            (0.3389, 0.3392),
+            (-2.8e-3, 6e-4),
+            (0.0, 1.0),
+            (-0.07, 0.03),
+            (12000.0, 12010.0),
+            (-1e-9, 1e-9),
+            (1e5, 3e5),
+            (0.0, 30.0),
+            (-1.5e-12, 7e-11),
+        ];
+        for (lo, hi) in ranges {
+            for count in [2, 5, 10] {
+                let coord: RangedCoordf64 = (lo..hi).into();
+                let labels: Vec<String> =
+                    coord.key_points(count).iter().map(|v| linear(*v, &(lo..hi))).collect();
+                let mut distinct = labels.clone();
+                distinct.dedup();
+                assert!(!labels.is_empty() && distinct == labels, "{lo}..{hi}, {count}: {labels:?}");
+            }
+        }
     }
 
     #[test]
