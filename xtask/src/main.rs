@@ -13,10 +13,13 @@
 //!   (`stability_map.svg`, `.png`; default `OUT_DIR`: `figures/` beside the CSV).
 //! - `spectral-abscissa CSV [OUT_DIR]`: the heat map of an
 //!   `attitude_gain,damping_scale,spectral_abscissa` CSV with its zero contour.
-//! - `reproduce`: `softgrasp run` on each of [`SCENARIOS`] into `out/<stem>`, its figures into
-//!   `out/<stem>/figures`, and a one-line summary of each run from `out/<stem>/summary.json`.
+//! - `reproduce [--check | --bless]`: the paper's cases, the stability map two ways, their
+//!   figures and `REPORT.md` under `out/reproduce/` ([`reproduce`]); `--check` compares the key
+//!   numbers with `docs/reproduction.expected.json`, `--bless` rewrites it.
+//! - `robots [--check]`: writes (or checks) `robots/*.urdf` and the scaling hands.
 
 mod figures;
+mod reproduce;
 mod robots;
 
 use std::io::{BufRead, BufReader};
@@ -26,14 +29,13 @@ use std::process::{Command, ExitCode, Stdio};
 const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-bench | \
                      cargo xtask figures CSV [OUT_DIR] | \
                      cargo xtask stability-map SWEEP_CSV [OUT_DIR] | \
-                     cargo xtask spectral-abscissa CSV [OUT_DIR] | cargo xtask reproduce | \
+                     cargo xtask spectral-abscissa CSV [OUT_DIR] | \
+                     cargo xtask reproduce [--check | --bless] | \
                      cargo xtask robots [--check]";
 
-/// The scenarios `reproduce` runs, relative to the workspace root.
-const SCENARIOS: &[&str] = &["scenarios/paper.toml", "scenarios/paper_converging.toml"];
-
 fn root() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("..")
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    std::fs::canonicalize(&root).unwrap_or(root)
 }
 
 /// Run a command from the workspace root; its failure is ours.
@@ -52,7 +54,7 @@ fn build_release() -> Result<(), String> {
 /// The exit code of `softgrasp run` for a run stopped by a fault event.
 const FAULT_EXIT_CODE: i32 = 3;
 
-fn run_reporting(cmd: &mut Command, dir: &Path) -> Result<(), String> {
+pub(crate) fn run_reporting(cmd: &mut Command, dir: &Path) -> Result<(), String> {
     let shown = std::iter::once(cmd.get_program())
         .chain(cmd.get_args())
         .map(|a| a.to_string_lossy())
@@ -116,71 +118,6 @@ fn figures_task(task: &str, csv: &Path, out: Option<&Path>) -> Result<(), String
     Ok(())
 }
 
-/// A short account of one run from its `summary.json`.
-fn summarize(stem: &str, summary: &serde_json::Value) -> String {
-    let error = summary["final_attitude_error"]
-        .as_f64()
-        .map_or_else(|| "?".to_string(), |e| format!("{e:.3e} rad"));
-    let monotone = match summary["energy_non_increasing"].as_bool() {
-        Some(true) => "yes".to_string(),
-        Some(false) => match summary["max_energy_increase"].as_f64() {
-            Some(up) => format!("NO (max increase {up:.3e} J)"),
-            None => "NO".to_string(),
-        },
-        None => "?".to_string(),
-    };
-    let fault = match &summary["fault"] {
-        serde_json::Value::Null => "none".to_string(),
-        f => format!(
-            "{} at t = {} s, finger {}: {}",
-            f["kind"].as_str().unwrap_or("?"),
-            f["time"].as_f64().map_or_else(|| "?".to_string(), |t| t.to_string()),
-            f["finger"],
-            f["message"].as_str().unwrap_or("")
-        ),
-    };
-    format!(
-        "{stem}: final attitude error {error}, energy non-increasing: {monotone}, fault: {fault}"
-    )
-}
-
-fn reproduce() -> Result<(), String> {
-    if let Some(missing) = SCENARIOS.iter().find(|s| !root().join(s).is_file()) {
-        return Err(format!("reproduce: {missing}: no such scenario file"));
-    }
-    build_release()?;
-    reproduce_with(&root(), &root().join("target/release/softgrasp"), SCENARIOS)
-}
-
-/// `bin run SCENARIO --out out/<stem>` in `dir` for each scenario, then its figures and summary.
-fn reproduce_with(dir: &Path, bin: &Path, scenarios: &[&str]) -> Result<(), String> {
-    for scenario in scenarios {
-        let stem = Path::new(scenario).file_stem().unwrap_or_default().to_string_lossy();
-        let out = Path::new("out").join(&*stem);
-        run_reporting(Command::new(bin).arg("run").arg(scenario).arg("--out").arg(&out), dir)
-            .map_err(|e| format!("reproduce {scenario}: {e}"))?;
-        let figures_dir = out.join("figures");
-        let figures = figures::plot_run(
-            &dir.join(&out).join("timeseries.csv"),
-            &dir.join(&figures_dir),
-            &stem,
-            &[],
-        )?;
-        let summary_path = dir.join(&out).join("summary.json");
-        let summary: serde_json::Value = std::fs::read_to_string(&summary_path)
-            .map_err(|e| e.to_string())
-            .and_then(|s| serde_json::from_str(&s).map_err(|e| e.to_string()))
-            .map_err(|e| format!("{}: {e}", summary_path.display()))?;
-        println!(
-            "{}; {} figures in {}",
-            summarize(&stem, &summary),
-            figures.len(),
-            figures_dir.display()
-        );
-    }
-    Ok(())
-}
-
 fn robots() -> Result<Vec<String>, String> {
     let dir = root().join("robots");
     let mut files: Vec<String> = std::fs::read_dir(&dir)
@@ -211,7 +148,16 @@ fn main() -> ExitCode {
         {
             figures_task(task, Path::new(csv), rest.first().map(Path::new))
         }
-        ["reproduce"] => reproduce(),
+        ["reproduce", flag @ ..] if matches!(flag, [] | ["--check"] | ["--bless"]) => {
+            let mode = match flag {
+                ["--check"] => reproduce::Mode::Check,
+                ["--bless"] => reproduce::Mode::Bless,
+                _ => reproduce::Mode::Report,
+            };
+            build_release().and_then(|()| {
+                reproduce::run(&root(), &root().join("target/release/softgrasp"), mode)
+            })
+        }
         ["robots", flag @ ..] if matches!(flag, [] | ["--check"]) => {
             robots::task(&root(), !flag.is_empty())
         }
@@ -257,69 +203,5 @@ mod tests {
             err.starts_with("cannot start `/nonexistent/softgrasp`") && !err.contains('\n'),
             "{err}"
         );
-    }
-
-    /// A stand-in for `softgrasp` that copies `csv` as the run's timeseries, or fails.
-    fn fake_softgrasp(dir: &Path, csv: &Path) -> PathBuf {
-        let bin = dir.join("softgrasp");
-        let script = format!(
-            "#!/bin/sh\n\
-             [ \"$1\" = run ] && [ \"$3\" = --out ] || {{ echo \"error: bad arguments $*\" >&2; exit 2; }}\n\
-             case \"$2\" in *fails*) echo \"error: $2: fault during settling\" >&2; exit 1;; esac\n\
-             mkdir -p \"$4\" && cp '{}' \"$4/timeseries.csv\"\n\
-             echo '{{\"final_attitude_error\": 0.001, \"energy_non_increasing\": true, \"fault\": null}}' > \"$4/summary.json\"\n",
-            csv.display()
-        );
-        std::fs::write(&bin, script).unwrap();
-        run(Command::new("chmod").arg("+x").arg(&bin)).unwrap();
-        bin
-    }
-
-    #[test]
-    fn reproduce_runs_plots_and_summarizes_each_scenario() {
-        let dir = std::env::temp_dir().join(format!("xtask-reproduce-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        let csv = figures::tests::write_csv(&dir, &figures::tests::header(), 50);
-        let bin = fake_softgrasp(&dir, &csv);
-        reproduce_with(&dir, &bin, &["scenarios/a.toml", "scenarios/b.toml"]).unwrap();
-        for stem in ["a", "b"] {
-            let figs = dir.join("out").join(stem).join("figures");
-            assert_eq!(std::fs::read_dir(&figs).unwrap().count(), 16, "{}", figs.display());
-        }
-        let err = reproduce_with(&dir, &bin, &["scenarios/fails.toml"]).unwrap_err();
-        assert!(!err.contains('\n'), "{err}");
-        assert!(err.starts_with("reproduce scenarios/fails.toml: `"), "{err}");
-        assert!(err.ends_with("error: scenarios/fails.toml: fault during settling"), "{err}");
-        std::fs::remove_dir_all(&dir).unwrap();
-    }
-
-    #[test]
-    fn summary_line() {
-        let ok = serde_json::json!({
-            "final_attitude_error": 1.25e-4, "energy_non_increasing": true, "fault": null,
-            "max_energy_increase": 0.0, "steps": 10
-        });
-        assert_eq!(
-            summarize("paper", &ok),
-            "paper: final attitude error 1.250e-4 rad, energy non-increasing: yes, fault: none"
-        );
-        let bad = serde_json::json!({
-            "final_attitude_error": 0.5, "energy_non_increasing": false, "max_energy_increase": 2e-3,
-            "fault": {"time": 0.25, "finger": 2, "kind": "separation", "message": "finger 2 left face"}
-        });
-        assert_eq!(
-            summarize("x", &bad),
-            "x: final attitude error 5.000e-1 rad, energy non-increasing: NO (max increase 2.000e-3 J), \
-             fault: separation at t = 0.25 s, finger 2: finger 2 left face"
-        );
-    }
-
-    #[test]
-    fn scenarios_are_toml_files_with_distinct_stems() {
-        let stems: std::collections::BTreeSet<_> =
-            SCENARIOS.iter().map(|s| Path::new(s).file_stem().unwrap()).collect();
-        assert_eq!(stems.len(), SCENARIOS.len());
-        assert!(SCENARIOS.iter().all(|s| s.starts_with("scenarios/") && s.ends_with(".toml")));
     }
 }

@@ -15,6 +15,5 @@ mod table;
 mod ticks;
 
 pub use run::plot_run;
-#[cfg(test)]
-pub(crate) use run::tests;
 pub use stability::{plot_spectral_abscissa, plot_stability_map};
+pub use table::Table;

@@ -175,7 +175,10 @@ mod tests {
                     coord.key_points(count).iter().map(|v| linear(*v, &(lo..hi))).collect();
                 let mut distinct = labels.clone();
                 distinct.dedup();
-                assert!(!labels.is_empty() && distinct == labels, "{lo}..{hi}, {count}: {labels:?}");
+                assert!(
+                    !labels.is_empty() && distinct == labels,
+                    "{lo}..{hi}, {count}: {labels:?}"
+                );
             }
         }
     }
