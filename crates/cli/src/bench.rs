@@ -1,4 +1,5 @@
-//! `softgrasp bench`: median time per call of each dynamics kernel.
+//! `softgrasp bench`: median time per call of each dynamics kernel of a robot, or of the
+//! closed loop of a scenario.
 //!
 //! Timed the way `tools/pin_timings.cpp` times Pinocchio, so the two compare: 31 batches of
 //! 2000 calls, the median batch's time per call, at one fixed state. On a large model the
@@ -7,15 +8,23 @@
 use crate::input::load_model;
 use nalgebra::Vector3;
 use softgrasp_multibody::{self as mb, Data};
+use softgrasp_scenario::{Record, Scenario};
+use softgrasp_sim::{Integration, Simulator};
 use std::hint::black_box;
-use std::path::PathBuf;
+use std::ops::ControlFlow;
+use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
+#[group(required = true, multiple = false, args = ["urdf", "scenario"])]
 pub struct Args {
-    /// The robot's URDF.
+    /// The robot's URDF: time its kernels.
     #[arg(long)]
-    urdf: PathBuf,
+    urdf: Option<PathBuf>,
+    /// A scenario file: time one closed-loop evaluation and one RK4 step at its initial grasp,
+    /// and its own run (median of 3).
+    #[arg(long)]
+    scenario: Option<PathBuf>,
     /// Print one JSON object instead of a table.
     #[arg(long)]
     json: bool,
@@ -32,15 +41,17 @@ const OUTER: usize = 31;
 pub const BUDGET_S: f64 = 2.0;
 
 /// [`timed`] within [`BUDGET_S`].
-fn median_ns(f: impl FnMut() -> Result<(), mb::SizeError>) -> Result<(f64, usize), String> {
+fn median_ns<E: std::fmt::Display>(
+    f: impl FnMut() -> Result<(), E>,
+) -> Result<(f64, usize), String> {
     timed(BUDGET_S, f)
 }
 
 /// Median over `OUTER` batches of the mean time of the calls of one batch, in ns, and the
 /// calls per batch: `INNER`, or fewer so that the warm-up and `OUTER` batches fit `budget_s`.
-fn timed(
+fn timed<E: std::fmt::Display>(
     budget_s: f64,
-    mut f: impl FnMut() -> Result<(), mb::SizeError>,
+    mut f: impl FnMut() -> Result<(), E>,
 ) -> Result<(f64, usize), String> {
     // Estimate the time per call from calls filling 1% of the budget (at least one).
     let probe = Duration::from_secs_f64(budget_s / 100.0);
@@ -67,7 +78,106 @@ fn timed(
 }
 
 pub fn run(args: &Args) -> Result<(), String> {
-    let model = load_model(&args.urdf, args.strict)?;
+    match (&args.urdf, &args.scenario) {
+        (Some(urdf), _) => kernels(urdf, args),
+        (None, Some(scenario)) => closed_loop(scenario, args.json),
+        (None, None) => Err("give --urdf FILE or --scenario FILE".into()),
+    }
+}
+
+/// Runs of the scenario timed for the median.
+const RUNS: usize = 3;
+
+/// The closed loop of a scenario: one evaluation and one RK4 step at the initial grasp, and
+/// the scenario's own run (settling and attitude control, its integrator, its record kept in
+/// memory) against the same run with nothing recorded.
+fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
+    let scenario = Scenario::load(path).map_err(|e| e.to_string())?;
+    let (system, start) = (&scenario.system, &scenario.initial);
+    let mut ws = softgrasp_sim::Workspace::new(system);
+    let mut controller = scenario.controller.clone();
+    let (evaluate_ns, _) = median_ns(|| {
+        softgrasp_sim::evaluate(system, &mut ws, &mut controller, black_box(start), 0.0).map(|a| {
+            black_box(a);
+        })
+    })?;
+    let step = match scenario.integration {
+        Integration::Rk4 { step } => step,
+        Integration::DormandPrince(_) => 1e-3,
+    };
+    let integration = Integration::Rk4 { step };
+    let mut sim = Simulator::new(
+        system.clone(),
+        scenario.controller.clone(),
+        integration,
+        start.clone(),
+        0.0,
+    )
+    .map_err(|e| e.to_string())?;
+    // From the initial grasp, back to it every 100 steps (one evaluation per 100 steps).
+    let mut k = 0usize;
+    let (rk4_step_ns, _) = median_ns(|| {
+        k += 1;
+        if k.is_multiple_of(100) {
+            sim.set_state(start, 0.0)?;
+        }
+        sim.step()
+    })?;
+    let simulated = scenario.settling().map_or(0.0, |(s, _)| s.max_duration) + scenario.duration;
+    let mut runs: Vec<f64> = Vec::with_capacity(RUNS);
+    let mut bare: Vec<f64> = Vec::with_capacity(RUNS);
+    for _ in 0..RUNS {
+        let clock = Instant::now();
+        let record = Record::new(&scenario.system, &scenario.controller);
+        let outcome = softgrasp_scenario::run(&scenario, scenario.duration, record, |_| {
+            ControlFlow::Continue(())
+        });
+        runs.push(clock.elapsed().as_secs_f64());
+        black_box(outcome.record.len());
+        let clock = Instant::now();
+        let settled = softgrasp_scenario::settle(&scenario).map_err(|e| e.to_string())?;
+        let (system, controller) = (scenario.system.clone(), scenario.controller.clone());
+        let mut sim = Simulator::new(system, controller, scenario.integration, settled.state, 0.0)
+            .map_err(|e| e.to_string())?;
+        // A fault ends both runs at the same point.
+        let _ = sim.run_until(scenario.duration, |_| ControlFlow::Continue(()));
+        bare.push(clock.elapsed().as_secs_f64());
+    }
+    let median = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v[v.len() / 2]
+    };
+    let (run_s, bare_s) = (median(&mut runs), median(&mut bare));
+    let file = path.display().to_string();
+    let values = [
+        ("evaluate_ns", evaluate_ns),
+        ("rk4_step_ns", rk4_step_ns),
+        ("run_wall_s", run_s),
+        ("realtime_ratio", simulated / run_s),
+        ("unrecorded_run_wall_s", bare_s),
+        ("recording_share", 1.0 - bare_s / run_s),
+    ];
+    if json {
+        let mut obj = serde_json::Map::new();
+        obj.insert("scenario".into(), file.into());
+        obj.insert("simulated_s".into(), simulated.into());
+        obj.insert("step_s".into(), step.into());
+        for (name, v) in values {
+            obj.insert(name.into(), v.into());
+        }
+        crate::print_line(&serde_json::Value::Object(obj).to_string())
+    } else {
+        let mut table = format!("scenario {file}: {simulated} s simulated, RK4 step {step} s");
+        for (name, v) in values {
+            table.push_str(&format!("\n{name:<22} {v:>12.4}"));
+        }
+        crate::print_line(&table)
+    }
+}
+
+/// The kernels of a robot.
+fn kernels(urdf: &Path, args: &Args) -> Result<(), String> {
+    let model = load_model(urdf, args.strict)?;
     let mut data = Data::new(&model);
     let nv = model.nv();
     // A fixed, generic state in [-1, 1]: no symmetry a kernel could exploit.
@@ -104,7 +214,7 @@ pub fn run(args: &Args) -> Result<(), String> {
             })?,
         ),
     ];
-    let file = args.urdf.display().to_string();
+    let file = urdf.display().to_string();
     if args.json {
         let mut obj = serde_json::Map::new();
         obj.insert("model".into(), file.into());
@@ -138,7 +248,7 @@ mod tests {
         let start = Instant::now();
         let (ns, calls) = timed(0.1, || {
             std::thread::sleep(Duration::from_millis(1));
-            Ok(())
+            Ok::<(), String>(())
         })
         .unwrap();
         assert!((1..=3).contains(&calls), "{calls}");
@@ -146,7 +256,7 @@ mod tests {
         // Probe, warm-up and 31 batches: well under a second, not 31 x 2000 ms.
         assert!(start.elapsed() < Duration::from_secs(1), "{:?}", start.elapsed());
         // A fast kernel keeps full batches.
-        let (_, calls) = timed(0.1, || Ok(())).unwrap();
+        let (_, calls) = timed(0.1, || Ok::<(), String>(())).unwrap();
         assert_eq!(calls, INNER);
     }
 }

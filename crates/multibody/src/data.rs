@@ -33,8 +33,8 @@ pub struct Data {
     pub(crate) aba_c: Vec<Motion>,
     pub(crate) aba_v: Vec<Motion>,
     pub(crate) aba_a: Vec<Motion>,
-    /// Cholesky factor of `H` (ABA on models with mimic joints), lower triangle.
-    pub(crate) cholesky: DMatrix<f64>,
+    /// `L` of `H = Lᵀ L` ([`crate::factor_mass_matrix`], [`crate::mass_factor_dense`]).
+    pub(crate) factor: crate::cholesky::TreeFactor,
     /// Each joint's motion subspace in world coordinates, at the world origin, per unit rate
     /// of the joint itself (CRBA, ABA, joint Jacobians).
     pub subspace_world: Vec<Motion>,
@@ -55,7 +55,6 @@ pub struct Data {
 impl Data {
     pub fn new(model: &Model) -> Self {
         let (nb, nv) = (model.nbodies(), model.nv());
-        let nc = if model.has_mimics() { nv } else { 0 };
         Self {
             x_parent: vec![Transform::identity(); nb],
             x_world: vec![Transform::identity(); nb],
@@ -71,7 +70,7 @@ impl Data {
             aba_c: vec![Motion::zeros(); nb],
             aba_v: vec![Motion::zeros(); nb],
             aba_a: vec![Motion::zeros(); nb],
-            cholesky: DMatrix::zeros(nc, nc),
+            factor: crate::cholesky::TreeFactor::new(model),
             subspace_world: vec![Motion::zeros(); nb],
             mass_matrix: DMatrix::zeros(nv, nv),
             tau: DVector::zeros(nv),

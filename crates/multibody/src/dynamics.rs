@@ -256,7 +256,8 @@ pub fn aba<'d>(
     Ok(&data.ddq)
 }
 
-/// `H q̈ = τ - h` by an in-place Cholesky factorization `H = L Lᵀ` in `data.cholesky`.
+/// `H q̈ = τ - h` by the factorization of [`crate::factor_mass_matrix`] (dense with mimic
+/// joints); a singular `H` gives non-finite `q̈`.
 fn aba_by_cholesky(
     model: &Model,
     data: &mut Data,
@@ -271,40 +272,14 @@ fn aba_by_cholesky(
     }
     world_kinematics(model, data, q);
     composite_mass_matrix(model, data);
-    let n = model.nv();
-    let l = &mut data.cholesky;
-    l.copy_from(&data.mass_matrix);
-    for j in 0..n {
-        let mut d = l[(j, j)];
-        for k in 0..j {
-            d -= l[(j, k)] * l[(j, k)];
-        }
-        let d = d.sqrt();
-        l[(j, j)] = d;
-        for i in j + 1..n {
-            let mut s = l[(i, j)];
-            for k in 0..j {
-                s -= l[(i, k)] * l[(j, k)];
-            }
-            l[(i, j)] = s / d;
-        }
+    if crate::factor_mass_matrix(model, data).is_err() {
+        data.ddq.fill(f64::NAN);
+        return;
     }
-    // L y = b, then Lᵀ x = y, in place in ddq.
-    let x = &mut data.ddq;
-    for i in 0..n {
-        let mut s = x[i];
-        for k in 0..i {
-            s -= l[(i, k)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
-    }
-    for i in (0..n).rev() {
-        let mut s = x[i];
-        for k in i + 1..n {
-            s -= l[(k, i)] * x[k];
-        }
-        x[i] = s / l[(i, i)];
-    }
+    let mut ddq = std::mem::take(&mut data.ddq);
+    // Sizes are the model's: the solve cannot fail.
+    let _ = crate::mass_matrix_solve(model, data, ddq.as_mut_slice());
+    data.ddq = ddq;
 }
 
 /// The articulated-body recursion on a model without mimic joints (body `i` = coordinate `i`).

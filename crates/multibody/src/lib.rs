@@ -51,6 +51,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+mod cholesky;
 mod data;
 mod dynamics;
 mod error;
@@ -58,6 +59,10 @@ mod kinematics;
 mod model;
 mod urdf;
 
+pub use cholesky::{
+    FactorError, NotPositiveDefinite, factor_mass_matrix, mass_factor_dense, mass_factor_diagonal,
+    mass_factor_solve, mass_factor_solve_transposed, mass_matrix_solve,
+};
 pub use data::Data;
 pub use dynamics::{
     aba, crba, gravity_potential, kinematics_and_dynamics, kinetic_energy, nonlinear_effects,

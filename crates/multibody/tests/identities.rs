@@ -388,3 +388,58 @@ fn kinematics_and_dynamics_equals_the_separate_algorithms() {
         }
     }
 }
+
+/// The tree factorization `H = Lᵀ L`: it reproduces `H`, `L` is lower triangular and zero off
+/// the tree's pattern (a branch's rows never touch another branch's columns), its solves agree
+/// with a dense Cholesky, and `|L⁻ᵀ b|² = bᵀ H⁻¹ b`.
+#[test]
+fn tree_factorization_of_the_mass_matrix() {
+    let mut rng = Rng::new(31);
+    for (name, model) in models() {
+        let mut data = Data::new(&model);
+        for _ in 0..3 {
+            let (q, _, b) = state(&mut rng, model.nv());
+            mb::crba(&model, &mut data, &q).unwrap();
+            mb::factor_mass_matrix(&model, &mut data).unwrap();
+            let h = data.mass_matrix.clone();
+            let l = mb::mass_factor_dense(&data);
+            let scale = h.amax();
+            assert!((l.transpose() * &l - &h).amax() < 1e-12 * scale, "{name}: LᵀL ≠ H");
+            for i in 0..model.nv() {
+                for j in i + 1..model.nv() {
+                    assert_eq!(l[(i, j)], 0.0, "{name}: L not lower triangular");
+                }
+            }
+            if !model.has_mimics() {
+                // Coordinates on different branches: L_ij = 0 unless j supports i.
+                for (i, ji) in model.joints.iter().enumerate() {
+                    for (j, jj) in model.joints.iter().enumerate().take(i) {
+                        if !model.supports(jj.body, ji.body) {
+                            assert_eq!(l[(i, j)], 0.0, "{name}: fill-in across branches");
+                        }
+                    }
+                }
+            }
+            let dense = h.clone().cholesky().expect("H is positive definite");
+            let expected = dense.solve(&DVector::from_column_slice(&b));
+            let mut x = b.clone();
+            mb::mass_matrix_solve(&model, &data, &mut x).unwrap();
+            let err = max_abs_diff(&x, expected.as_slice());
+            assert!(err < 1e-9 * expected.amax().max(1.0), "{name}: H⁻¹ b off by {err:e}");
+            let mut half = b.clone();
+            mb::mass_factor_solve_transposed(&model, &data, &mut half).unwrap();
+            let quad: f64 = half.iter().map(|y| y * y).sum();
+            let want = DVector::from_column_slice(&b).dot(&expected);
+            assert!((quad - want).abs() < 1e-9 * want.abs(), "{name}: |L⁻ᵀ b|² ≠ bᵀH⁻¹b");
+        }
+    }
+    // A matrix that is not positive definite is refused, naming the coordinate.
+    let (_, model) = models().swap_remove(0);
+    let mut data = Data::new(&model);
+    mb::crba(&model, &mut data, &vec![0.0; model.nv()]).unwrap();
+    data.mass_matrix[(0, 0)] = -1.0;
+    assert!(matches!(
+        mb::factor_mass_matrix(&model, &mut data),
+        Err(mb::FactorError::NotPositiveDefinite(mb::NotPositiveDefinite { coordinate: 0, .. }))
+    ));
+}

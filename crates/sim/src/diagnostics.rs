@@ -116,7 +116,7 @@ pub fn compute_energy<C: Controller + ?Sized>(
     out.t = t;
 
     // K (eq. 11), then the controller's potentials (eqs. 29-30 for the paper's law).
-    out.scratch.gemv(1.0, &ws.mass, &state.v, 0.0);
+    ws.mass_product(system.contact().object().mass(), &state.v, &mut out.scratch);
     out.kinetic_energy = 0.5 * state.v.dot(&out.scratch);
     let input = ControlInput {
         t,
@@ -191,7 +191,7 @@ fn nominal_forces(
     let b = -softgrasp_spatial::so3::attitude_error(&state.R_WO, &gains.R_d);
 
     // Δλ from the dynamics: -(M v̇ + h + C̃ v + Σ ∂T/∂v).
-    scratch.gemv(1.0, &ws.mass, &ws.accel, 0.0);
+    ws.mass_product(system.contact().object().mass(), &ws.accel, scratch);
     for c in 0..nv {
         let damping = if c < n && damping_on { gains.joint_damping[c] * state.v[c] } else { 0.0 };
         out.dynamics[c] =

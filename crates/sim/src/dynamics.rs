@@ -1,16 +1,14 @@
 //! One closed-loop evaluation: kinematics → contacts → control → constrained dynamics.
 
-use faer::dyn_stack::{MemBuffer, MemStack, StackReq};
-use faer::linalg::cholesky::llt;
-use faer::{MatMut, Par};
-use nalgebra::{Cholesky, DMatrix, DVector, Matrix3, U3, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
 use softgrasp_contact::{
     ContactData, FingertipKinematics, ObjectState, check_contacts, compute_contacts,
 };
 use softgrasp_control::{ControlInput, Controller};
 use softgrasp_multibody::Data;
 
-use crate::{Fault, KktBlock, SimError, State, System};
+use crate::kkt::Kkt;
+use crate::{Fault, SimError, State, System};
 
 /// Preallocated buffers for [`evaluate`], made once per [`System`]; after a call its public
 /// fields describe the evaluated state.
@@ -27,8 +25,9 @@ pub struct Workspace {
     pub measured_attitude: Matrix3<f64>,
     /// Control torque `u` (eq. 19 for the paper's law), n.
     pub control: DVector<f64>,
-    /// Generalized mass matrix `M = blockdiag(H, m I₃, R Ī Rᵀ)` (n+6)².
-    pub mass: DMatrix<f64>,
+    /// The object's inertia in world axes, `I_W = R Ī Rᵀ` (the last block of
+    /// `M = blockdiag(H, m I₃, I_W)`; `H` is `multibody.mass_matrix`).
+    pub inertia_W: Matrix3<f64>,
     /// Bias `h`: `(½Ḣ + S) q̇` (+ gravity), `-m g`, `ω × I ω` (n+6).
     pub bias: DVector<f64>,
     /// Applied generalized force `τ = (u, 0, 0) - h - contact normal and twist terms` (n+6).
@@ -39,14 +38,10 @@ pub struct Workspace {
     pub lambda: DVector<f64>,
     /// Constraint residual `A v` (2N).
     pub constraint_velocity: DVector<f64>,
-    /// Cholesky factor of `M`, block by block.
-    mass_factor: MassFactor,
-    /// `M⁻¹ Aᵀ` (n+6 × 2N).
-    minv_at: DMatrix<f64>,
-    /// `A M⁻¹ Aᵀ`, then its Cholesky factor.
-    schur: DMatrix<f64>,
-    /// faer scratch.
-    stack: MemBuffer,
+    /// `Ȧ v + α A v` (2N).
+    constraint_rate: DVector<f64>,
+    /// The constrained solve's buffers.
+    kkt: Kkt,
 }
 
 impl std::fmt::Debug for Workspace {
@@ -65,7 +60,6 @@ impl Workspace {
         let n = system.n_joints();
         let nv = n + 6;
         let nc = 2 * system.n_fingers();
-        let req = cholesky_scratch(n).or(cholesky_scratch(nc)).or(solve_scratch(n.max(nc), nc));
         Self {
             multibody: Data::new(system.model()),
             fingertips: vec![FingertipKinematics::zeros(n); system.fingers().len()],
@@ -73,137 +67,27 @@ impl Workspace {
             object: ObjectState::at_rest(Vector3::zeros(), Matrix3::identity()),
             measured_attitude: Matrix3::identity(),
             control: DVector::zeros(n),
-            mass: DMatrix::zeros(nv, nv),
+            inertia_W: Matrix3::identity(),
             bias: DVector::zeros(nv),
             applied: DVector::zeros(nv),
             accel: DVector::zeros(nv),
             lambda: DVector::zeros(nc),
             constraint_velocity: DVector::zeros(nc),
-            mass_factor: MassFactor {
-                joint: DMatrix::zeros(n, n),
-                mass: 1.0,
-                inertia: Cholesky::new_unchecked(Matrix3::identity()),
-            },
-            minv_at: DMatrix::zeros(nv, nc),
-            schur: DMatrix::zeros(nc, nc),
-            stack: MemBuffer::new(req),
+            constraint_rate: DVector::zeros(nc),
+            kkt: Kkt::new(system),
         }
     }
-}
 
-fn cholesky_scratch(dim: usize) -> StackReq {
-    llt::factor::cholesky_in_place_scratch::<f64>(dim, Par::Seq, Default::default())
-}
-
-fn solve_scratch(dim: usize, cols: usize) -> StackReq {
-    llt::solve::solve_in_place_scratch::<f64>(dim, cols, Par::Seq)
-}
-
-/// A faer view of a column-major nalgebra matrix.
-fn view_mut(m: &mut DMatrix<f64>) -> MatMut<'_, f64> {
-    let (r, c) = m.shape();
-    MatMut::from_column_major_slice_mut(m.as_mut_slice(), r, c)
-}
-
-fn col_mut(v: &mut DVector<f64>) -> MatMut<'_, f64> {
-    let r = v.len();
-    MatMut::from_column_major_slice_mut(v.as_mut_slice(), r, 1)
-}
-
-/// In-place Cholesky `m = L Lᵀ` (lower triangle); `Err(())` if not positive definite.
-fn factor(m: &mut DMatrix<f64>, stack: &mut MemBuffer) -> Result<(), ()> {
-    llt::factor::cholesky_in_place(
-        view_mut(m),
-        Default::default(),
-        Par::Seq,
-        MemStack::new(stack),
-        Default::default(),
-    )
-    .map(|_| ())
-    .map_err(|_| ())
-}
-
-/// The pivot-ratio test on the squared pivots `l_ii²` of a Cholesky factor `L`: their
-/// smallest over largest must reach `tol`.
-fn check_pivots(
-    pivots: impl Iterator<Item = f64>,
-    tol: f64,
-    t: f64,
-    block: KktBlock,
-) -> Result<(), SimError> {
-    let (lo, hi) =
-        pivots.map(|l| l * l).fold((f64::INFINITY, 0.0_f64), |(lo, hi), p| (lo.min(p), hi.max(p)));
-    let ratio = lo / hi;
-    // NaN pivots fail the comparison too.
-    if ratio >= tol {
-        Ok(())
-    } else {
-        Err(SimError::fault(
-            t,
-            Fault::SingularKkt { block, pivot_ratio: if ratio.is_nan() { 0.0 } else { ratio } },
-        ))
-    }
-}
-
-/// The diagonal of a square matrix.
-fn diagonal(l: &DMatrix<f64>) -> impl Iterator<Item = f64> + '_ {
-    (0..l.nrows()).map(|i| l[(i, i)])
-}
-
-/// Cholesky factor `L = blockdiag(L_H, √m I₃, L_I)` of the block-diagonal
-/// `M = blockdiag(H, m I₃, R Ī Rᵀ)` (docs/model.md §2): `H` by faer, the 3 × 3 blocks in
-/// closed form.
-struct MassFactor {
-    /// `L_H` (lower triangle), n × n.
-    joint: DMatrix<f64>,
-    /// The object's mass `m`.
-    mass: f64,
-    /// `L_I L_Iᵀ = R Ī Rᵀ`.
-    inertia: Cholesky<f64, U3>,
-}
-
-impl MassFactor {
-    /// Factors `M`, with the pivot-ratio test over all the pivots of `L`.
-    fn factor(
-        &mut self,
-        h: &DMatrix<f64>,
-        mass: f64,
-        inertia_W: &Matrix3<f64>,
-        stack: &mut MemBuffer,
-        (tol, t): (f64, f64),
-    ) -> Result<(), SimError> {
-        let singular = SimError::fault(
-            t,
-            Fault::SingularKkt { block: KktBlock::MassMatrix, pivot_ratio: 0.0 },
-        );
-        self.joint.copy_from(h);
-        factor(&mut self.joint, stack).map_err(|()| singular.clone())?;
-        self.mass = mass;
-        self.inertia = Cholesky::new(*inertia_W).ok_or(singular)?;
-        let l_i = self.inertia.l_dirty();
-        let object = [mass.sqrt(); 3].into_iter().chain((0..3).map(|k| l_i[(k, k)]));
-        check_pivots(diagonal(&self.joint).chain(object), tol, t, KktBlock::MassMatrix)
-    }
-
-    /// `B ← M⁻¹ B` in place for every column of the column-major `(n+6) × c` matrix `b`.
-    fn solve_in_place(&self, b: &mut [f64], stack: &mut MemBuffer) {
-        let n = self.joint.nrows();
-        let nv = n + 6;
-        let cols = b.len() / nv;
-        solve(&self.joint, MatMut::from_column_major_slice_with_stride_mut(b, n, cols, nv), stack);
-        for col in b.chunks_exact_mut(nv) {
-            col[n..n + 3].iter_mut().for_each(|x| *x /= self.mass);
-            let w = self.inertia.solve(&Vector3::from_column_slice(&col[n + 3..]));
-            col[n + 3..].copy_from_slice(w.as_slice());
+    /// `out ← M x` with `M = blockdiag(H, m I₃, I_W)` at the evaluated state.
+    pub fn mass_product(&self, mass: f64, x: &DVector<f64>, out: &mut DVector<f64>) {
+        let n = self.multibody.mass_matrix.nrows();
+        out.rows_mut(0, n).gemv(1.0, &self.multibody.mass_matrix, &x.rows(0, n), 0.0);
+        for k in 0..3 {
+            out[n + k] = mass * x[n + k];
         }
+        let w = self.inertia_W * x.fixed_rows::<3>(n + 3);
+        out.fixed_rows_mut::<3>(n + 3).copy_from(&w);
     }
-}
-
-/// Solves `L Lᵀ x = b` in place for every column of `b`.
-fn solve(l: &DMatrix<f64>, b: MatMut<'_, f64>, stack: &mut MemBuffer) {
-    let (r, c) = l.shape();
-    let l = faer::MatRef::from_column_major_slice(l.as_slice(), r, c);
-    llt::solve::solve_in_place(l, b, Par::Seq, MemStack::new(stack));
 }
 
 /// Fills `ws.fingertips` from the multibody kinematics: `x_0i`, `ẋ_0i`, `ω_i`,
@@ -248,8 +132,8 @@ fn size_error(e: softgrasp_multibody::SizeError) -> SimError {
 /// 3. the control torque `u` of the controller (eqs. 16-19 for the paper's law), which sees
 ///    time, joint state, fingertip kinematics and the object attitude only;
 /// 4. the constrained dynamics of eqs. (13)-(15), `M v̇ + h = τ - Aᵀ λ` (docs/model.md §2), with
-///    `A v̇ = -Ȧ v - α A v`: Cholesky `M = L Lᵀ`, `Y = M⁻¹ Aᵀ`, the Schur complement
-///    `S = A Y`, `S λ = A M⁻¹ τ̃ + Ȧ v + α A v` and `v̇ = M⁻¹ τ̃ - Y λ`.
+///    `A v̇ = -Ȧ v - α A v`: `M = Lᵀ L` along the kinematic tree, `Y = L⁻ᵀ Aᵀ`, the Schur
+///    complement `S = Yᵀ Y`, `S λ = Yᵀ L⁻ᵀ τ̃ + Ȧ v + α A v`, `v̇ = L⁻¹ (L⁻ᵀ τ̃ - Y λ)`.
 ///
 /// Errors (fault events at `t`): a non-finite state or result, a contact outside the model's
 /// validity, a singular `M` or `S`.
@@ -293,19 +177,14 @@ pub fn evaluate<'w, C: Controller + ?Sized>(
         .torques(&input, ws.control.as_mut_slice())
         .map_err(|e| SimError::from_control(t, e))?;
 
-    // M = blockdiag(H, m I, R Ī Rᵀ) (off-diagonal blocks stay zero) and h.
-    ws.mass.view_mut((0, 0), (n, n)).copy_from(&ws.multibody.mass_matrix);
+    // h, with I_W = R Ī Rᵀ.
     let object = system.contact().object();
     let m = object.mass();
-    let inertia_W = state.R_WO * object.inertia_O() * state.R_WO.transpose();
-    for k in 0..3 {
-        ws.mass[(n + k, n + k)] = m;
-    }
-    ws.mass.fixed_view_mut::<3, 3>(n + 3, n + 3).copy_from(&inertia_W);
+    ws.inertia_W = state.R_WO * object.inertia_O() * state.R_WO.transpose();
     ws.bias.rows_mut(0, n).copy_from(&ws.multibody.tau);
     let omega = state.omega_WO();
     ws.bias.fixed_rows_mut::<3>(n).copy_from(&(-m * g));
-    ws.bias.fixed_rows_mut::<3>(n + 3).copy_from(&omega.cross(&(inertia_W * omega)));
+    ws.bias.fixed_rows_mut::<3>(n + 3).copy_from(&omega.cross(&(ws.inertia_W * omega)));
 
     // τ̃ = (u, 0, 0) - h - Σ(normal terms) - Σ ∂T/∂v.
     for c in 0..nv {
@@ -316,33 +195,22 @@ pub fn evaluate<'w, C: Controller + ?Sized>(
             - ws.contact.twist_generalized_force[c];
     }
 
-    // Unconstrained accelerations and Y = M⁻¹ Aᵀ.
-    let tol = system.pivot_tolerance();
-    let mf = &mut ws.mass_factor;
-    mf.factor(&ws.multibody.mass_matrix, m, &inertia_W, &mut ws.stack, (tol, t))?;
-    ws.accel.copy_from(&ws.applied);
-    mf.solve_in_place(ws.accel.as_mut_slice(), &mut ws.stack);
+    // A v, and the constraint rate Ȧ v + α A v.
     let a = &ws.contact.constraint_rows;
-    a.transpose_to(&mut ws.minv_at);
-    mf.solve_in_place(ws.minv_at.as_mut_slice(), &mut ws.stack);
-
-    // S λ = A v̇_free + Ȧ v + α A v.
-    a.mul_to(&ws.minv_at, &mut ws.schur);
     a.mul_to(&state.v, &mut ws.constraint_velocity);
-    a.mul_to(&ws.accel, &mut ws.lambda);
-    ws.lambda += &ws.contact.constraint_rate;
-    ws.lambda.axpy(system.baumgarte(), &ws.constraint_velocity, 1.0);
-    let singular = SimError::fault(
-        t,
-        Fault::SingularKkt { block: KktBlock::SchurComplement, pivot_ratio: 0.0 },
-    );
-    factor(&mut ws.schur, &mut ws.stack).map_err(|()| singular)?;
-    check_pivots(diagonal(&ws.schur), tol, t, KktBlock::SchurComplement)?;
-    solve(&ws.schur, col_mut(&mut ws.lambda), &mut ws.stack);
-    ws.accel.gemv(-1.0, &ws.minv_at, &ws.lambda, 1.0);
+    ws.constraint_rate.copy_from(&ws.contact.constraint_rate);
+    ws.constraint_rate.axpy(system.baumgarte(), &ws.constraint_velocity, 1.0);
 
-    if !ws.accel.iter().chain(ws.lambda.iter()).all(|c| c.is_finite()) {
-        return Err(SimError::fault(t, Fault::NonFinite { what: "accelerations" }));
-    }
+    // M v̇ = τ̃ - Aᵀ λ with A v̇ = -(Ȧ v + α A v).
+    ws.kkt.solve(
+        model,
+        &mut ws.multibody,
+        (m, &state.R_WO),
+        &ws.applied,
+        a,
+        &ws.constraint_rate,
+        (&mut ws.accel, &mut ws.lambda),
+        (system.pivot_tolerance(), t),
+    )?;
     Ok(&ws.accel)
 }

@@ -82,6 +82,7 @@ mod diagnostics;
 mod dynamics;
 mod error;
 mod integrate;
+mod kkt;
 pub mod linearize;
 mod simulator;
 mod state;

@@ -133,7 +133,9 @@ fn kkt_solution_satisfies_constraints_and_dynamics() {
     let a = &ws.contact.constraint_rows;
     let lhs = a * &acc + &ws.contact.constraint_rate + s.system.baumgarte() * (a * &state.v);
     assert!(lhs.amax() < 1e-10 * (1.0 + ws.contact.constraint_rate.amax()), "{lhs}");
-    let eom = &ws.mass * &acc - &ws.applied + a.transpose() * &ws.lambda;
+    let mut m_acc = acc.clone();
+    ws.mass_product(s.system.contact().object().mass(), &acc, &mut m_acc);
+    let eom = m_acc - &ws.applied + a.transpose() * &ws.lambda;
     assert!(eom.amax() < 1e-10 * (1.0 + ws.applied.amax()), "{eom}");
 }
 
