@@ -17,10 +17,16 @@
 //!   figures and `REPORT.md` under `out/reproduce/` ([`reproduce`]); `--check` compares the key
 //!   numbers with `docs/reproduction.expected.json`, `--bless` rewrites it.
 //! - `robots [--check]`: writes (or checks) `robots/*.urdf` and the scaling hands.
+//! - `scaling`: evaluation and RK4-step cost against the number of fingers on the generated
+//!   hands, with the fitted exponent ([`scaling`]).
+//! - `work-precision`: final-state error against wall time of RK4 at several steps and
+//!   Dormand-Prince at several tolerances on the converging paper run ([`work_precision`]).
 
 mod figures;
 mod reproduce;
 mod robots;
+mod scaling;
+mod work_precision;
 
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
@@ -31,7 +37,7 @@ const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-be
                      cargo xtask stability-map SWEEP_CSV [OUT_DIR] | \
                      cargo xtask spectral-abscissa CSV [OUT_DIR] | \
                      cargo xtask reproduce [--check | --bless] | \
-                     cargo xtask robots [--check]";
+                     cargo xtask robots [--check] | cargo xtask scaling | cargo xtask work-precision";
 
 fn root() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -161,6 +167,9 @@ fn main() -> ExitCode {
         ["robots", flag @ ..] if matches!(flag, [] | ["--check"]) => {
             robots::task(&root(), !flag.is_empty())
         }
+        ["work-precision"] => work_precision::run(&root()),
+        ["scaling"] => build_release()
+            .and_then(|()| scaling::run(&root(), &root().join("target/release/softgrasp"))),
         _ => Err(USAGE.to_string()),
     };
     match result {

@@ -16,10 +16,9 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
-#[group(required = true, multiple = false, args = ["urdf", "scenario"])]
 pub struct Args {
     /// The robot's URDF: time its kernels.
-    #[arg(long)]
+    #[arg(long, required_unless_present = "scenario", conflicts_with = "scenario")]
     urdf: Option<PathBuf>,
     /// A scenario file: time one closed-loop evaluation and one RK4 step at its initial grasp,
     /// and its own run (median of 3).

@@ -100,6 +100,35 @@ fn bench_reports_every_kernel_as_json() {
     assert_eq!(json["warnings"], serde_json::json!([]));
 }
 
+/// `bench --scenario FILE --json` prints every key of the closed-loop benchmark, positive and
+/// consistent (the run's real-time ratio is its simulated time over its wall time).
+#[test]
+fn bench_times_a_scenario_as_json() {
+    let dir = temp_dir("bench-scenario");
+    std::fs::create_dir_all(&dir).unwrap();
+    let text = std::fs::read_to_string(scenario("paper.toml")).unwrap();
+    let robot = robot("paper_hand_arm.urdf");
+    let short = text
+        .replace("../robots/paper_hand_arm.urdf", &robot)
+        .replace("duration = 10.0", "duration = 0.05");
+    assert_ne!(short, text.replace("../robots/paper_hand_arm.urdf", &robot), "no duration set");
+    let file = dir.join("short.toml");
+    std::fs::write(&file, short).unwrap();
+    let out = softgrasp(&["bench", "--scenario", file.to_str().unwrap(), "--json"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    let key = |k: &str| json[k].as_f64().unwrap_or_else(|| panic!("no {k} in {json}"));
+    for k in ["evaluate_ns", "rk4_step_ns", "run_wall_s", "realtime_ratio", "unrecorded_run_wall_s"]
+    {
+        assert!(key(k) > 0.0, "{k}: {json}");
+    }
+    assert!(key("rk4_step_ns") > key("evaluate_ns"), "a step is several evaluations: {json}");
+    let ratio = key("simulated_s") / key("run_wall_s");
+    assert!((key("realtime_ratio") - ratio).abs() <= 1e-9 * ratio, "{json}");
+    assert!(key("recording_share") < 1.0, "{json}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 fn scenario(name: &str) -> String {
     format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
 }

@@ -399,6 +399,9 @@ impl Builder {
         let Some(settle) = &spec.initial.settle else { return Ok(None) };
         self.positive("initial.settle.max_duration", settle.max_duration)?;
         self.positive("initial.settle.velocity_tolerance", settle.velocity_tolerance)?;
+        if let Some(step) = settle.step {
+            self.positive("initial.settle.step", step)?;
+        }
         let scale = self.positive("initial.settle.damping_scale", settle.damping_scale)?;
         let mut gains = controller.gains().clone();
         let field = match &settle.joint_damping {

@@ -160,6 +160,11 @@ pub struct SettleSpec {
     pub joint_damping: Option<Vec<f64>>,
     /// rad/s, m/s.
     pub velocity_tolerance: f64,
+    /// RK4 step of the settling phase, s (default: the run's integrator). Raised damping makes
+    /// settling stiffer than the run, so a step that suits the run can be unstable here
+    /// (docs/performance.md).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub step: Option<f64>,
 }
 
 fn one() -> f64 {

@@ -4,7 +4,7 @@ use std::ops::ControlFlow;
 
 use crate::{Record, Scenario};
 use softgrasp_control::PaperController;
-use softgrasp_sim::{Diagnostics, SimError, Simulator, State};
+use softgrasp_sim::{Diagnostics, Integration, SimError, Simulator, State};
 
 /// The state attitude control starts from.
 #[derive(Debug, Clone)]
@@ -61,11 +61,12 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
         });
     };
     let (system, initial) = (scenario.system.clone(), scenario.initial.clone());
-    let mut sim = Simulator::new(system, controller.clone(), scenario.integration, initial, 0.0)?;
+    let integration = spec.step.map_or(scenario.integration, |step| Integration::Rk4 { step });
+    let mut sim = Simulator::new(system, controller.clone(), integration, initial, 0.0)?;
     // Check about every 10 ms, a whole number of fixed steps.
-    let chunk = match scenario.integration {
-        softgrasp_sim::Integration::Rk4 { step } => step * (0.01 / step).ceil(),
-        softgrasp_sim::Integration::DormandPrince(_) => 0.01,
+    let chunk = match integration {
+        Integration::Rk4 { step } => step * (0.01 / step).ceil(),
+        Integration::DormandPrince(_) => 0.01,
     };
     // Up to the maximum duration, to rounding of the step grid.
     while sim.t() < spec.max_duration - 1e-9 * chunk {

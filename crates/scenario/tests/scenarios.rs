@@ -220,6 +220,29 @@ fn settling_ends_at_its_maximum_duration() {
     assert_eq!(settled.state.v.amax(), settled.max_velocity);
 }
 
+/// `initial.settle.step` is the settling phase's RK4 step: settling with it is settling under a
+/// run integrator of that step, to the last bit; it must be a positive number.
+#[test]
+fn settling_takes_its_own_step() {
+    let text = std::fs::read_to_string(path("paper_converging.toml")).unwrap();
+    let (own, run) = ("step = 1.0e-3\n", r#"integrator = { method = "rk4", step = 1.0e-2 }"#);
+    assert!(text.contains(own) && text.contains(run), "the shipped file changed");
+    let file = path("paper_converging.toml");
+    let with_own = Scenario::from_toml(&text, &file).unwrap();
+    let same_run = text.replace(own, "").replace(run, &run.replace("1.0e-2", "1.0e-3"));
+    let same_run = Scenario::from_toml(&same_run, &file).unwrap();
+    assert_eq!(with_own.integration, Integration::Rk4 { step: 1e-2 });
+    let a = softgrasp_scenario::settle(&with_own).unwrap();
+    let b = softgrasp_scenario::settle(&same_run).unwrap();
+    let end = |s: softgrasp_scenario::Settled| {
+        (s.state.q, s.state.p_WO, s.state.R_WO, s.state.v, s.duration)
+    };
+    assert_eq!(end(a), end(b));
+    let zero = text.replace(own, "step = 0.0\n");
+    let err = Scenario::from_toml(&zero, &file).unwrap_err().to_string();
+    assert!(err.contains("initial.settle.step") && err.contains("> 0"), "{err}");
+}
+
 /// `docs/outputs.md` holds the record's column table exactly as [`markdown_table`] writes it
 /// from the one column table the record is written from.
 #[test]

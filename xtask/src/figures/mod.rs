@@ -14,6 +14,10 @@ mod stability;
 mod table;
 mod ticks;
 
+pub use canvas::save;
+pub use legend::{Entry, Key};
+pub use lines::COLORS;
+pub use map::{Curve, MapFigure};
 pub use run::plot_run;
 pub use stability::{plot_spectral_abscissa, plot_stability_map};
 pub use table::Table;
