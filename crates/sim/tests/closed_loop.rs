@@ -8,6 +8,7 @@ use common::*;
 use nalgebra::{DVector, Matrix3, Vector3};
 use softgrasp_control::{ControlError, ControlInput, Controller};
 use softgrasp_spatial::so3;
+use softgrasp_testkit::five_point_derivative;
 
 /// Step of the five-point difference of `E`. `E` sums terms of order 1 J, so it carries
 /// round-off near 1e-14 J, which the difference divides by `12 h`: at `h = 1e-6` that is ~1e-9 W,
@@ -40,10 +41,7 @@ proptest::proptest! {
         proptest::prop_assert!(d.control_other_power.abs() > 0.0);
         // Five-point central difference: the contact vibration (~45 Hz) makes E''' ~ 1e5 W/s²,
         // so a three-point stencil's h²E'''/6 would be far too large (see FD_STEP).
-        let h = FD_STEP;
-        let fd = (8.0 * (energy_after(&mut s, &state, h) - energy_after(&mut s, &state, -h))
-            - (energy_after(&mut s, &state, 2.0 * h) - energy_after(&mut s, &state, -2.0 * h)))
-            / (12.0 * h);
+        let fd = five_point_derivative(|h| energy_after(&mut s, &state, h), FD_STEP);
         let scale = d.control_dissipation
             + d.twist_power
             + d.normal_damping_power
@@ -76,8 +74,7 @@ fn power_balance_holds_for_a_plain_controller() {
         let pd = Pd(nominal_q());
         let e = |h: f64| energy_after_with(&s.system, &pd, &state, h).0;
         let (e0, rate) = energy_after_with(&s.system, &pd, &state, 0.0);
-        let h = FD_STEP;
-        let fd = (8.0 * (e(h) - e(-h)) - (e(2.0 * h) - e(-2.0 * h))) / (12.0 * h);
+        let fd = five_point_derivative(e, FD_STEP);
         // No controller potential: E is kinetic and elastic energy only.
         s.diagnostics(&state, 0.0).unwrap();
         let paper_potentials = s.diag.energy - e0;

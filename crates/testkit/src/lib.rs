@@ -6,12 +6,16 @@
 //! - [`CountingAllocator`] and [`allocations`]: a global allocator that counts heap
 //!   allocations per thread, for tests that assert a hot path allocates nothing;
 //! - [`random_urdf`], [`random_urdf_with_mimics`]: random kinematic trees with every
-//!   supported joint type, optionally with `<mimic>` joints.
+//!   supported joint type, optionally with `<mimic>` joints;
+//! - [`project_admissible`], [`five_point_derivative`]: admissible velocities (`A v = 0`) and
+//!   the five-point difference of the power-balance tests.
 
 mod alloc;
+mod numeric;
 mod rng;
 mod urdf;
 
 pub use alloc::{CountingAllocator, allocations};
+pub use numeric::{five_point_derivative, project_admissible};
 pub use rng::Rng;
 pub use urdf::{random_urdf, random_urdf_with_mimics};

@@ -45,6 +45,9 @@ pub struct SweepMap {
     pub k_o: Vec<f64>,
     pub scale: Vec<f64>,
     pub outcome: Vec<String>,
+    /// `E` at the start and at the end of attitude control, J (NaN where a run has none).
+    pub initial_energy: Vec<f64>,
+    pub final_energy: Vec<f64>,
 }
 
 pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
@@ -110,6 +113,8 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
     let report_path = out.join("REPORT.md");
     std::fs::write(&report_path, text).map_err(|e| format!("{}: {e}", report_path.display()))?;
     eprintln!("{}", report::map_line(&map, &linear, &agreement));
+    let energy = report::energy_check(&map);
+    eprintln!("{}", report::energy_line(&energy));
 
     let expected_path = root.join(EXPECTED);
     match mode {
@@ -123,6 +128,10 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
             eprintln!("wrote {} key numbers to {}", measured.numbers.len(), EXPECTED);
         }
         Mode::Check => {
+            // Eq. (25)'s claim where the map says the controller works: E(t_end) < E(0).
+            if !energy.violations.is_empty() {
+                return Err(report::energy_line(&energy));
+            }
             let expected = expected::read(&expected_path)?;
             let differences = expected::compare(&measured, &expected);
             if !differences.is_empty() {
@@ -157,5 +166,7 @@ fn read_map(csv: &Path) -> Result<SweepMap, String> {
         k_o: table.col(k)?.to_vec(),
         scale: table.col(s)?.to_vec(),
         outcome: table.text("outcome")?.to_vec(),
+        initial_energy: table.col("initial_energy")?.to_vec(),
+        final_energy: table.col("final_energy")?.to_vec(),
     })
 }

@@ -159,6 +159,45 @@ pub fn map_line(map: &SweepMap, linear: &LinearResults, a: &Agreement) -> String
     )
 }
 
+/// Eq. (25) on the map: every converged cell should end with less energy than it started with.
+#[derive(Debug, PartialEq)]
+pub struct EnergyCheck {
+    pub converged: usize,
+    /// Rows (from 0) of converged cells with `E(t_end) ≥ E(0)` (or no energies).
+    pub violations: Vec<usize>,
+    /// The smallest `E(0) - E(t_end)` over the converged cells, J (NaN if there are none).
+    pub min_margin: f64,
+}
+
+pub fn energy_check(map: &SweepMap) -> EnergyCheck {
+    let mut check = EnergyCheck { converged: 0, violations: Vec::new(), min_margin: f64::NAN };
+    let rows = map.outcome.iter().zip(map.initial_energy.iter().zip(&map.final_energy));
+    for (i, (outcome, (e0, e_end))) in rows.enumerate() {
+        if outcome != "converged" {
+            continue;
+        }
+        check.converged += 1;
+        let margin = e0 - e_end;
+        // NaN (no energies) is a violation too.
+        if margin.is_nan() || margin <= 0.0 {
+            check.violations.push(i);
+        }
+        check.min_margin = check.min_margin.min(margin);
+    }
+    check
+}
+
+pub fn energy_line(c: &EnergyCheck) -> String {
+    let rows: Vec<String> = c.violations.iter().map(|i| format!("run {i}")).collect();
+    format!(
+        "energy on the map: E(t_end) < E(0) in {} of {} converged cells (smallest E(0) - E(t_end) = {} J){}",
+        c.converged - c.violations.len(),
+        c.converged,
+        g(c.min_margin),
+        if rows.is_empty() { String::new() } else { format!("; violated by {}", rows.join(", ")) }
+    )
+}
+
 /// A figure as Markdown, by its PNG, relative to the report.
 fn image(out: &Path, file: &Path, caption: &str) -> String {
     let rel = file.strip_prefix(out).unwrap_or(file);
@@ -373,8 +412,61 @@ fn maps(
         a.stable_but_failed,
         a.unstable_but_held
     );
+    let e = energy_check(map);
+    let _ = writeln!(
+        r,
+        "**Energy on the map** (eq. 25): in {} of the {} converged cells E(t_end) < E(0), the smallest \
+         drop E(0) - E(t_end) being {} J (`cargo xtask reproduce --check` fails on any converged cell \
+         whose E did not fall).{}\n",
+        e.converged - e.violations.len(),
+        e.converged,
+        g(e.min_margin),
+        if e.violations.is_empty() {
+            String::new()
+        } else {
+            format!(" Violated by runs {:?} of `sweep.csv`.", e.violations)
+        }
+    );
     for f in pngs(figures) {
         r.push_str(&image(out, f, "stability"));
     }
     r.push('\n');
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn map(rows: &[(&str, f64, f64)]) -> SweepMap {
+        SweepMap {
+            k_o: vec![0.1; rows.len()],
+            scale: vec![1.0; rows.len()],
+            outcome: rows.iter().map(|r| r.0.to_string()).collect(),
+            initial_energy: rows.iter().map(|r| r.1).collect(),
+            final_energy: rows.iter().map(|r| r.2).collect(),
+        }
+    }
+
+    #[test]
+    fn converged_cells_must_lose_energy() {
+        let ok = map(&[
+            ("converged", 1.0, 0.9),
+            ("slow", 1.0, 2.0),
+            ("fault:ContactLost", 1.0, f64::NAN),
+            ("converged", 1.0, 0.99),
+        ]);
+        let c = energy_check(&ok);
+        assert_eq!((c.converged, c.violations.len()), (2, 0));
+        assert!((c.min_margin - 0.01).abs() < 1e-12, "{c:?}");
+        assert!(
+            energy_line(&c).starts_with("energy on the map: E(t_end) < E(0) in 2 of 2"),
+            "{}",
+            energy_line(&c)
+        );
+        let bad =
+            map(&[("converged", 1.0, 0.9), ("converged", 1.0, 1.0), ("converged", 1.0, f64::NAN)]);
+        let c = energy_check(&bad);
+        assert_eq!(c.violations, vec![1, 2]);
+        assert!(energy_line(&c).ends_with("violated by run 1, run 2"), "{}", energy_line(&c));
+    }
 }

@@ -3,7 +3,7 @@
 
 #![allow(dead_code)]
 
-use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
+use nalgebra::{DVector, Matrix3, Vector3};
 use softgrasp_contact::{ContactModel, Fingertip, Polyhedron, RigidObject};
 use softgrasp_control::{PaperController, PaperGains, Terms};
 use softgrasp_multibody::Model;
@@ -148,14 +148,7 @@ pub fn setup_with_gravity(
     Setup { system, controller, ws, diag }
 }
 
-pub use softgrasp_testkit::Rng;
-
-/// Projects `v` onto the null space of `A`: `v - Aᵀ (A Aᵀ)⁻¹ A v`.
-pub fn project_admissible(a: &DMatrix<f64>, v: &DVector<f64>) -> DVector<f64> {
-    let aat = a * a.transpose();
-    let y = aat.cholesky().unwrap().solve(&(a * v));
-    v - a.transpose() * y
-}
+pub use softgrasp_testkit::{Rng, project_admissible};
 
 /// A random state near the nominal grasp with velocities satisfying `A v = 0`, or `None` if the
 /// draw is outside the contact model's validity.
