@@ -36,7 +36,8 @@ fn assert_grasp_exact(scenario: &Scenario) {
 
 #[test]
 fn scenario_files_load_with_an_exact_grasp() {
-    for name in ["paper.toml", "paper_converging.toml", "four_finger_box.toml"] {
+    for name in ["paper.toml", "paper_converging.toml", "four_finger_box.toml", "allegro_box.toml"]
+    {
         let scenario = Scenario::load(path(name)).unwrap_or_else(|e| panic!("{e}"));
         assert_grasp_exact(&scenario);
         let (s_min, s_max) = scenario.grasp.jacobian_singular_values;
@@ -82,6 +83,25 @@ fn scaling_scenarios_load_and_run() {
             file.display()
         );
     }
+}
+
+/// The Allegro hand's grasp (docs/robots.md §7): the vendored URDF's 16 joints, the IK seed
+/// within 0.05 rad of the solved grasp, and its settled start followed by 0.5 s of attitude
+/// control without a fault event, the attitude error falling.
+#[test]
+fn allegro_scenario_settles_and_runs() {
+    let scenario = Scenario::load(path("allegro_box.toml")).unwrap_or_else(|e| panic!("{e}"));
+    assert_eq!(scenario.system.n_joints(), 16);
+    let seed = scenario.spec.initial.q_guess.as_ref().unwrap();
+    let moved = seed.iter().zip(&scenario.grasp.q).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max);
+    assert!(moved < 0.05, "the IK moved a joint {moved} rad from the seed");
+    // `run` settles first.
+    let record = Record::new(&scenario.system, &scenario.controller);
+    let outcome = softgrasp_scenario::run(&scenario, 0.5, record, |_| ControlFlow::Continue(()));
+    assert!(outcome.fault.is_none(), "{:?}", outcome.fault.map(|(_, e)| e.to_string()));
+    let error: Vec<f64> = outcome.record.column("attitude_error").unwrap().collect();
+    let (first, last) = (error[0], error[error.len() - 1]);
+    assert!(last < first, "attitude error {first} -> {last}");
 }
 
 /// `paper.toml` with `from` replaced by `to` must be refused with a message containing `want`.

@@ -38,6 +38,11 @@ pub const CASES: &[Case] = &[
         scenario: "scenarios/four_finger_box.toml",
         about: "a 19-DOF four-fingered hand-arm turning a box (not three fingers, not a prism)",
     },
+    Case {
+        stem: "allegro_box",
+        scenario: "scenarios/allegro_box.toml",
+        about: "the vendored Allegro right hand (16 DOF, fixed palm) turning a box held by three fingers and the thumb",
+    },
 ];
 
 /// What the report says about a run.
