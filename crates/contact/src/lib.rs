@@ -50,6 +50,7 @@
 mod contacts;
 mod error;
 mod fingertip;
+mod hull;
 mod object;
 mod polyhedron;
 

@@ -5,8 +5,10 @@
 //! distance `Y_f` from it (Fig. 2, Table I).
 
 use nalgebra::{Matrix3, Vector2, Vector3};
+use std::collections::HashSet;
 
 use crate::ContactError;
+use crate::hull::Triangle;
 
 /// Relative tolerance of the geometric predicates (coplanarity, coincidence), scaled by the
 /// size of the object.
@@ -199,9 +201,10 @@ impl Polyhedron {
         }
         let vertices: Vec<Vector3<f64>> = candidates.into_iter().map(|(p, _)| p).collect();
         // Bounded iff every face of the hull of the vertices is one of the planes.
-        let hull = hull_planes(&vertices, tol).map_err(|_| ContactError::Unbounded)?;
-        let on_some_plane = |(n, y): &(Vector3<f64>, f64)| {
-            unit.iter().any(|(m, z)| (n - m).norm() < 1e-7 && (y - z).abs() < 1e3 * tol.len)
+        let hull = hull_faces(&vertices, tol).map_err(|_| ContactError::Unbounded)?;
+        let on_some_plane = |h: &HullFace| {
+            unit.iter()
+                .any(|(m, z)| (h.normal - m).norm() < 1e-7 && (h.offset - z).abs() < 1e3 * tol.len)
         };
         if !hull.iter().all(on_some_plane) {
             return Err(ContactError::Unbounded);
@@ -223,9 +226,10 @@ impl Polyhedron {
         Ok(Self { faces, vertices_O: vertices })
     }
 
-    /// The convex hull of a small set of object-frame points, every one of which must be a corner
-    /// of the hull (brute force over point triples, coplanar triples merged into one face; meant
-    /// for tens of points). Faces are ordered by the first point triple that spans them.
+    /// The convex hull of object-frame points, every one of which must be a corner of the
+    /// hull (quickhull, coplanar triangles merged into one face). Faces are ordered by the
+    /// lexicographically first triple of their points' indices that spans them (as a search
+    /// over all point triples would find them).
     ///
     /// Errors: a non-finite coordinate, fewer than four points or all coplanar, a point that is
     /// not a hull corner (inside, on a face or edge, or repeated), or an origin not strictly
@@ -239,24 +243,25 @@ impl Polyhedron {
             return Err(ContactError::Degenerate);
         }
         let tol = Tol::for_scale(scale);
-        let planes = hull_planes(vertices_O, tol)?;
-        let mut faces = Vec::with_capacity(planes.len());
-        for (f, (n, y)) in planes.iter().enumerate() {
-            if *y <= tol.len {
-                return Err(ContactError::OriginNotInside { face: f, offset: *y });
+        let hull = hull_faces(vertices_O, tol)?;
+        let mut faces = Vec::with_capacity(hull.len());
+        for (f, h) in hull.iter().enumerate() {
+            if h.offset <= tol.len {
+                return Err(ContactError::OriginNotInside { face: f, offset: h.offset });
             }
-            faces.push(make_face(n, *y, vertices_O, tol).ok_or(ContactError::Degenerate)?);
+            let on_plane: Vec<Vector3<f64>> = h.points.iter().map(|&i| vertices_O[i]).collect();
+            faces.push(
+                make_face(&h.normal, h.offset, &on_plane, tol).ok_or(ContactError::Degenerate)?,
+            );
         }
-        for (k, v) in vertices_O.iter().enumerate() {
-            let corner_count = faces
-                .iter()
-                .flat_map(|f| f.polygon.corners_O.iter())
-                .filter(|c| (*c - v).norm() <= 10.0 * tol.len)
-                .count();
-            let repeated = vertices_O[..k].iter().any(|w| (w - v).norm() <= 10.0 * tol.len);
-            if corner_count == 0 || repeated {
-                return Err(ContactError::NotConvex { vertex: k });
-            }
+        // Corners are copies of the points: found by their bits.
+        let bits = |p: &Vector3<f64>| [p.x.to_bits(), p.y.to_bits(), p.z.to_bits()];
+        let corners: HashSet<[u64; 3]> =
+            faces.iter().flat_map(|f| f.polygon.corners_O.iter()).map(bits).collect();
+        let repeated = repeated_points(vertices_O, 10.0 * tol.len);
+        let not_corner = |k: &usize| repeated[*k] || !corners.contains(&bits(&vertices_O[*k]));
+        if let Some(vertex) = (0..vertices_O.len()).find(not_corner) {
+            return Err(ContactError::NotConvex { vertex });
         }
         Ok(Self { faces, vertices_O: vertices_O.to_vec() })
     }
@@ -355,50 +360,109 @@ impl Polyhedron {
     }
 }
 
-/// Outward supporting planes `(n, Y)` through point triples with every point on the inner side,
-/// coplanar triples merged.
-fn hull_planes(
+/// A face of a point set's hull: its plane `normalᵀ p = offset` (outward unit normal) and the
+/// points within `10 tol.len` of it, by index, ascending.
+struct HullFace {
+    normal: Vector3<f64>,
+    offset: f64,
+    points: Vec<usize>,
+}
+
+/// The faces of the hull of `points`: neighbouring triangles merged where each one's far
+/// corner lies within `10 tol.len` of the other's plane, each face's plane through the
+/// lexicographically first triple of its points that spans it, in the order of those triples.
+fn hull_faces(points: &[Vector3<f64>], tol: Tol) -> Result<Vec<HullFace>, ContactError> {
+    let band = 10.0 * tol.len;
+    let hull = crate::hull::quickhull(points, tol.len, band).ok_or(ContactError::Degenerate)?;
+    let triangles = &hull.triangles;
+    let distance = |t: &Triangle, i: usize| (t.normal.dot(&points[i]) - t.offset).abs();
+    let far_corner =
+        |t: &Triangle, u: &Triangle| u.corners.into_iter().find(|c| !t.corners.contains(c));
+    let coplanar = |t: &Triangle, u: &Triangle| {
+        far_corner(t, u).is_none_or(|c| distance(t, c) <= band)
+            && far_corner(u, t).is_none_or(|c| distance(u, c) <= band)
+    };
+    let mut root: Vec<usize> = (0..triangles.len()).collect();
+    fn find(root: &mut [usize], mut t: usize) -> usize {
+        while root[t] != t {
+            root[t] = root[root[t]];
+            t = root[t];
+        }
+        t
+    }
+    for (t, across) in hull.neighbours.iter().enumerate() {
+        for &u in across {
+            if coplanar(&triangles[t], &triangles[u]) {
+                let (a, b) = (find(&mut root, t), find(&mut root, u));
+                root[a.max(b)] = a.min(b);
+            }
+        }
+    }
+    // Each face's points: its triangles' corners, and the points near its plane that are none.
+    let mut members: Vec<Vec<usize>> = vec![Vec::new(); triangles.len()];
+    for t in 0..triangles.len() {
+        let r = find(&mut root, t);
+        members[r].extend(triangles[t].corners);
+    }
+    let mut keyed: Vec<([usize; 3], HullFace)> = Vec::new();
+    for (r, mut on_plane) in members.into_iter().enumerate() {
+        if on_plane.is_empty() {
+            continue;
+        }
+        let tri = &triangles[r];
+        on_plane.extend(hull.near.iter().filter(|&&i| distance(tri, i) <= band));
+        on_plane.sort_unstable();
+        on_plane.dedup();
+        let Some(key) = first_spanning_triple(points, &on_plane, tol) else { continue };
+        let [i, j, k] = key;
+        let n = (points[j] - points[i]).cross(&(points[k] - points[i])).normalize();
+        let normal = if n.dot(&tri.normal) < 0.0 { -n } else { n };
+        let offset = normal.dot(&points[i]);
+        on_plane.retain(|&m| (normal.dot(&points[m]) - offset).abs() <= band);
+        keyed.push((key, HullFace { normal, offset, points: on_plane }));
+    }
+    keyed.sort_by_key(|(key, _)| *key);
+    keyed.dedup_by_key(|(key, _)| *key);
+    if keyed.len() < 4 {
+        return Err(ContactError::Degenerate);
+    }
+    Ok(keyed.into_iter().map(|(_, face)| face).collect())
+}
+
+/// The lexicographically first triple of `indices` (ascending) whose points span an area.
+fn first_spanning_triple(
     points: &[Vector3<f64>],
+    indices: &[usize],
     tol: Tol,
-) -> Result<Vec<(Vector3<f64>, f64)>, ContactError> {
-    let mut planes: Vec<(Vector3<f64>, f64)> = Vec::new();
-    let mut solid = false;
-    for i in 0..points.len() {
-        for j in i + 1..points.len() {
-            for k in j + 1..points.len() {
-                let m = (points[j] - points[i]).cross(&(points[k] - points[i]));
-                let norm = m.norm();
-                if norm <= tol.area {
-                    continue;
-                }
-                let mut n = m / norm;
-                let heights = points.iter().map(|p| n.dot(&(p - points[i])));
-                let (lo, hi) = heights.fold((0.0_f64, 0.0_f64), |(l, h), x| (l.min(x), h.max(x)));
-                if hi > tol.len && lo < -tol.len {
-                    solid = true;
-                    continue;
-                }
-                if hi <= tol.len && lo >= -tol.len {
-                    continue; // every point on this plane so far: decided below
-                }
-                solid = true;
-                if hi > tol.len {
-                    n = -n;
-                }
-                let y = n.dot(&points[i]);
-                let known = planes
-                    .iter()
-                    .any(|(p, z)| (p - n).norm() < 1e-7 && (z - y).abs() < 1e3 * tol.len);
-                if !known {
-                    planes.push((n, y));
+) -> Option<[usize; 3]> {
+    for (a, &i) in indices.iter().enumerate() {
+        for (b, &j) in indices.iter().enumerate().skip(a + 1) {
+            for &k in &indices[b + 1..] {
+                if (points[j] - points[i]).cross(&(points[k] - points[i])).norm() > tol.area {
+                    return Some([i, j, k]);
                 }
             }
         }
     }
-    if !solid || planes.len() < 4 {
-        return Err(ContactError::Degenerate);
+    None
+}
+
+/// For each point, whether an earlier one lies within `radius` of it.
+fn repeated_points(points: &[Vector3<f64>], radius: f64) -> Vec<bool> {
+    let mut by_x: Vec<usize> = (0..points.len()).collect();
+    by_x.sort_by(|&i, &j| points[i].x.total_cmp(&points[j].x));
+    let mut repeated = vec![false; points.len()];
+    for (a, &i) in by_x.iter().enumerate() {
+        for &j in &by_x[a + 1..] {
+            if points[j].x - points[i].x > radius {
+                break;
+            }
+            if (points[j] - points[i]).norm() <= radius {
+                repeated[i.max(j)] = true;
+            }
+        }
     }
-    Ok(planes)
+    repeated
 }
 
 /// A face on the plane `(n, y)` with the corners among `points` that lie on it; `None` if they
@@ -459,4 +523,110 @@ fn make_face(n: &Vector3<f64>, y: f64, points: &[Vector3<f64>], tol: Tol) -> Opt
         tangent_z_O: tangent_z,
         polygon: FacePolygon { corners_O: corners, corners_F },
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use softgrasp_testkit::Rng;
+
+    /// The construction quickhull replaced, kept as the oracle: outward supporting planes
+    /// through every point triple with all points on the inner side, coplanar ones merged.
+    fn brute_force_planes(
+        points: &[Vector3<f64>],
+        tol: Tol,
+    ) -> Result<Vec<(Vector3<f64>, f64)>, ContactError> {
+        let mut planes: Vec<(Vector3<f64>, f64)> = Vec::new();
+        let mut solid = false;
+        for i in 0..points.len() {
+            for j in i + 1..points.len() {
+                for k in j + 1..points.len() {
+                    let m = (points[j] - points[i]).cross(&(points[k] - points[i]));
+                    let norm = m.norm();
+                    if norm <= tol.area {
+                        continue;
+                    }
+                    let mut n = m / norm;
+                    let heights = points.iter().map(|p| n.dot(&(p - points[i])));
+                    let (lo, hi) =
+                        heights.fold((0.0_f64, 0.0_f64), |(l, h), x| (l.min(x), h.max(x)));
+                    if hi > tol.len && lo < -tol.len {
+                        solid = true;
+                        continue;
+                    }
+                    if hi <= tol.len && lo >= -tol.len {
+                        continue; // every point on this plane so far: decided below
+                    }
+                    solid = true;
+                    if hi > tol.len {
+                        n = -n;
+                    }
+                    let y = n.dot(&points[i]);
+                    let known = planes
+                        .iter()
+                        .any(|(p, z)| (p - n).norm() < 1e-7 && (z - y).abs() < 1e3 * tol.len);
+                    if !known {
+                        planes.push((n, y));
+                    }
+                }
+            }
+        }
+        if !solid || planes.len() < 4 {
+            return Err(ContactError::Degenerate);
+        }
+        Ok(planes)
+    }
+
+    fn on_sphere(rng: &mut Rng, n: usize) -> Vec<Vector3<f64>> {
+        (0..n)
+            .map(|_| {
+                loop {
+                    let v = Vector3::new(rng.signed(), rng.signed(), rng.signed());
+                    if v.norm() > 0.1 && v.norm() < 1.0 {
+                        break v.normalize();
+                    }
+                }
+            })
+            .collect()
+    }
+
+    /// Quickhull's faces are the brute force's, in its order, on shapes with coplanar points
+    /// (boxes, a prism's corners, a box with its faces' points nudged by round-off) and on
+    /// random points on a sphere.
+    #[test]
+    fn quickhull_gives_the_brute_force_faces_in_its_order() {
+        let mut shapes = Vec::new();
+        let cube: Vec<Vector3<f64>> = (0..8)
+            .map(|k| {
+                Vector3::new([-1.0, 1.0][k & 1], [-2.0, 2.0][(k >> 1) & 1], [-0.5, 0.5][k >> 2])
+            })
+            .collect();
+        shapes.push(cube.clone());
+        shapes.push(cube.iter().map(|v| v + Vector3::new(1e-13, -3e-13, 2e-13) * v.x).collect());
+        let prism =
+            Polyhedron::prism(&[(0.092, 1.833), (0.048, 1.833), (0.048, 2.618)], 0.6).unwrap();
+        shapes.push(prism.vertices_O().to_vec());
+        let mut rng = Rng::new(7);
+        for n in [4, 5, 8, 13, 30] {
+            for _ in 0..20 {
+                shapes.push(on_sphere(&mut rng, n));
+            }
+        }
+        for points in &shapes {
+            let scale = points.iter().fold(0.0_f64, |s, v| s.max(v.norm()));
+            let tol = Tol::for_scale(scale);
+            let expected = brute_force_planes(points, tol);
+            let found = hull_faces(points, tol)
+                .map(|h| h.into_iter().map(|f| (f.normal, f.offset)).collect::<Vec<_>>());
+            match (expected, found) {
+                (Ok(e), Ok(f)) => {
+                    assert_eq!(e.len(), f.len(), "{points:?}");
+                    for ((n, y), (m, z)) in e.iter().zip(&f) {
+                        assert!((n - m).norm() < 1e-12 && (y - z).abs() < 1e-12, "{points:?}");
+                    }
+                }
+                (e, f) => assert_eq!(e.is_ok(), f.is_ok(), "{points:?}"),
+            }
+        }
+    }
 }

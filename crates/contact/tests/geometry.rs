@@ -265,3 +265,34 @@ proptest! {
 fn spatial_rotation() -> Matrix3<f64> {
     softgrasp_spatial::so3::exp(&Vector3::new(0.3, -1.1, 0.7))
 }
+
+/// Quickhull: the hull of 1,000 and 10,000 points on a sphere takes well under seconds (the
+/// old search over point triples took minutes for 1,000), every point a corner, Euler's
+/// formula holding; the same cloud with one point inside is refused as fast.
+#[test]
+fn large_hulls_are_fast() {
+    let mut rng = softgrasp_testkit::Rng::new(11);
+    for n in [1_000, 10_000] {
+        let mut points: Vec<Vector3<f64>> = Vec::with_capacity(n);
+        while points.len() < n {
+            let v = Vector3::new(rng.signed(), rng.signed(), rng.signed());
+            if v.norm() > 0.1 && v.norm() < 1.0 {
+                points.push(v.normalize());
+            }
+        }
+        let start = std::time::Instant::now();
+        let hull = Polyhedron::from_vertices(&points).expect("points on a sphere");
+        let elapsed = start.elapsed().as_secs_f64();
+        eprintln!("hull of {n} points on a sphere: {:.1} ms", elapsed * 1e3);
+        assert!(elapsed < 10.0, "{n} points took {elapsed} s");
+        let corners: usize = hull.faces().iter().map(|f| f.polygon().corners_O().len()).sum();
+        let (v, e, f) = (n as i64, corners as i64 / 2, hull.faces().len() as i64);
+        assert_eq!(v - e + f, 2);
+        assert!(hull.volume() > 3.9 && hull.volume() < 4.0 / 3.0 * std::f64::consts::PI);
+        points.push(Vector3::new(0.1, 0.0, 0.0));
+        let start = std::time::Instant::now();
+        let err = Polyhedron::from_vertices(&points).unwrap_err();
+        assert_eq!(err, ContactError::NotConvex { vertex: n });
+        assert!(start.elapsed().as_secs_f64() < 10.0);
+    }
+}
