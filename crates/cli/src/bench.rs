@@ -16,10 +16,10 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 #[derive(clap::Args)]
-#[group(required = true, multiple = false, args = ["urdf", "scenario"])]
 pub struct Args {
     /// The robot's URDF: time its kernels.
-    #[arg(long)]
+    // Not a struct-level `#[group]`: that groups every field, so `--urdf` refused `--json`.
+    #[arg(long, required_unless_present = "scenario", conflicts_with = "scenario")]
     urdf: Option<PathBuf>,
     /// A scenario file: time one closed-loop evaluation and one RK4 step at its initial grasp,
     /// and its own run (median of 3).
@@ -40,19 +40,26 @@ const OUTER: usize = 31;
 /// Time budget of one kernel, in seconds (warm-up and the 31 batches).
 pub const BUDGET_S: f64 = 2.0;
 
+/// One kernel's timing: the median over the batches of the mean time per call, in ns.
+#[derive(Debug, Clone, Copy)]
+struct Timing {
+    ns: f64,
+    calls_per_batch: usize,
+    batches: usize,
+}
+
 /// [`timed`] within [`BUDGET_S`].
-fn median_ns<E: std::fmt::Display>(
-    f: impl FnMut() -> Result<(), E>,
-) -> Result<(f64, usize), String> {
+fn median_ns<E: std::fmt::Display>(f: impl FnMut() -> Result<(), E>) -> Result<Timing, String> {
     timed(BUDGET_S, f)
 }
 
-/// Median over `OUTER` batches of the mean time of the calls of one batch, in ns, and the
-/// calls per batch: `INNER`, or fewer so that the warm-up and `OUTER` batches fit `budget_s`.
+/// Median over `OUTER` batches of the mean time of the calls of one batch, with `INNER` calls
+/// per batch or fewer so that the warm-up and the batches fit `budget_s`; a kernel slower than
+/// `budget_s / (OUTER + 1)` per call gets one call per batch and fewer batches (at least 3).
 fn timed<E: std::fmt::Display>(
     budget_s: f64,
     mut f: impl FnMut() -> Result<(), E>,
-) -> Result<(f64, usize), String> {
+) -> Result<Timing, String> {
     // Estimate the time per call from calls filling 1% of the budget (at least one).
     let probe = Duration::from_secs_f64(budget_s / 100.0);
     let (start, mut calls) = (Instant::now(), 0usize);
@@ -62,11 +69,14 @@ fn timed<E: std::fmt::Display>(
     }
     let per_call = start.elapsed().as_secs_f64() / calls as f64;
     let inner = ((budget_s / ((OUTER + 1) as f64 * per_call)) as usize).clamp(1, INNER);
+    // An odd number of batches, so that the median is one of them.
+    let batches = ((budget_s / per_call) as usize).saturating_sub(1).clamp(3, OUTER) | 1;
+    let batches = if inner > 1 { OUTER } else { batches };
     for _ in 0..inner {
         f().map_err(|e| e.to_string())?;
     }
-    let mut t = Vec::with_capacity(OUTER);
-    for _ in 0..OUTER {
+    let mut t = Vec::with_capacity(batches);
+    for _ in 0..batches {
         let start = Instant::now();
         for _ in 0..inner {
             f().map_err(|e| e.to_string())?;
@@ -74,7 +84,7 @@ fn timed<E: std::fmt::Display>(
         t.push(start.elapsed().as_nanos() as f64 / inner as f64);
     }
     t.sort_by(f64::total_cmp);
-    Ok((t[t.len() / 2], inner))
+    Ok(Timing { ns: t[t.len() / 2], calls_per_batch: inner, batches })
 }
 
 pub fn run(args: &Args) -> Result<(), String> {
@@ -93,14 +103,16 @@ const RUNS: usize = 3;
 /// memory) against the same run with nothing recorded.
 fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
     let scenario = Scenario::load(path).map_err(|e| e.to_string())?;
+    scenario.check_steps(scenario.duration).map_err(|e| e.to_string())?;
     let (system, start) = (&scenario.system, &scenario.initial);
     let mut ws = softgrasp_sim::Workspace::new(system);
     let mut controller = scenario.controller.clone();
-    let (evaluate_ns, _) = median_ns(|| {
+    let evaluate_ns = median_ns(|| {
         softgrasp_sim::evaluate(system, &mut ws, &mut controller, black_box(start), 0.0).map(|a| {
             black_box(a);
         })
-    })?;
+    })?
+    .ns;
     let step = match scenario.integration {
         Integration::Rk4 { step } => step,
         Integration::DormandPrince(_) => 1e-3,
@@ -116,13 +128,14 @@ fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
     .map_err(|e| e.to_string())?;
     // From the initial grasp, back to it every 100 steps (one evaluation per 100 steps).
     let mut k = 0usize;
-    let (rk4_step_ns, _) = median_ns(|| {
+    let rk4_step_ns = median_ns(|| {
         k += 1;
         if k.is_multiple_of(100) {
             sim.set_state(start, 0.0)?;
         }
         sim.step()
-    })?;
+    })?
+    .ns;
     let simulated = scenario.settling().map_or(0.0, |(s, _)| s.max_duration) + scenario.duration;
     let mut runs: Vec<f64> = Vec::with_capacity(RUNS);
     let mut bare: Vec<f64> = Vec::with_capacity(RUNS);
@@ -186,7 +199,7 @@ fn kernels(urdf: &Path, args: &Args) -> Result<(), String> {
     let (q, v, a, tau) = (wave(0.5), wave(1.7), wave(2.9), wave(4.1));
     let g = Vector3::zeros();
     let d = &mut data;
-    let kernels: [(&str, (f64, usize)); 5] = [
+    let kernels: [(&str, Timing); 5] = [
         ("fk", median_ns(|| mb::forward_kinematics(&model, black_box(d), black_box(&q)))?),
         ("jacobians", median_ns(|| mb::joint_jacobians(&model, black_box(d), black_box(&q)))?),
         (
@@ -222,16 +235,18 @@ fn kernels(urdf: &Path, args: &Args) -> Result<(), String> {
         obj.insert("nv".into(), nv.into());
         obj.insert("nbodies".into(), model.nbodies().into());
         obj.insert("warnings".into(), model.warnings.clone().into());
-        for (name, (ns, calls)) in kernels {
-            obj.insert(format!("{name}_ns"), ns.into());
-            obj.insert(format!("{name}_calls_per_batch"), calls.into());
+        for (name, t) in kernels {
+            obj.insert(format!("{name}_ns"), t.ns.into());
+            obj.insert(format!("{name}_calls_per_batch"), t.calls_per_batch.into());
+            obj.insert(format!("{name}_batches"), t.batches.into());
         }
         crate::print_line(&serde_json::Value::Object(obj).to_string())?;
     } else {
         let mut table =
             format!("model {file} nq={} nv={nv} bodies={}", model.nq(), model.nbodies());
-        for (name, (ns, calls)) in kernels {
-            table.push_str(&format!("\n{name:<10} {ns:>10.1} ns   ({OUTER} x {calls} calls)"));
+        for (name, t) in kernels {
+            let (ns, batches, calls) = (t.ns, t.batches, t.calls_per_batch);
+            table.push_str(&format!("\n{name:<10} {ns:>10.1} ns   ({batches} x {calls} calls)"));
         }
         crate::print_line(&table)?;
     }
@@ -246,17 +261,29 @@ mod tests {
     fn a_slow_kernel_gets_fewer_calls_within_the_budget() {
         // 1 ms per call, 0.1 s budget: 3 calls per batch (0.1 / (32 x 1 ms)).
         let start = Instant::now();
-        let (ns, calls) = timed(0.1, || {
+        let t = timed(0.1, || {
             std::thread::sleep(Duration::from_millis(1));
             Ok::<(), String>(())
         })
         .unwrap();
-        assert!((1..=3).contains(&calls), "{calls}");
-        assert!(ns >= 1e6, "{ns}");
+        assert!((1..=3).contains(&t.calls_per_batch), "{t:?}");
+        assert_eq!(t.batches, OUTER);
+        assert!(t.ns >= 1e6, "{t:?}");
         // Probe, warm-up and 31 batches: well under a second, not 31 x 2000 ms.
         assert!(start.elapsed() < Duration::from_secs(1), "{:?}", start.elapsed());
         // A fast kernel keeps full batches.
-        let (_, calls) = timed(0.1, || Ok::<(), String>(())).unwrap();
-        assert_eq!(calls, INNER);
+        let t = timed(0.1, || Ok::<(), String>(())).unwrap();
+        assert_eq!((t.calls_per_batch, t.batches), (INNER, OUTER));
+        // A kernel slower than the budget allows per batch: fewer batches, an odd number.
+        let start = Instant::now();
+        let t = timed(0.1, || {
+            std::thread::sleep(Duration::from_millis(20));
+            Ok::<(), String>(())
+        })
+        .unwrap();
+        assert_eq!(t.calls_per_batch, 1);
+        assert!((3..OUTER).contains(&t.batches) && t.batches % 2 == 1, "{t:?}");
+        // Probe, warm-up and the batches: about the budget, not 33 x 20 ms.
+        assert!(start.elapsed() < Duration::from_millis(400), "{:?}", start.elapsed());
     }
 }

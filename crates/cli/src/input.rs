@@ -10,8 +10,7 @@ pub const MAX_Q: f64 = 1e4;
 pub const MAX_V: f64 = 1e4;
 /// Largest `|a_i|` accepted (rad/s² or m/s²).
 pub const MAX_A: f64 = 1e6;
-/// Largest gravity component accepted (m/s²).
-pub const MAX_GRAVITY: f64 = 1e3;
+pub use softgrasp_scenario::MAX_GRAVITY;
 
 /// Load a URDF (refusing doubtful inertias when `strict`), or say in one line why not;
 /// prints one stderr line per loader warning.

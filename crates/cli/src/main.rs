@@ -41,7 +41,8 @@ enum Command {
     ///
     /// Forward kinematics, joint Jacobians, CRBA, RNEA and ABA: the median over 31 batches of
     /// the mean ns per call. A batch is 2000 calls, or fewer on a large model so that each
-    /// kernel takes about 2 s (the whole command about 10 s, plus loading).
+    /// kernel takes about 2 s (the whole command about 10 s, plus loading); a kernel slower
+    /// than 2 s / 32 per call gets one call per batch and fewer batches (at least 3).
     Bench(bench::Args),
     /// Run a scenario file: initial grasp, optional settling, attitude control; write the record.
     Run(run::Args),
@@ -50,7 +51,18 @@ enum Command {
 }
 
 fn main() -> ExitCode {
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
+        // One line, as every other error: clap's first (the usage follows it).
+        Err(e) => {
+            let rendered = e.render().to_string();
+            let first = rendered.lines().next().unwrap_or_default();
+            let message = first.strip_prefix("error: ").unwrap_or(first);
+            eprintln!("softgrasp: {}", softgrasp_message::one_line(message));
+            return ExitCode::from(2);
+        }
+    };
     let result = match cli.command {
         Command::Dynamics(args) => dynamics::run(&args).map(|()| ExitCode::SUCCESS),
         Command::Bench(args) => bench::run(&args).map(|()| ExitCode::SUCCESS),

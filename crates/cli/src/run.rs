@@ -20,6 +20,11 @@ pub struct Args {
     /// Simulated seconds of attitude control, overriding the scenario's duration.
     #[arg(long, allow_hyphen_values = true)]
     duration: Option<f64>,
+    /// Most integration steps of each phase (settling, attitude control), overriding the
+    /// scenario's `simulation.max_steps` (default 10000000); a run that needs more is refused
+    /// before it starts.
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    max_steps: Option<u64>,
 }
 
 /// How a run ended, for the exit code.
@@ -68,7 +73,7 @@ impl Signals {
 
 pub fn run(args: &Args) -> Result<Ended, String> {
     // Validate everything before any file is written.
-    let scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
+    let mut scenario = Scenario::load(&args.scenario).map_err(|e| e.to_string())?;
     let duration = match args.duration {
         Some(d) if d.is_finite() && d > 0.0 => d,
         Some(d) => {
@@ -79,11 +84,18 @@ pub fn run(args: &Args) -> Result<Ended, String> {
         }
         None => scenario.duration,
     };
+    if let Some(max_steps) = args.max_steps {
+        scenario.max_steps = max_steps;
+    }
+    scenario.check_steps(duration).map_err(|e| e.to_string())?;
     // Default output: out/<scenario file stem> (a name from the file could leave out/).
     let out = match &args.out {
         Some(out) => out.clone(),
         None => Path::new("out").join(default_stem(&args.scenario)),
     };
+    for warning in &scenario.warnings {
+        eprintln!("softgrasp: warning: {warning}");
+    }
     let signals = Signals::register()?;
     let dir = RunDir::create(&out)?;
 
@@ -112,7 +124,7 @@ pub fn run(args: &Args) -> Result<Ended, String> {
         .record
         .finish()
         .map_err(|e| format!("{}: cannot write: {e}", out.join("timeseries.csv").display()))?;
-    let summary = Summary::new(&outcome, wall);
+    let summary = Summary::new(&scenario, &outcome, wall);
     dir.write("summary.json", &pretty(&summary)?)?;
     let resolved = softgrasp_scenario::resolved(&scenario, &outcome.settled, duration);
     dir.write("scenario.resolved.json", &pretty(&resolved)?)?;

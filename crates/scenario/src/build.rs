@@ -43,7 +43,18 @@ pub struct Scenario {
     pub integration: Integration,
     pub duration: f64,
     pub record_interval: f64,
+    /// Most integration steps of each phase ([`Scenario::check_steps`]).
+    pub max_steps: u64,
+    /// What is doubtful but allowed (a desired attitude at the attitude error's saddle), one
+    /// line each.
+    pub warnings: Vec<String>,
 }
+
+/// A desired attitude this close to a half turn (rad) from the initial one gets a warning.
+pub const SADDLE_WARNING_RAD: f64 = 1e-6;
+
+/// Default of `simulation.max_steps`: most integration steps of one phase of a run.
+pub const MAX_STEPS: u64 = 10_000_000;
 
 impl Scenario {
     /// Read, parse and validate a scenario file; solve the initial grasp.
@@ -57,24 +68,26 @@ impl Scenario {
     /// Parse and validate scenario text; `path` names it in errors and anchors relative paths.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
         let file = path.display().to_string();
-        let spec: ScenarioFile = toml::from_str(text).map_err(|e| ScenarioError::Read {
+        let read = |e: toml::de::Error| ScenarioError::Read {
             file: file.clone(),
             reason: one_line(&e.to_string()),
-        })?;
-        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Builder { file, dir }.build(spec, path)
+        };
+        check_ranges(&toml::from_str(text).map_err(read)?, &file)?;
+        // From the text again, for errors that show the line.
+        let spec: ScenarioFile = toml::from_str(text).map_err(read)?;
+        Builder { file, dir: anchor(path) }.build(spec, path)
     }
 
     /// Validate a scenario given as a TOML table (a file's, changed by a sweep); `path` names
     /// it in errors and anchors relative paths.
     pub fn from_table(table: toml::Table, path: &Path) -> Result<Scenario, ScenarioError> {
         let file = path.display().to_string();
+        check_ranges(&table, &file)?;
         let spec: ScenarioFile =
             toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
                 ScenarioError::Read { file: file.clone(), reason: one_line(&e.to_string()) }
             })?;
-        let dir = path.parent().unwrap_or(Path::new(".")).to_path_buf();
-        Builder { file, dir }.build(spec, path)
+        Builder { file, dir: anchor(path) }.build(spec, path)
     }
 
     /// The parameters with every default filled in (twist viscosities, terms, drift
@@ -93,13 +106,69 @@ impl Scenario {
         spec.simulation.baumgarte.get_or_insert(self.system.baumgarte());
         spec.simulation.face_margin.get_or_insert(self.system.face_margin());
         spec.initial.q_guess.get_or_insert_with(|| vec![0.0; self.system.n_joints()]);
+        spec.simulation.max_steps.get_or_insert(self.max_steps);
         serde_json::to_value(&spec).unwrap_or(serde_json::Value::Null)
+    }
+
+    /// The fewest integration steps of the longer phase of a run of `duration` s: settling
+    /// (up to `initial.settle.max_duration`) or attitude control. Fixed steps, or for the
+    /// adaptive method the steps its largest step and the record rate force.
+    pub fn steps_needed(&self, duration: f64) -> f64 {
+        let per_second = match self.integration {
+            Integration::Rk4 { step } => 1.0 / step,
+            Integration::DormandPrince(s) => (1.0 / s.h_max).max(1.0 / self.record_interval),
+        };
+        let settle = self.spec.initial.settle.as_ref().map_or(0.0, |s| s.max_duration);
+        (duration.max(settle) * per_second).ceil()
+    }
+
+    /// Refuses a run of `duration` s whose phases need more than [`Scenario::max_steps`] steps
+    /// each, naming the numbers, before anything runs (a run also stops at the limit).
+    pub fn check_steps(&self, duration: f64) -> Result<(), ScenarioError> {
+        let needed = self.steps_needed(duration);
+        if needed <= self.max_steps as f64 {
+            return Ok(());
+        }
+        let (step_field, step) = match self.integration {
+            Integration::Rk4 { step } => ("integrator.step", step),
+            Integration::DormandPrince(s) => ("integrator.max_step", s.h_max),
+        };
+        let settle = self.spec.initial.settle.as_ref().map_or(0.0, |s| s.max_duration);
+        let reason = format!(
+            "{needed:e} integration steps needed (duration {} s, settling up to {} s, {step_field} {} s, record_rate {} /s), more than max_steps = {}; shorten the run, lengthen the step or raise simulation.max_steps (--max-steps)",
+            Num(duration),
+            Num(settle),
+            Num(step),
+            Num(self.spec.simulation.record_rate),
+            self.max_steps
+        );
+        Err(ScenarioError::Invalid {
+            file: self.path.display().to_string(),
+            field: "simulation.duration".into(),
+            reason: one_line(&reason),
+        })
     }
 
     /// The settling phase, if the scenario has one: its settings and its controller.
     pub fn settling(&self) -> Option<(&SettleSpec, &PaperController)> {
         self.spec.initial.settle.as_ref().zip(self.settling_controller.as_ref())
     }
+}
+
+/// The directory relative paths in the file at `path` start from: the file's own, also when
+/// `path` is a symbolic link to it.
+pub(crate) fn anchor(path: &Path) -> PathBuf {
+    let real = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    real.parent().unwrap_or(Path::new(".")).to_path_buf()
+}
+
+/// Every number finite and within its bound ([`crate::limits::BOUNDS`]).
+fn check_ranges(table: &toml::Table, file: &str) -> Result<(), ScenarioError> {
+    crate::limits::check(table).map_err(|(field, reason)| ScenarioError::Invalid {
+        file: file.to_string(),
+        field,
+        reason,
+    })
 }
 
 /// Largest input file (scenario, sweep) read, bytes.
@@ -204,10 +273,16 @@ impl Builder {
         let fingers = self.fingers(&spec, self.object(&spec)?, &robot.model, (&p_WO, &R_WO))?;
         let controller = self.controller(&spec, robot.model.nv())?;
         let (integration, duration, record_interval) = self.integration(&spec)?;
+        let max_steps = match spec.simulation.max_steps {
+            Some(0) => return Err(self.err("simulation.max_steps", "0 must be > 0")),
+            Some(n) => n,
+            None => MAX_STEPS,
+        };
         let settling_controller = self.settling_controller(&spec, &controller)?;
         let system = self.system(&spec, robot.model, &fingers, robot.gravity)?;
         let (grasp, initial) =
             self.initial_grasp(&spec, &system, &controller, &fingers.targets, (p_WO, R_WO))?;
+        let warnings = self.saddle_warning(&controller, &R_WO).into_iter().collect();
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem().map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
         });
@@ -224,6 +299,24 @@ impl Builder {
             integration,
             duration,
             record_interval,
+            max_steps,
+            warnings,
+        })
+    }
+
+    /// At a half turn from `R_d` the attitude error `Σ r_k × r_kd` vanishes (a saddle of the
+    /// attitude potential): the attitude term exerts no torque there.
+    fn saddle_warning(&self, controller: &PaperController, R_WO: &Matrix3<f64>) -> Option<String> {
+        if !controller.terms().attitude {
+            return None;
+        }
+        let angle = so3::log(&(R_WO * controller.gains().R_d.transpose())).norm();
+        (std::f64::consts::PI - angle < SADDLE_WARNING_RAD).then(|| {
+            format!(
+                "{}: control.desired_attitude: {} rad from the initial attitude, within {SADDLE_WARNING_RAD:e} of π, where the attitude error has a saddle (it vanishes): the attitude term may never turn the object",
+                self.file,
+                Num(angle)
+            )
         })
     }
 
@@ -348,6 +441,23 @@ impl Builder {
                 + face.tangent_z_O() * cz;
             targets.push((frame, p_WO + R_WO * p_O));
             fingertips.push(tip);
+        }
+        // Two fingertip spheres may touch the object, not each other.
+        for j in 0..targets.len() {
+            for i in 0..j {
+                let gap = (targets[j].1 - targets[i].1).norm();
+                let reach = fingertips[i].radius + fingertips[j].radius;
+                if gap < reach {
+                    let reason = format!(
+                        "its fingertip sphere overlaps that of fingers[{i}] ({} and {}): centres {} m apart, radii sum to {} m; move the contact points apart or use smaller radii",
+                        quoted(&spec.fingers[j].link),
+                        quoted(&spec.fingers[i].link),
+                        Num(gap),
+                        Num(reach)
+                    );
+                    return Err(self.err(format!("fingers[{j}]"), reason));
+                }
+            }
         }
         let contact = ContactModel::new(object, fingertips)
             .map_err(|e| self.err("fingers", e.to_string()))?;

@@ -1,5 +1,6 @@
 //! The scenario file as written: TOML, every table closed to unknown fields.
 
+use crate::exact::exact;
 use serde::{Deserialize, Serialize};
 use std::path::PathBuf;
 
@@ -28,7 +29,7 @@ pub struct RobotSpec {
     /// The robot's URDF, relative to the scenario file.
     pub urdf: PathBuf,
     /// Gravity in the world frame, m/s² (default none, as in the paper).
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact")]
     pub gravity: [f64; 3],
 }
 
@@ -37,9 +38,9 @@ pub struct RobotSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum AttitudeSpec {
-    AxisAngle([f64; 3]),
-    Quaternion([f64; 4]),
-    Matrix([[f64; 3]; 3]),
+    AxisAngle(#[serde(deserialize_with = "exact")] [f64; 3]),
+    Quaternion(#[serde(deserialize_with = "exact")] [f64; 4]),
+    Matrix(#[serde(deserialize_with = "exact")] [[f64; 3]; 3]),
 }
 
 impl Default for AttitudeSpec {
@@ -53,11 +54,22 @@ impl Default for AttitudeSpec {
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum ShapeSpec {
     /// The paper's prism: side faces `(Y_i, θ_ti)` (m, rad; Fig. 5) and the length along `y`.
-    Prism { cross_section: Vec<[f64; 2]>, length: f64 },
+    Prism {
+        #[serde(deserialize_with = "exact")]
+        cross_section: Vec<[f64; 2]>,
+        length: f64,
+    },
     /// Faces `nᵀ p = offset` with outward normals.
-    Planes { normals: Vec<[f64; 3]>, offsets: Vec<f64> },
+    Planes {
+        #[serde(deserialize_with = "exact")]
+        normals: Vec<[f64; 3]>,
+        offsets: Vec<f64>,
+    },
     /// The convex hull of these vertices.
-    Vertices { vertices: Vec<[f64; 3]> },
+    Vertices {
+        #[serde(deserialize_with = "exact")]
+        vertices: Vec<[f64; 3]>,
+    },
 }
 
 /// Rotational inertia about the centre of mass: principal moments `[a, b, c]` (diagonal in the
@@ -65,8 +77,8 @@ pub enum ShapeSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum InertiaSpec {
-    Diagonal([f64; 3]),
-    Full([[f64; 3]; 3]),
+    Diagonal(#[serde(deserialize_with = "exact")] [f64; 3]),
+    Full(#[serde(deserialize_with = "exact")] [[f64; 3]; 3]),
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -78,6 +90,7 @@ pub struct ObjectSpec {
     pub inertia: Option<InertiaSpec>,
     pub shape: ShapeSpec,
     /// Initial centre of mass, world, m.
+    #[serde(deserialize_with = "exact")]
     pub position: [f64; 3],
     /// Initial attitude (world from object).
     #[serde(default)]
@@ -93,6 +106,7 @@ pub struct FingerSpec {
     pub face: usize,
     /// Where on the face: tangential coordinates `(t_Xᵀ p, t_Zᵀ p)` of the contact point in the
     /// face's own axes (m); the face's foot point `Y n` is `(0, 0)`.
+    #[serde(deserialize_with = "exact")]
     pub contact_point: [f64; 2],
     /// Initial deformation `r - Δr`, m.
     pub depth: f64,
@@ -198,4 +212,8 @@ pub struct SimulationSpec {
     /// How far inside its face polygon a contact point must stay, m (default 0).
     #[serde(default)]
     pub face_margin: Option<f64>,
+    /// Most integration steps of each phase (settling, attitude control); a run that needs
+    /// more is refused before it starts (default [`crate::MAX_STEPS`]).
+    #[serde(default)]
+    pub max_steps: Option<u64>,
 }

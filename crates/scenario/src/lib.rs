@@ -25,17 +25,22 @@
 
 mod build;
 mod error;
+mod exact;
 mod file;
 mod ik;
+mod limits;
 mod record;
 mod run;
 mod summary;
 mod sweep;
 
-pub use build::{IK_TOLERANCE, MAX_INPUT_BYTES, SINGULAR_GRASP_RATIO, Scenario};
+pub use build::{
+    IK_TOLERANCE, MAX_INPUT_BYTES, MAX_STEPS, SADDLE_WARNING_RAD, SINGULAR_GRASP_RATIO, Scenario,
+};
 pub use error::ScenarioError;
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
+pub use limits::{BOUNDS, MAX_GRAVITY};
 pub use record::{
     ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, CONSTRAINT_RESIDUAL, ColumnGroup,
     DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DESIRED_ATTITUDE, DL_MISMATCH, ENERGY, FORCE,

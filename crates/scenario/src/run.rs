@@ -48,6 +48,11 @@ pub struct RunOutcome {
     pub interrupted: bool,
 }
 
+/// The step limit of each phase.
+fn step_limit(scenario: &Scenario) -> usize {
+    usize::try_from(scenario.max_steps).unwrap_or(usize::MAX)
+}
+
 /// The settling phase (grasp controller alone, damping scaled) until `‖v‖∞` falls below the
 /// tolerance or the maximum duration passes; without one, the IK state. `Err` holds the fault
 /// event that ended it.
@@ -61,7 +66,8 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
         });
     };
     let (system, initial) = (scenario.system.clone(), scenario.initial.clone());
-    let mut sim = Simulator::new(system, controller.clone(), scenario.integration, initial, 0.0)?;
+    let mut sim = Simulator::new(system, controller.clone(), scenario.integration, initial, 0.0)?
+        .with_step_limit(step_limit(scenario));
     // Check about every 10 ms, a whole number of fixed steps.
     let chunk = match scenario.integration {
         softgrasp_sim::Integration::Rk4 { step } => step * (0.01 / step).ceil(),
@@ -122,7 +128,8 @@ pub fn run_settled(
     let (system, controller) = (scenario.system.clone(), scenario.controller.clone());
     let start = settled.state.clone();
     let sim = Simulator::new(system, controller, scenario.integration, start, 0.0)
-        .and_then(|s| s.with_sample_interval(scenario.record_interval));
+        .and_then(|s| s.with_sample_interval(scenario.record_interval))
+        .map(|s| s.with_step_limit(step_limit(scenario)));
     let mut sim = match sim {
         Ok(sim) => sim,
         Err(e) => {

@@ -42,6 +42,9 @@ pub struct Summary {
     pub fault: Option<FaultSummary>,
     /// Whether the run was stopped from outside (a signal) before its end.
     pub interrupted: bool,
+    /// The scenario's warnings ([`Scenario::warnings`]), one line each.
+    #[serde(default)]
+    pub warnings: Vec<String>,
 }
 
 /// The settling phase of a [`Summary`].
@@ -68,8 +71,9 @@ pub struct FaultSummary {
 }
 
 impl Summary {
-    /// The summary of `outcome`, whose two phases took `wall_time_s` seconds.
-    pub fn new(outcome: &RunOutcome, wall_time_s: f64) -> Self {
+    /// The summary of a run of `scenario`, `outcome`, whose two phases took `wall_time_s`
+    /// seconds.
+    pub fn new(scenario: &Scenario, outcome: &RunOutcome, wall_time_s: f64) -> Self {
         let s = outcome.record.stats();
         let simulated = s.last_t.unwrap_or(0.0);
         let scale = s.max_abs_energy.max(f64::MIN_POSITIVE);
@@ -107,6 +111,7 @@ impl Summary {
             },
             fault,
             interrupted: outcome.interrupted,
+            warnings: scenario.warnings.clone(),
         }
     }
 }

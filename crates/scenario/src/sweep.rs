@@ -16,6 +16,7 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softgrasp_message::{Num, one_line, quoted};
 
+use crate::exact::exact_option;
 use crate::{Record, Scenario, ScenarioError, Settled, run_settled, settle};
 use softgrasp_sim::SimError;
 use std::collections::HashMap;
@@ -55,10 +56,10 @@ pub struct ParameterSpec {
     #[serde(default)]
     pub values: Option<Vec<f64>>,
     /// `[low, high]`, evenly spaced (`steps` values) or sampled uniformly.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact_option")]
     pub range: Option<[f64; 2]>,
     /// `[low, high]` (both > 0), evenly spaced in the logarithm or sampled log-uniformly.
-    #[serde(default)]
+    #[serde(default, deserialize_with = "exact_option")]
     pub log_range: Option<[f64; 2]>,
     /// Number of grid values of a range.
     #[serde(default)]
@@ -209,7 +210,7 @@ impl Sweep {
             field,
             reason: one_line(&reason),
         };
-        let base = path.parent().unwrap_or(Path::new(".")).join(&spec.base);
+        let base = crate::build::anchor(path).join(&spec.base);
         let base_text = crate::build::read_input(&base)
             .map_err(|e| invalid("base".into(), format!("{}: {e}", base.display())))?;
         let base_table: toml::Table = toml::from_str(&base_text).map_err(|e| {
@@ -316,8 +317,11 @@ impl Sweep {
             final_energy: nan,
             simulated_time: 0.0,
         };
-        let built =
-            self.table(index).and_then(|t| Ok((Scenario::from_table(t.clone(), &self.base)?, t)));
+        let built = self.table(index).and_then(|t| {
+            let scenario = Scenario::from_table(t.clone(), &self.base)?;
+            scenario.check_steps(self.duration)?;
+            Ok((scenario, t))
+        });
         let (scenario, table) = match built {
             Ok(s) => s,
             Err(e) => {

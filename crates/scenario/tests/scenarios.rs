@@ -158,6 +158,86 @@ fn bad_fields_are_refused_in_one_line() {
     refused("duration = 10.0", "duration = \"long\"", "invalid type");
 }
 
+/// Issue 10's hostile values: wrong array lengths, finite but huge numbers, interpenetrating
+/// fingertips, each named by its field.
+#[test]
+fn hostile_values_are_refused_naming_the_field() {
+    let position = "position = [0.0, -2.15762, 0.72471]";
+    let junk = "position = [0.0, -2.15762, 0.72471, \"junk\"]";
+    refused(position, junk, "invalid length 4, expected an array of exactly 3 elements");
+    refused(position, "position = [0.0, -2.15762]", "invalid length 2");
+    let gravity = "gravity = [0.0, 0.0, 0.0]";
+    refused(gravity, "gravity = [0.0, 0.0, 0.0, -9.81]", "invalid length 4");
+    refused(gravity, "gravity = [0.0, 0.0, -1e308]", "robot.gravity[2]: -1e308 is out of range");
+    refused(gravity, "gravity = [nan, 0.0, 0.0]", "robot.gravity[0]: NaN is not a finite number");
+    refused("mass = 0.037", "mass = 1e300", "object.mass: 1e300 is out of range (|x| ≤ 1e6)");
+    let inertia = "inertia = [1.273e-3, 0.193e-3, 1.148e-3]";
+    refused(inertia, "inertia = [1e300, 1.0, 1.0]", "object.inertia[0]: 1e300 is out of range");
+    refused(inertia, "inertia = [1.0e-3, 0.2e-3, 0.5e-3]", "object.inertia: ");
+    refused(inertia, "inertia = [1e-3, 1e-3]", "inertia = [1e-3, 1e-3]");
+    refused(
+        "[0.092, 1.833]",
+        "[0.092, 1.833, 7.0]",
+        "invalid length 3, expected an array of exactly 2",
+    );
+    refused(
+        "stiffness = 1.0e5",
+        "stiffness = 1e300",
+        "fingers[0].stiffness: 1e300 is out of range",
+    );
+    refused(
+        "attitude_gain = 0.24",
+        "attitude_gain = inf",
+        "control.attitude_gain: inf is not a finite",
+    );
+    refused(
+        "link = \"tip2\"\nface = 1",
+        "link = \"tip2\"\nface = 0",
+        "fingers[1]: its fingertip sphere overlaps that of fingers[0] ('tip2' and 'tip1')",
+    );
+}
+
+/// Runs that would take more than `max_steps` steps are refused with the count, and a phase
+/// stops at the limit.
+#[test]
+fn step_counts_are_bounded() {
+    let mut scenario = Scenario::load(path("paper.toml")).unwrap();
+    assert_eq!(scenario.max_steps, softgrasp_scenario::MAX_STEPS);
+    assert_eq!(scenario.steps_needed(10.0), 10_000.0);
+    scenario.check_steps(10.0).unwrap();
+    let err = scenario.check_steps(1e9).unwrap_err().to_string();
+    assert!(err.contains("simulation.duration: 1e12 integration steps needed"), "{err}");
+    refused("duration = 10.0", "duration = 10.0\nmax_steps = 0", "simulation.max_steps");
+    // At the limit the run stops with a StepLimit fault, its record up to there.
+    scenario.max_steps = 5;
+    let record = Record::new(&scenario.system, &scenario.controller);
+    let outcome = softgrasp_scenario::run(&scenario, 0.05, record, |_| ControlFlow::Continue(()));
+    let (_, fault) = outcome.fault.expect("stopped at the limit");
+    assert_eq!(fault.kind(), "StepLimit");
+    assert_eq!(outcome.steps, 5);
+}
+
+/// A desired attitude a half turn from the start: loaded, with one warning naming the field.
+#[test]
+fn a_half_turn_desired_attitude_warns() {
+    let paper = Scenario::load(path("paper.toml")).unwrap();
+    assert!(paper.warnings.is_empty());
+    let text = paper_text().replacen(
+        "desired_attitude = { axis_angle = [0.1, 0.2, 0.2] }",
+        "desired_attitude = { axis_angle = [0.0, 3.141592653589793, 0.0] }",
+        1,
+    );
+    let scenario = Scenario::from_toml(&text, &path("paper.toml")).unwrap();
+    assert_eq!(scenario.warnings.len(), 1);
+    assert!(
+        scenario.warnings[0].contains("control.desired_attitude")
+            && scenario.warnings[0].contains("saddle")
+    );
+    // 1e-3 rad short of the half turn: no warning.
+    let near = text.replacen("3.141592653589793", "3.1405926535897932", 1);
+    assert!(Scenario::from_toml(&near, &path("paper.toml")).unwrap().warnings.is_empty());
+}
+
 #[test]
 fn a_short_run_records_consistent_rows() {
     let mut scenario = Scenario::load(path("paper.toml")).unwrap();

@@ -42,6 +42,9 @@ pub enum Fault {
     /// A state component, a force or an acceleration is NaN or infinite.
     #[error("{what} is not finite")]
     NonFinite { what: &'static str },
+    /// The run took as many steps as its limit ([`crate::Simulator::with_step_limit`]).
+    #[error("the limit of {limit} integration steps was reached")]
+    StepLimit { limit: usize },
 }
 
 impl Fault {
@@ -53,6 +56,7 @@ impl Fault {
             Self::SingularKkt { .. } => "SingularKkt",
             Self::StepSizeUnderflow { .. } => "StepSizeUnderflow",
             Self::NonFinite { .. } => "NonFinite",
+            Self::StepLimit { .. } => "StepLimit",
         }
     }
 

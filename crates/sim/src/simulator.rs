@@ -92,6 +92,8 @@ pub struct Simulator<C> {
     /// The adaptive method's next trial step.
     h: f64,
     sample_interval: Option<f64>,
+    /// Steps after which a step fails with [`Fault::StepLimit`].
+    step_limit: usize,
 }
 
 impl<C: Controller> Simulator<C> {
@@ -123,6 +125,7 @@ impl<C: Controller> Simulator<C> {
             steps: 0,
             h,
             sample_interval: None,
+            step_limit: usize::MAX,
         };
         sim.stepper.evaluate(&sim.state, t)?;
         Ok(sim)
@@ -140,6 +143,13 @@ impl<C: Controller> Simulator<C> {
         }
         self.sample_interval = Some(interval);
         Ok(self)
+    }
+
+    /// At most `limit` steps (since construction): the next one fails with
+    /// [`Fault::StepLimit`], an adaptive run's bound on work however small its steps get.
+    pub fn with_step_limit(mut self, limit: usize) -> Self {
+        self.step_limit = limit;
+        self
     }
 
     /// The time.
@@ -256,6 +266,7 @@ impl<C: Controller> Simulator<C> {
     /// to the time `t_next` on the step grid, then the evaluation there (RK4's first stage of
     /// the next step, and what an observer records).
     fn fixed_step(&mut self, h: f64, t_next: f64) -> Result<(), SimError> {
+        self.check_step_limit()?;
         self.trial.copy_from(&self.state);
         self.stepper.rk_step(&RK4, &mut self.trial, (self.t, h), (0.0, 1.0), true)?;
         self.stepper.evaluate(&self.trial, t_next)?;
@@ -269,6 +280,7 @@ impl<C: Controller> Simulator<C> {
     /// A fault inside a trial step shrinks the step; one that persists below `h_min` ends the
     /// run.
     fn adaptive_step(&mut self, s: &AdaptiveSettings, t_max: f64) -> Result<(), SimError> {
+        self.check_step_limit()?;
         loop {
             let h_try = self.h.min(t_max - self.t);
             self.trial.copy_from(&self.state);
@@ -301,5 +313,12 @@ impl<C: Controller> Simulator<C> {
                 return Err(SimError::fault(self.t, Fault::StepSizeUnderflow { h: self.h }));
             }
         }
+    }
+
+    fn check_step_limit(&self) -> Result<(), SimError> {
+        if self.steps >= self.step_limit {
+            return Err(SimError::fault(self.t, Fault::StepLimit { limit: self.step_limit }));
+        }
+        Ok(())
     }
 }

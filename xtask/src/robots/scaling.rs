@@ -187,6 +187,7 @@ pub fn scenario(n: usize, urdf_text: &str) -> Result<String, String> {
             integrator: IntegratorSpec::Rk4 { step: 5.0e-4 },
             baumgarte: None,
             face_margin: None,
+            max_steps: None,
         },
     };
     let body =
