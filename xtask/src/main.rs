@@ -17,8 +17,11 @@
 //!   figures and `REPORT.md` under `out/reproduce/` ([`reproduce`]); `--check` compares the key
 //!   numbers with `docs/reproduction.expected.json`, `--bless` rewrites it.
 //! - `robots [--check]`: writes (or checks) `robots/*.urdf` and the scaling hands.
+//! - `fuzz [--cases N] [--seed S]`: structured fuzzing of the shipped scenarios and robots
+//!   through the library entry points ([`fuzz`]); not in CI.
 
 mod figures;
+mod fuzz;
 mod reproduce;
 mod robots;
 
@@ -31,7 +34,8 @@ const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-be
                      cargo xtask stability-map SWEEP_CSV [OUT_DIR] | \
                      cargo xtask spectral-abscissa CSV [OUT_DIR] | \
                      cargo xtask reproduce [--check | --bless] | \
-                     cargo xtask robots [--check]";
+                     cargo xtask robots [--check] | \
+                     cargo xtask fuzz [--cases N] [--seed S]";
 
 fn root() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -161,6 +165,7 @@ fn main() -> ExitCode {
         ["robots", flag @ ..] if matches!(flag, [] | ["--check"]) => {
             robots::task(&root(), !flag.is_empty())
         }
+        ["fuzz", rest @ ..] => fuzz::options(rest).and_then(|o| fuzz::run(&root(), &o)),
         _ => Err(USAGE.to_string()),
     };
     match result {
