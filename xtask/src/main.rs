@@ -21,8 +21,11 @@
 //!   hands, with the fitted exponent ([`scaling`]).
 //! - `work-precision`: final-state error against wall time of RK4 at several steps and
 //!   Dormand-Prince at several tolerances on the converging paper run ([`work_precision`]).
+//! - `fuzz [--cases N] [--seed S]`: structured fuzzing of the shipped scenarios and robots
+//!   through the library entry points ([`fuzz`]); not in CI.
 
 mod figures;
+mod fuzz;
 mod reproduce;
 mod robots;
 mod scaling;
@@ -37,7 +40,8 @@ const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-be
                      cargo xtask stability-map SWEEP_CSV [OUT_DIR] | \
                      cargo xtask spectral-abscissa CSV [OUT_DIR] | \
                      cargo xtask reproduce [--check | --bless] | \
-                     cargo xtask robots [--check] | cargo xtask scaling | cargo xtask work-precision";
+                     cargo xtask robots [--check] | cargo xtask scaling | \
+                     cargo xtask work-precision | cargo xtask fuzz [--cases N] [--seed S]";
 
 fn root() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -170,6 +174,7 @@ fn main() -> ExitCode {
         ["work-precision"] => work_precision::run(&root()),
         ["scaling"] => build_release()
             .and_then(|()| scaling::run(&root(), &root().join("target/release/softgrasp"))),
+        ["fuzz", rest @ ..] => fuzz::options(rest).and_then(|o| fuzz::run(&root(), &o)),
         _ => Err(USAGE.to_string()),
     };
     match result {

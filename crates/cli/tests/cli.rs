@@ -94,8 +94,9 @@ fn bench_reports_every_kernel_as_json() {
     let json: Value = serde_json::from_slice(&out.stdout).unwrap();
     for k in ["fk", "jacobians", "crba", "rnea", "aba"] {
         assert!(json[format!("{k}_ns")].as_f64().is_some_and(|t| t > 0.0), "{k}");
-        // arm7 is small: full batches of 2000 calls fit the time budget.
-        assert_eq!(json[format!("{k}_calls_per_batch")], 2000, "{k}");
+        // Batches of at most 2000 calls, fewer when a loaded machine makes calls slow.
+        let calls = json[format!("{k}_calls_per_batch")].as_u64().unwrap_or(0);
+        assert!((1..=2000).contains(&calls), "{k}: {calls} calls per batch");
     }
     assert_eq!(json["warnings"], serde_json::json!([]));
 }
