@@ -7,6 +7,7 @@ mod input;
 mod output;
 mod run;
 mod sweep;
+mod view;
 
 use clap::{Parser, Subcommand};
 use std::io::Write;
@@ -47,6 +48,8 @@ enum Command {
     Run(run::Args),
     /// Run a parameter sweep over a base scenario, in parallel; one summary row per run.
     Sweep(sweep::Args),
+    /// Write a run directory's 3D replay: one HTML file that opens offline in a browser.
+    View(view::Args),
 }
 
 fn main() -> ExitCode {
@@ -64,6 +67,7 @@ fn main() -> ExitCode {
         // A sweep stopped by a signal has written the rows it finished.
         Command::Sweep(args) => sweep::run(&args)
             .map(|complete| if complete { ExitCode::SUCCESS } else { ExitCode::from(130) }),
+        Command::View(args) => view::run(&args).map(|()| ExitCode::SUCCESS),
     };
     match result {
         Ok(code) => code,

@@ -102,11 +102,39 @@ impl Scenario {
     }
 }
 
+impl ShapeSpec {
+    /// The convex polyhedron this shape describes; an error names the field and the reason.
+    pub fn polyhedron(&self) -> Result<Polyhedron, (&'static str, String)> {
+        match self {
+            ShapeSpec::Prism { cross_section, length } => {
+                let cs: Vec<(f64, f64)> = cross_section.iter().map(|[y, t]| (*y, *t)).collect();
+                Polyhedron::prism(&cs, *length)
+            }
+            ShapeSpec::Planes { normals, offsets } => {
+                if normals.len() != offsets.len() {
+                    return Err((
+                        "object.shape.offsets",
+                        format!("{} offsets for {} normals", offsets.len(), normals.len()),
+                    ));
+                }
+                let planes: Vec<(Vector3<f64>, f64)> =
+                    normals.iter().zip(offsets).map(|(n, y)| (Vector3::from(*n), *y)).collect();
+                Polyhedron::from_planes(&planes)
+            }
+            ShapeSpec::Vertices { vertices } => {
+                let v: Vec<Vector3<f64>> = vertices.iter().map(|p| Vector3::from(*p)).collect();
+                Polyhedron::from_vertices(&v)
+            }
+        }
+        .map_err(|e| ("object.shape", e.to_string()))
+    }
+}
+
 /// Largest input file (scenario, sweep) read, bytes.
 pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 
 /// The text of an input file: a regular file of at most [`MAX_INPUT_BYTES`], in UTF-8.
-pub(crate) fn read_input(path: &Path) -> Result<String, String> {
+pub fn read_input(path: &Path) -> Result<String, String> {
     let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
     if !meta.is_file() {
         return Err("not a regular file".into());
@@ -242,28 +270,7 @@ impl Builder {
     /// `[object]`: shape, mass and inertia.
     fn object(&self, spec: &ScenarioFile) -> Result<RigidObject, ScenarioError> {
         let o = &spec.object;
-        let shape = match &o.shape {
-            ShapeSpec::Prism { cross_section, length } => {
-                let cs: Vec<(f64, f64)> = cross_section.iter().map(|[y, t]| (*y, *t)).collect();
-                Polyhedron::prism(&cs, *length)
-            }
-            ShapeSpec::Planes { normals, offsets } => {
-                if normals.len() != offsets.len() {
-                    return Err(self.err(
-                        "object.shape.offsets",
-                        format!("{} offsets for {} normals", offsets.len(), normals.len()),
-                    ));
-                }
-                let planes: Vec<(Vector3<f64>, f64)> =
-                    normals.iter().zip(offsets).map(|(n, y)| (Vector3::from(*n), *y)).collect();
-                Polyhedron::from_planes(&planes)
-            }
-            ShapeSpec::Vertices { vertices } => {
-                let v: Vec<Vector3<f64>> = vertices.iter().map(|p| Vector3::from(*p)).collect();
-                Polyhedron::from_vertices(&v)
-            }
-        }
-        .map_err(|e| self.err("object.shape", e.to_string()))?;
+        let shape = o.shape.polyhedron().map_err(|(field, reason)| self.err(field, reason))?;
         let mass = o.mass;
         match &o.inertia {
             None => RigidObject::with_uniform_density(shape, mass),

@@ -32,7 +32,7 @@ mod run;
 mod summary;
 mod sweep;
 
-pub use build::{IK_TOLERANCE, MAX_INPUT_BYTES, SINGULAR_GRASP_RATIO, Scenario};
+pub use build::{IK_TOLERANCE, MAX_INPUT_BYTES, SINGULAR_GRASP_RATIO, Scenario, read_input};
 pub use error::ScenarioError;
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};

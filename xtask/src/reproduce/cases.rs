@@ -98,7 +98,8 @@ pub fn limbs(model: &Model) -> Vec<(String, Vec<String>)> {
     out
 }
 
-/// Runs `case` with `bin` into `runs/<stem>` and draws its figures into `figures/<stem>`.
+/// Runs `case` with `bin` into `runs/<stem>` and draws its figures and its 3D replay
+/// (`replay.html`) into `figures/<stem>`.
 pub fn reproduce(case: &Case, root: &Path, bin: &Path, out: &Path) -> Result<CaseResult, String> {
     let run_dir = out.join("runs").join(case.stem);
     let mut cmd = Command::new(bin);
@@ -112,7 +113,12 @@ pub fn reproduce(case: &Case, root: &Path, bin: &Path, out: &Path) -> Result<Cas
     let scenario = Scenario::load(root.join(case.scenario)).map_err(|e| e.to_string())?;
     let csv = run_dir.join("timeseries.csv");
     let limbs = limbs(scenario.system.model());
-    let figures = figures::plot_run(&csv, &out.join("figures").join(case.stem), case.stem, &limbs)?;
+    let figures_dir = out.join("figures").join(case.stem);
+    let mut figures = figures::plot_run(&csv, &figures_dir, case.stem, &limbs)?;
+    // The 3D replay beside the figures, as `softgrasp view` writes it.
+    let replay = figures_dir.join(softgrasp_view::DEFAULT_FILE_NAME);
+    softgrasp_view::write_replay(&run_dir, &replay).map_err(|e| e.to_string())?;
+    figures.push(replay);
     let table = Table::read(&csv, &[])?;
     let joints: Vec<&str> = scenario.system.model().joint_names().collect();
     measure(&table, &joints, summary, figures)

@@ -211,6 +211,10 @@ pub fn write(
             let name = f.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_default();
             r.push_str(&image(out, f, &name));
         }
+        for f in res.figures.iter().filter(|f| f.extension().is_some_and(|e| e == "html")) {
+            let rel = f.strip_prefix(out).unwrap_or(f);
+            let _ = writeln!(r, "\n[3D replay]({}) (one HTML file, opens offline)", rel.display());
+        }
         r.push('\n');
     }
     r

@@ -1,0 +1,312 @@
+//! `softgrasp view` in a real browser: replays of a short run and of a fault run, loaded by
+//! headless Chromium. Screenshots are kept in `target/view-artifacts/`.
+//!
+//! Without Chromium the browser checks are skipped with a message, unless
+//! `SOFTGRASP_REQUIRE_BROWSER=1` (CI), which makes a missing browser a failure.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn softgrasp(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_softgrasp")).args(args).output().expect("binary runs")
+}
+
+fn scenario(name: &str) -> String {
+    format!("{}/../../scenarios/{name}", env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fresh_dir(tag: &str) -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).join(format!("view-{tag}"));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+fn artifacts() -> PathBuf {
+    let dir = Path::new(env!("CARGO_TARGET_TMPDIR")).parent().unwrap().join("view-artifacts");
+    std::fs::create_dir_all(&dir).unwrap();
+    dir
+}
+
+/// `softgrasp run SCENARIO --duration D` into `dir/run`, then `softgrasp view` of it.
+fn run_and_view(dir: &Path, scenario_file: &str, duration: &str, exit: i32) -> PathBuf {
+    let run = dir.join("run");
+    let out = softgrasp(&[
+        "run",
+        &scenario(scenario_file),
+        "--out",
+        run.to_str().unwrap(),
+        "--duration",
+        duration,
+    ]);
+    assert_eq!(out.status.code(), Some(exit), "{}", String::from_utf8_lossy(&out.stderr));
+    let view = softgrasp(&["view", run.to_str().unwrap()]);
+    assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
+    let html = run.join("replay.html");
+    assert!(String::from_utf8_lossy(&view.stdout).contains("replay.html"));
+    html
+}
+
+fn browser() -> Option<PathBuf> {
+    let path = std::env::var_os("PATH").unwrap_or_default();
+    let found = std::env::split_paths(&path)
+        .flat_map(|dir| ["chromium", "chromium-browser"].map(|name| dir.join(name)))
+        .find(|p| p.is_file());
+    if found.is_none() {
+        let required = std::env::var("SOFTGRASP_REQUIRE_BROWSER").is_ok_and(|v| v == "1");
+        assert!(!required, "SOFTGRASP_REQUIRE_BROWSER=1 but no chromium on PATH");
+        eprintln!("skipped: no chromium on PATH (apt-get install chromium) for the browser checks");
+    }
+    found
+}
+
+/// Headless Chromium on `html#hash` with a fresh profile: `extra` selects the output.
+fn chromium(browser: &Path, html: &Path, hash: &str, extra: &[String], profile: &Path) -> Output {
+    let url = format!("file://{}#{hash}", html.canonicalize().unwrap().display());
+    let out = Command::new(browser)
+        .args([
+            "--headless=new",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--use-angle=swiftshader",
+            "--enable-unsafe-swiftshader",
+            "--disable-background-networking",
+            "--disable-component-update",
+            "--disable-sync",
+            "--no-first-run",
+            "--hide-scrollbars",
+            "--window-size=1000,700",
+            "--virtual-time-budget=8000",
+            &format!("--user-data-dir={}", profile.display()),
+        ])
+        .args(extra)
+        .arg(&url)
+        .output()
+        .expect("chromium runs");
+    assert!(out.status.success(), "chromium: {}", String::from_utf8_lossy(&out.stderr));
+    out
+}
+
+/// The `data-*` attributes the page's `#test` mode writes on `<body>`.
+struct Status {
+    dom: String,
+}
+
+impl Status {
+    fn get(&self, name: &str) -> Option<&str> {
+        let start = self.dom.find(&format!("data-{name}=\""))? + name.len() + 7;
+        let end = self.dom[start..].find('"')? + start;
+        Some(&self.dom[start..end])
+    }
+
+    fn object_box(&self) -> [u32; 4] {
+        let v: Vec<u32> =
+            self.get("object-box").unwrap().split(',').map(|x| x.parse().unwrap()).collect();
+        [v[0], v[1], v[2], v[3]]
+    }
+}
+
+fn page_status(browser: &Path, html: &Path, t: f64, profile: &Path) -> Status {
+    let out = chromium(browser, html, &format!("t={t}&test"), &["--dump-dom".into()], profile);
+    let status = Status { dom: String::from_utf8(out.stdout).unwrap() };
+    assert_eq!(status.get("status"), Some("ok"), "t = {t}: errors {:?}", status.get("error-text"));
+    assert_eq!(status.get("errors"), Some("0"));
+    status
+}
+
+/// An RGB screenshot of the page at replay time `t`, saved as `target/view-artifacts/NAME`.
+struct Shot {
+    width: usize,
+    height: usize,
+    rgb: Vec<u8>,
+}
+
+fn screenshot(browser: &Path, html: &Path, t: f64, name: &str, profile: &Path) -> Shot {
+    let png_path = artifacts().join(name);
+    let _ = std::fs::remove_file(&png_path);
+    let arg = format!("--screenshot={}", png_path.display());
+    chromium(browser, html, &format!("t={t}"), &[arg], profile);
+    let decoder = png::Decoder::new(std::fs::File::open(&png_path).unwrap());
+    let mut reader = decoder.read_info().unwrap();
+    let mut buf = vec![0; reader.output_buffer_size()];
+    let info = reader.next_frame(&mut buf).unwrap();
+    let channels = info.color_type.samples();
+    assert!(channels >= 3 && info.bit_depth == png::BitDepth::Eight);
+    let rgb = buf[..info.buffer_size()].chunks(channels).flat_map(|p| [p[0], p[1], p[2]]).collect();
+    Shot { width: info.width as usize, height: info.height as usize, rgb }
+}
+
+impl Shot {
+    /// Pixels in `[x0, x1) × [y0, y1)` as luminance.
+    fn region(&self, [x0, y0, x1, y1]: [u32; 4]) -> Vec<f64> {
+        let (x1, y1) = ((x1 as usize).min(self.width), (y1 as usize).min(self.height));
+        let mut v = Vec::new();
+        for y in y0 as usize..y1 {
+            for x in x0 as usize..x1 {
+                let p = &self.rgb[3 * (y * self.width + x)..];
+                v.push(0.299 * p[0] as f64 + 0.587 * p[1] as f64 + 0.114 * p[2] as f64);
+            }
+        }
+        v
+    }
+}
+
+fn variance(v: &[f64]) -> f64 {
+    let mean = v.iter().sum::<f64>() / v.len() as f64;
+    v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / v.len() as f64
+}
+
+/// Share of pixels of two equal regions that differ by more than 8 levels.
+fn changed(a: &[f64], b: &[f64]) -> f64 {
+    assert_eq!(a.len(), b.len());
+    a.iter().zip(b).filter(|(x, y)| (*x - *y).abs() > 8.0).count() as f64 / a.len() as f64
+}
+
+#[test]
+fn replays_load_in_a_browser_and_show_the_motion_and_the_fault() {
+    let dir = fresh_dir("browser");
+    let converging = run_and_view(&dir.join("converging"), "paper_converging.toml", "1.0", 0);
+    let fault = run_and_view(&dir.join("fault"), "paper.toml", "1.0", 3);
+    let Some(browser) = browser() else { return };
+    let profile = |tag: &str| dir.join(format!("profile-{tag}"));
+
+    // The short run: loads without errors, no fault marker, the canvas drawn and moving.
+    let start = page_status(&browser, &converging, 0.0, &profile("a"));
+    assert_eq!(start.get("fault-marker"), Some("0"));
+    let end = page_status(&browser, &converging, 1.0, &profile("b"));
+    assert_eq!(end.get("time"), Some("1"));
+    let a = screenshot(&browser, &converging, 0.0, "converging_t0.png", &profile("c"));
+    let b = screenshot(&browser, &converging, 1.0, "converging_t1.png", &profile("d"));
+    assert_eq!((a.width, a.height), (1000, 700));
+    let canvas = [0, 0, 690, 640];
+    assert!(variance(&a.region(canvas)) > 100.0, "a blank canvas: {}", variance(&a.region(canvas)));
+    // Where the object is (its screen box at either time), the two times differ.
+    let (s, e) = (start.object_box(), end.object_box());
+    let object = [s[0].min(e[0]), s[1].min(e[1]), s[2].max(e[2]), s[3].max(e[3])];
+    assert!(object[2] > object[0] + 20 && object[3] > object[1] + 20, "object box {object:?}");
+    let moved = changed(&a.region(object), &b.region(object));
+    assert!(moved > 0.02, "the object region barely changes: {moved}");
+
+    // The fault run: its marker on the timeline; the lost contact shown from its time on.
+    let before = page_status(&browser, &fault, 0.2, &profile("e"));
+    assert_eq!(before.get("fault-marker"), Some("1"));
+    assert_eq!(before.get("fault-shown"), Some("0"));
+    let after = page_status(&browser, &fault, 1.0, &profile("f"));
+    assert_eq!(after.get("fault-marker"), Some("1"));
+    assert_eq!(after.get("fault-shown"), Some("1"));
+    let shot = screenshot(&browser, &fault, 1.0, "fault_end.png", &profile("g"));
+    assert!(variance(&shot.region(canvas)) > 100.0);
+}
+
+#[test]
+fn a_bad_run_directory_gets_a_one_line_error_and_nothing_is_written() {
+    let dir = fresh_dir("bad");
+    std::fs::write(dir.join("scenario.resolved.json"), "{\"urdf\": 3}").unwrap();
+    let out = softgrasp(&["view", dir.to_str().unwrap()]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("scenario.resolved.json") && err.contains("parameters"), "{err}");
+    let missing = softgrasp(&["view", dir.join("nothing").to_str().unwrap()]);
+    assert_eq!(missing.status.code(), Some(2));
+    assert!(String::from_utf8(missing.stderr).unwrap().contains("not a run directory"));
+    let files: Vec<_> = std::fs::read_dir(&dir).unwrap().map(|e| e.unwrap().file_name()).collect();
+    assert_eq!(files, ["scenario.resolved.json"]);
+}
+
+/// The embedded replay data of a page.
+fn replay_data(html: &str) -> serde_json::Value {
+    let open = "<script type=\"application/json\" id=\"replay-data\">";
+    let start = html.find(open).unwrap() + open.len();
+    let end = html[start..].find("</script>").unwrap() + start;
+    serde_json::from_str(&html[start..end]).unwrap()
+}
+
+/// A binary STL of one triangle.
+fn one_triangle_stl() -> Vec<u8> {
+    let mut stl = vec![0u8; 80];
+    stl.extend(1u32.to_le_bytes());
+    for x in [0f32, 0., 1., 0., 0., 0., 0.1, 0., 0., 0., 0.1, 0.] {
+        stl.extend(x.to_le_bytes());
+    }
+    stl.extend([0u8; 2]);
+    stl
+}
+
+#[test]
+fn visual_geometry_is_drawn_and_a_missing_mesh_is_a_warning() {
+    let dir = fresh_dir("visuals");
+    let run = dir.join("run");
+    let html = run_and_view(&dir, "paper_converging.toml", "0.1", 0);
+    let plain = replay_data(&std::fs::read_to_string(&html).unwrap());
+    // The robot has no <visual>: a skeleton, all of it on bodies; frames at most 60 per second.
+    assert!(plain["parts"].as_array().unwrap().iter().all(|p| p["skeleton"] == true));
+    let t = plain["frames"]["t"].as_array().unwrap();
+    assert_eq!((t[0].as_f64(), t.last().unwrap().as_f64()), (Some(0.0), Some(0.1)));
+    assert!(t.windows(2).all(|w| w[1].as_f64().unwrap() - w[0].as_f64().unwrap() >= 1.0 / 60.0));
+    let bodies = plain["frames"]["bodies"][0].as_array().unwrap().len();
+    assert_eq!(bodies, 7 * 18);
+
+    // The same robot with visuals: a box, a cylinder, a sphere, a mesh present, one missing.
+    let urdf = std::fs::read_to_string(format!(
+        "{}/../../robots/paper_hand_arm.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    let visual = |geometry: &str| {
+        format!("<visual><origin xyz=\"0 0 0.5\"/><geometry>{geometry}</geometry></visual>")
+    };
+    let urdf = urdf
+        .replace(
+            "<link name=\"arm_link1\">",
+            &format!("<link name=\"arm_link1\">{}", visual("<box size=\"0.1 0.2 1.3\"/>")),
+        )
+        .replace(
+            "<link name=\"arm_link2\">",
+            &format!(
+                "<link name=\"arm_link2\">{}",
+                visual("<cylinder radius=\"0.05\" length=\"1\"/>")
+            ),
+        )
+        .replace(
+            "<link name=\"f1_link1\">",
+            &format!("<link name=\"f1_link1\">{}", visual("<sphere radius=\"0.03\"/>")),
+        )
+        .replace(
+            "<link name=\"f2_link1\">",
+            &format!("<link name=\"f2_link1\">{}", visual("<mesh filename=\"tri.stl\"/>")),
+        )
+        .replace(
+            "<link name=\"f3_link1\">",
+            &format!("<link name=\"f3_link1\">{}", visual("<mesh filename=\"gone.stl\"/>")),
+        );
+    std::fs::write(dir.join("visual.urdf"), urdf).unwrap();
+    std::fs::write(dir.join("tri.stl"), one_triangle_stl()).unwrap();
+    let resolved_path = run.join("scenario.resolved.json");
+    let mut resolved: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(&resolved_path).unwrap()).unwrap();
+    resolved["urdf"] = dir.join("visual.urdf").to_str().unwrap().into();
+    std::fs::write(&resolved_path, resolved.to_string()).unwrap();
+    let out = dir.join("visual.html");
+    let view = softgrasp(&["view", run.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
+    let warning = String::from_utf8(view.stderr).unwrap();
+    assert_eq!(warning.lines().count(), 1, "{warning}");
+    assert!(
+        warning.contains("f3_link1") && warning.contains("gone.stl") && warning.contains("missing")
+    );
+    let data = replay_data(&std::fs::read_to_string(&out).unwrap());
+    let kind_of = |link: &str| -> Vec<String> {
+        let parts = data["parts"].as_array().unwrap();
+        let own = parts.iter().filter(|p| p["link"] == link && p["skeleton"] == false);
+        own.map(|p| p["shape"]["kind"].as_str().unwrap().to_string()).collect()
+    };
+    assert_eq!(kind_of("arm_link1"), ["box"]);
+    assert_eq!(kind_of("arm_link2"), ["cylinder"]);
+    assert_eq!(kind_of("f1_link1"), ["sphere"]);
+    assert_eq!(kind_of("f2_link1"), ["mesh"]);
+    assert_eq!(kind_of("f3_link1"), ["axes"]);
+    let mesh = data["parts"].as_array().unwrap().iter().find(|p| p["shape"]["kind"] == "mesh");
+    assert_eq!(mesh.unwrap()["shape"]["positions"].as_array().unwrap().len(), 9);
+    assert_eq!(data["warnings"].as_array().unwrap().len(), 1);
+}

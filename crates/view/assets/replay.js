@@ -1,0 +1,394 @@
+// The replay of one softgrasp run. Every pose comes placed from the page's data (computed by
+// the simulator's forward kinematics); this script only draws them and plays them back.
+// URL hash: `#t=0.3` opens at that time; `&test` reports to <body data-status data-errors
+// data-fault-marker data-frame> once the frame is drawn (the browser test reads it).
+import * as THREE from 'three';
+import { OrbitControls } from 'three/addons/controls/OrbitControls.js';
+
+const data = JSON.parse(document.getElementById('replay-data').textContent);
+const F = data.frames;
+const count = F.t.length;
+const t0 = F.t[0];
+const t1 = F.t[count - 1];
+const FINGER_COLORS = [0x1f77b4, 0x2ca02c, 0x9467bd, 0x8c564b, 0xe377c2, 0x17becf, 0xbcbd22, 0x7f7f7f];
+const fingerColor = (i) => FINGER_COLORS[i % FINGER_COLORS.length];
+const FAULT_COLOR = 0xc0152f;
+
+const $ = (id) => document.getElementById(id);
+const canvas = $('scene');
+const renderer = new THREE.WebGLRenderer({ canvas, antialias: true });
+renderer.setPixelRatio(window.devicePixelRatio || 1);
+const scene = new THREE.Scene();
+scene.background = new THREE.Color(0xf4f6f8);
+const camera = new THREE.PerspectiveCamera(35, 1, 0.005, 500);
+camera.up.set(0, 0, 1);
+const controls = new OrbitControls(camera, canvas);
+controls.enableDamping = false;
+scene.add(new THREE.HemisphereLight(0xffffff, 0x9aa6b2, 2.2));
+const sun = new THREE.DirectionalLight(0xffffff, 1.6);
+sun.position.set(2, -3, 5);
+scene.add(sun);
+
+const setPose = (object, p, offset = 0) => {
+  object.position.set(p[offset], p[offset + 1], p[offset + 2]);
+  object.quaternion.set(p[offset + 3], p[offset + 4], p[offset + 5], p[offset + 6]).normalize();
+};
+
+// Bodies: one group each, placed per frame; parts keep their pose in their body.
+const bodyCount = F.bodies[0].length / 7;
+const bodies = Array.from({ length: bodyCount }, () => {
+  const group = new THREE.Group();
+  scene.add(group);
+  return group;
+});
+const bodyGroup = (b) => (b === null || b === undefined ? scene : bodies[b]);
+
+const zUp = (geometry) => geometry.rotateX(Math.PI / 2);
+function geometryOf(shape) {
+  switch (shape.kind) {
+    case 'box': return new THREE.BoxGeometry(...shape.size);
+    case 'cylinder': return zUp(new THREE.CylinderGeometry(shape.radius, shape.radius, shape.length, 24));
+    case 'capsule': return zUp(new THREE.CapsuleGeometry(shape.radius, shape.length, 8, 16));
+    case 'sphere': return new THREE.SphereGeometry(shape.radius, 24, 16);
+    case 'mesh': {
+      const g = new THREE.BufferGeometry();
+      g.setAttribute('position', new THREE.Float32BufferAttribute(shape.positions, 3));
+      g.computeVertexNormals();
+      return g;
+    }
+    default: return null;
+  }
+}
+const skeletonMaterial = new THREE.MeshStandardMaterial({ color: 0x7d8ea3, metalness: 0.2, roughness: 0.6 });
+for (const part of data.parts) {
+  let object;
+  if (part.shape.kind === 'axes') {
+    object = new THREE.AxesHelper(part.shape.size);
+  } else {
+    const material = part.color
+      ? new THREE.MeshStandardMaterial({
+        color: new THREE.Color(part.color[0], part.color[1], part.color[2]),
+        transparent: part.color[3] < 1, opacity: part.color[3], roughness: 0.6 })
+      : skeletonMaterial;
+    object = new THREE.Mesh(geometryOf(part.shape), material);
+  }
+  setPose(object, part.pose);
+  bodyGroup(part.body).add(object);
+}
+
+// Fingertips: hemispheres, pole along the link's z.
+for (const [i, tip] of data.fingertips.entries()) {
+  const geometry = zUp(new THREE.SphereGeometry(tip.radius, 32, 16, 0, 2 * Math.PI, 0, Math.PI / 2));
+  const material = new THREE.MeshStandardMaterial({ color: 0xf2a65a, roughness: 0.8, side: THREE.DoubleSide });
+  const mesh = new THREE.Mesh(geometry, material);
+  const rim = new THREE.Mesh(new THREE.RingGeometry(tip.radius * 0.97, tip.radius, 48),
+    new THREE.MeshBasicMaterial({ color: fingerColor(i), side: THREE.DoubleSide }));
+  mesh.add(rim);
+  setPose(mesh, tip.pose);
+  bodyGroup(tip.body).add(mesh);
+}
+
+// The object: its faces (pressed ones tinted by their finger), edges and axes.
+const faces = data.object.faces;
+const corners = faces.flat();
+const objectSize = Math.max(...corners.map((c) => Math.hypot(...c)));
+const pressedBy = new Map(data.fingertips.map((tip, i) => [tip.face, i]));
+function faceGeometry() {
+  const positions = [];
+  const colors = [];
+  const edges = [];
+  for (const [k, face] of faces.entries()) {
+    const color = new THREE.Color(0xc9d3dd);
+    if (pressedBy.has(k)) color.lerp(new THREE.Color(fingerColor(pressedBy.get(k))), 0.55);
+    for (let j = 1; j + 1 < face.length; j++) {
+      for (const c of [face[0], face[j], face[j + 1]]) { positions.push(...c); colors.push(color.r, color.g, color.b); }
+    }
+    for (let j = 0; j < face.length; j++) edges.push(...face[j], ...face[(j + 1) % face.length]);
+  }
+  const solid = new THREE.BufferGeometry();
+  solid.setAttribute('position', new THREE.Float32BufferAttribute(positions, 3));
+  solid.setAttribute('color', new THREE.Float32BufferAttribute(colors, 3));
+  solid.computeVertexNormals();
+  const lines = new THREE.BufferGeometry();
+  lines.setAttribute('position', new THREE.Float32BufferAttribute(edges, 3));
+  return { solid, lines };
+}
+const objectGeometry = faceGeometry();
+const object = new THREE.Group();
+object.add(new THREE.Mesh(objectGeometry.solid, new THREE.MeshStandardMaterial({
+  vertexColors: true, transparent: true, opacity: 0.6, side: THREE.DoubleSide, depthWrite: false, roughness: 0.7 })));
+object.add(new THREE.LineSegments(objectGeometry.lines, new THREE.LineBasicMaterial({ color: 0x33414f })));
+object.add(new THREE.AxesHelper(objectSize * 0.9));
+scene.add(object);
+
+// R_d: the object's edges and axes as a ghost at the desired attitude.
+const ghost = new THREE.Group();
+if (F.desired) {
+  ghost.add(new THREE.LineSegments(objectGeometry.lines, new THREE.LineDashedMaterial({
+    color: 0x2a9d8f, dashSize: objectSize * 0.08, gapSize: objectSize * 0.05, transparent: true, opacity: 0.8 })));
+  ghost.children[0].computeLineDistances();
+  const axes = new THREE.AxesHelper(objectSize * 1.15);
+  axes.material.transparent = true;
+  axes.material.opacity = 0.45;
+  ghost.add(axes);
+  scene.add(ghost);
+}
+
+// Contacts: a dot on the face and the normal force f_i as an arrow into the object.
+const forceMax = Math.max(1e-12, ...F.force.flat());
+const arrowMax = objectSize * 1.2;
+const contacts = data.fingertips.map((tip, i) => {
+  const dot = new THREE.Mesh(new THREE.SphereGeometry(tip.radius * 0.09, 16, 12),
+    new THREE.MeshBasicMaterial({ color: fingerColor(i), depthTest: false }));
+  const arrow = new THREE.ArrowHelper(new THREE.Vector3(0, 0, 1), new THREE.Vector3(), 1, 0xd62728);
+  for (const m of [arrow.line.material, arrow.cone.material]) m.depthTest = false;
+  dot.renderOrder = arrow.renderOrder = 10;
+  const lost = new THREE.Mesh(new THREE.TorusGeometry(tip.radius * 0.45, tip.radius * 0.07, 8, 32),
+    new THREE.MeshBasicMaterial({ color: FAULT_COLOR, depthTest: false }));
+  lost.renderOrder = 11;
+  lost.visible = false;
+  scene.add(dot, arrow, lost);
+  return { dot, arrow, lost };
+});
+
+// The fault event, on the timeline and in the scene from its time on.
+const fault = data.fault;
+const faultTime = fault ? (fault.phase === 'attitude_control' && fault.time !== null ? fault.time : t0) : null;
+const faultFinger = fault && fault.finger ? fault.finger - 1 : null;
+// A fault stops the run just after its last row: the timeline reaches the fault's time.
+const tEnd = fault ? Math.max(t1, faultTime) : t1;
+const marker = $('fault-marker');
+if (fault) {
+  const where = Math.min(1, Math.max(0, (faultTime - t0) / Math.max(tEnd - t0, 1e-12)));
+  marker.style.left = `calc(8px + ${where} * (100% - 16px))`;
+  marker.title = `${fault.kind}${fault.finger ? ` (finger ${fault.finger})` : ''} at t = ${faultTime.toFixed(3)} s: ${fault.message}`;
+  marker.hidden = false;
+  marker.addEventListener('click', () => { pause(); seek(faultTime); });
+}
+if (data.warnings.length) $('notice').textContent = data.warnings.join('\n');
+
+// Playback.
+let current = 0;
+let time = t0;
+let playing = false;
+let speed = 1;
+const frameAt = (t) => {
+  let lo = 0;
+  let hi = count - 1;
+  while (lo < hi) {
+    const mid = (lo + hi + 1) >> 1;
+    if (F.t[mid] <= t + 1e-9) lo = mid; else hi = mid - 1;
+  }
+  return lo;
+};
+const centre = new THREE.Vector3();
+const contactPoint = new THREE.Vector3();
+function showFrame(k) {
+  current = k;
+  const poses = F.bodies[k];
+  for (let b = 0; b < bodyCount; b++) setPose(bodies[b], poses, 7 * b);
+  setPose(object, F.object[k]);
+  if (F.desired) setPose(ghost, F.desired[k]);
+  const afterFault = fault !== null && time >= faultTime - 1e-9;
+  for (const [i, c] of contacts.entries()) {
+    const p = F.contacts[k];
+    centre.set(p[6 * i], p[6 * i + 1], p[6 * i + 2]);
+    contactPoint.set(p[6 * i + 3], p[6 * i + 4], p[6 * i + 5]);
+    const f = F.force[k][i];
+    c.dot.position.copy(contactPoint);
+    c.dot.visible = f > 0;
+    c.arrow.position.copy(contactPoint);
+    c.arrow.setDirection(contactPoint.clone().sub(centre).normalize());
+    const length = (arrowMax * f) / forceMax;
+    c.arrow.visible = length > 1e-6;
+    if (c.arrow.visible) c.arrow.setLength(length, Math.min(length * 0.35, objectSize * 0.25), objectSize * 0.12);
+    c.lost.visible = afterFault && faultFinger === i;
+    c.lost.position.copy(contactPoint);
+    c.lost.lookAt(centre);
+  }
+  const lines = [`${data.name}   t = ${time.toFixed(3)} s (frame ${F.t[k].toFixed(3)} s)`];
+  if (F.attitude_error) lines.push(`attitude error ${F.attitude_error[k].toPrecision(4)} rad`);
+  lines.push(`E ${F.energy[k].toPrecision(5)} J`);
+  lines.push(F.force[k].map((f, i) => `f${i + 1} ${f.toFixed(3)} N`).join('   '));
+  const info = $('info');
+  info.textContent = lines.join('\n');
+  if (afterFault) {
+    const line = document.createElement('div');
+    line.className = 'fault';
+    line.textContent = `${fault.kind}${fault.finger ? `: finger ${fault.finger}` : ''} at t = ${faultTime.toFixed(3)} s`;
+    info.appendChild(line);
+  }
+  $('clock').textContent = `${time.toFixed(3)} / ${tEnd.toFixed(3)} s`;
+}
+function seek(t) {
+  time = Math.min(tEnd, Math.max(t0, t));
+  $('time').value = String(time);
+  showFrame(frameAt(time));
+  drawCursors();
+}
+function play() {
+  if (time >= tEnd) seek(t0);
+  playing = true;
+  $('play').textContent = 'Pause';
+}
+function pause() {
+  playing = false;
+  $('play').textContent = 'Play';
+}
+$('time').min = String(t0);
+$('time').max = String(tEnd);
+$('time').addEventListener('input', (e) => { pause(); seek(Number(e.target.value)); });
+$('play').addEventListener('click', () => (playing ? pause() : play()));
+$('speed').addEventListener('change', (e) => { speed = Number(e.target.value); });
+
+// The view: the hand and the object at the first frame.
+function resetView() {
+  setPose(object, F.object[0]);
+  const target = object.position.clone();
+  let radius = objectSize;
+  const p = F.contacts[0];
+  for (const [i, tip] of data.fingertips.entries()) {
+    radius = Math.max(radius, target.distanceTo(new THREE.Vector3(p[6 * i], p[6 * i + 1], p[6 * i + 2])) + tip.radius);
+  }
+  const distance = (1.5 * radius) / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2));
+  camera.position.copy(target).add(new THREE.Vector3(1.0, -1.35, 0.75).normalize().multiplyScalar(distance));
+  camera.near = distance / 100;
+  camera.far = distance * 100;
+  camera.updateProjectionMatrix();
+  controls.target.copy(target);
+  controls.update();
+  showFrame(current);
+}
+$('reset').addEventListener('click', resetView);
+
+// Plots: attitude error, E, f_i against t, with the replay's cursor and the fault.
+const plots = [
+  { canvas: $('plot-error'), title: 'attitude error (rad)', series: F.attitude_error ? [[F.attitude_error, 0xd62728]] : [] },
+  { canvas: $('plot-energy'), title: 'E (J)', series: [[F.energy, 0x1d2733]] },
+  { canvas: $('plot-force'), title: 'f_i (N)', series: data.fingertips.map((_, i) => [F.force.map((f) => f[i]), fingerColor(i)]) },
+];
+const css = (c) => `#${c.toString(16).padStart(6, '0')}`;
+const PAD = { left: 46, right: 8, top: 18, bottom: 18 };
+function drawPlot(plot) {
+  const { canvas: c } = plot;
+  const ratio = window.devicePixelRatio || 1;
+  c.width = Math.max(1, Math.round(c.clientWidth * ratio));
+  c.height = Math.max(1, Math.round(c.clientHeight * ratio));
+  const g = c.getContext('2d');
+  g.setTransform(ratio, 0, 0, ratio, 0, 0);
+  const w = c.clientWidth;
+  const h = c.clientHeight;
+  const values = plot.series.flatMap(([s]) => s);
+  let lo = Math.min(...values);
+  let hi = Math.max(...values);
+  if (!(hi > lo)) { lo -= 1; hi += 1; }
+  const x = (t) => PAD.left + ((t - t0) / Math.max(tEnd - t0, 1e-12)) * (w - PAD.left - PAD.right);
+  const y = (v) => h - PAD.bottom - ((v - lo) / (hi - lo)) * (h - PAD.top - PAD.bottom);
+  plot.x = x;
+  plot.fromX = (px) => t0 + ((px - PAD.left) / (w - PAD.left - PAD.right)) * (tEnd - t0);
+  g.clearRect(0, 0, w, h);
+  g.fillStyle = '#1d2733';
+  g.font = '11px system-ui, sans-serif';
+  g.fillText(plot.title, PAD.left, 12);
+  g.strokeStyle = '#d5dbe1';
+  g.strokeRect(PAD.left, PAD.top, w - PAD.left - PAD.right, h - PAD.top - PAD.bottom);
+  g.fillStyle = '#5b6773';
+  // The fewest digits that tell the two ends apart.
+  let digits = 3;
+  while (digits < 8 && lo.toPrecision(digits) === hi.toPrecision(digits)) digits++;
+  for (const v of [lo, hi]) g.fillText(Number(v.toPrecision(digits)).toString(), 2, y(v) + 4);
+  g.fillText(`${t0.toFixed(2)} s`, PAD.left, h - 4);
+  g.fillText(`${tEnd.toFixed(2)} s`, w - PAD.right - 36, h - 4);
+  for (const [s, color] of plot.series) {
+    g.strokeStyle = css(color);
+    g.lineWidth = 1.4;
+    g.beginPath();
+    s.forEach((v, k) => (k ? g.lineTo(x(F.t[k]), y(v)) : g.moveTo(x(F.t[k]), y(v))));
+    g.stroke();
+  }
+  if (!plot.series.length) g.fillText('(no desired attitude)', PAD.left + 8, h / 2);
+  plot.background = g.getImageData(0, 0, c.width, c.height);
+}
+function drawCursors() {
+  for (const plot of plots) {
+    if (!plot.background) continue;
+    const g = plot.canvas.getContext('2d');
+    g.putImageData(plot.background, 0, 0);
+    const h = plot.canvas.clientHeight;
+    if (fault) {
+      g.strokeStyle = css(FAULT_COLOR);
+      g.setLineDash([4, 3]);
+      g.beginPath(); g.moveTo(plot.x(faultTime), PAD.top); g.lineTo(plot.x(faultTime), h - PAD.bottom); g.stroke();
+      g.setLineDash([]);
+    }
+    g.strokeStyle = '#e07b00';
+    g.lineWidth = 1.5;
+    g.beginPath(); g.moveTo(plot.x(time), PAD.top); g.lineTo(plot.x(time), h - PAD.bottom); g.stroke();
+  }
+}
+for (const plot of plots) {
+  const seekAt = (e) => { pause(); seek(plot.fromX(e.offsetX)); };
+  plot.canvas.addEventListener('pointerdown', (e) => { seekAt(e); plot.canvas.setPointerCapture(e.pointerId); });
+  plot.canvas.addEventListener('pointermove', (e) => { if (e.buttons) seekAt(e); });
+}
+
+function resize() {
+  const w = canvas.clientWidth;
+  const h = canvas.clientHeight;
+  renderer.setSize(w, h, false);
+  camera.aspect = w / Math.max(h, 1);
+  camera.updateProjectionMatrix();
+  plots.forEach(drawPlot);
+  drawCursors();
+}
+window.addEventListener('resize', resize);
+
+let last = null;
+function tick(now) {
+  if (playing && last !== null) {
+    const next = time + ((now - last) / 1000) * speed;
+    seek(next);
+    if (next >= tEnd) pause();
+  }
+  last = now;
+  renderer.render(scene, camera);
+  requestAnimationFrame(tick);
+}
+
+// The object's corners on screen, CSS pixels of the page: x0, y0, x1, y1.
+function objectScreenBox() {
+  const rect = canvas.getBoundingClientRect();
+  const box = [Infinity, Infinity, -Infinity, -Infinity];
+  object.updateMatrixWorld();
+  for (const c of corners) {
+    const p = new THREE.Vector3(...c).applyMatrix4(object.matrixWorld).project(camera);
+    const x = rect.left + ((p.x + 1) / 2) * rect.width;
+    const y = rect.top + ((1 - p.y) / 2) * rect.height;
+    box[0] = Math.min(box[0], x); box[1] = Math.min(box[1], y);
+    box[2] = Math.max(box[2], x); box[3] = Math.max(box[3], y);
+  }
+  return box.map(Math.round);
+}
+
+const hash = new URLSearchParams(location.hash.slice(1));
+resize();
+resetView();
+seek(hash.has('t') ? Number(hash.get('t')) : t0);
+renderer.render(scene, camera);
+requestAnimationFrame(tick);
+if (hash.has('test')) {
+  // Two frames later the canvas holds the requested time.
+  requestAnimationFrame(() => requestAnimationFrame(() => {
+    const body = document.body.dataset;
+    body.errors = String(window.replayErrors.length);
+    body.errorText = window.replayErrors.join(' | ');
+    body.faultMarker = marker.hidden ? '0' : '1';
+    body.faultShown = contacts.some((c) => c.lost.visible) ? '1' : '0';
+    body.frame = String(current);
+    body.time = String(time);
+    body.objectBox = objectScreenBox().join(',');
+    body.status = window.replayErrors.length ? 'error' : 'ok';
+  }));
+} else {
+  document.body.dataset.status = 'ok';
+}

@@ -1,0 +1,197 @@
+//! A run directory read back: its resolved scenario, the robot model, its summary and the
+//! record's rows the replay needs, decimated as they are read.
+
+use crate::{MAX_FRAMES_PER_SECOND, ViewError};
+use nalgebra::{Matrix3, Vector3};
+use serde_json::Value;
+use softgrasp_multibody::Model;
+use softgrasp_scenario::{
+    ATTITUDE, ATTITUDE_ERROR, COLUMNS, ColumnGroup, DESIRED_ATTITUDE, ENERGY, FORCE,
+    JOINT_POSITION, PENETRATION, ScenarioFile, Summary, TIME, read_input,
+};
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+
+pub const RESOLVED: &str = "scenario.resolved.json";
+pub const SUMMARY: &str = "summary.json";
+pub const TIMESERIES: &str = "timeseries.csv";
+
+/// One recorded row, as far as the replay shows it.
+#[derive(Debug, Clone)]
+pub struct Sample {
+    pub t: f64,
+    pub q: Vec<f64>,
+    pub p_WO: Vector3<f64>,
+    pub R_WO: Matrix3<f64>,
+    pub R_d: Option<Matrix3<f64>>,
+    pub attitude_error: Option<f64>,
+    pub force: Vec<f64>,
+    /// `Δr_i`, fingertip centre to its face.
+    pub delta_r: Vec<f64>,
+    pub energy: f64,
+}
+
+pub struct Run {
+    pub name: String,
+    pub spec: ScenarioFile,
+    pub urdf: PathBuf,
+    pub model: Model,
+    pub summary: Summary,
+    pub samples: Vec<Sample>,
+}
+
+fn read_json(path: &Path) -> Result<Value, ViewError> {
+    let text = read_input(path).map_err(|reason| ViewError::new(path, reason))?;
+    serde_json::from_str(&text).map_err(|e| ViewError::new(path, format!("not JSON: {e}")))
+}
+
+impl Run {
+    pub fn read(dir: &Path) -> Result<Run, ViewError> {
+        if !dir.is_dir() {
+            return Err(ViewError::new(dir, "not a run directory (softgrasp run writes one)"));
+        }
+        let resolved_path = dir.join(RESOLVED);
+        let resolved = read_json(&resolved_path)?;
+        let field_err = |field: &str, reason: &str| {
+            ViewError::new(&resolved_path, format!("field '{field}': {reason}"))
+        };
+        let spec: ScenarioFile = serde_json::from_value(resolved["parameters"].clone())
+            .map_err(|e| field_err("parameters", &e.to_string()))?;
+        let urdf = resolved["urdf"]
+            .as_str()
+            .map(PathBuf::from)
+            .ok_or_else(|| field_err("urdf", "missing or not a string"))?;
+        let model = Model::from_urdf_file(&urdf)
+            .map_err(|e| field_err("urdf", &format!("cannot load the robot: {e}")))?;
+        let names: Vec<&str> = model.joint_names().collect();
+        let recorded: Option<Vec<&str>> =
+            resolved["joint_names"].as_array().and_then(|a| a.iter().map(Value::as_str).collect());
+        if recorded.as_deref() != Some(names.as_slice()) {
+            return Err(field_err(
+                "joint_names",
+                &format!("do not match the joints of {} ({})", urdf.display(), names.join(", ")),
+            ));
+        }
+        let name = spec.name.clone().unwrap_or_else(|| {
+            let file = resolved["scenario_file"].as_str().map(Path::new);
+            file.and_then(Path::file_stem)
+                .map_or_else(|| "run".to_string(), |s| s.to_string_lossy().into_owned())
+        });
+
+        let summary_path = dir.join(SUMMARY);
+        let summary: Summary = serde_json::from_value(read_json(&summary_path)?)
+            .map_err(|e| ViewError::new(&summary_path, format!("not a run summary: {e}")))?;
+
+        let samples = read_samples(&dir.join(TIMESERIES), &names, spec.fingers.len())?;
+        Ok(Run { name, spec, urdf, model, summary, samples })
+    }
+}
+
+/// The column indices of a group, or why they are not all there.
+struct Columns<'h> {
+    index: HashMap<&'h str, usize>,
+}
+
+impl Columns<'_> {
+    fn group(
+        &self,
+        group: &ColumnGroup,
+        joints: &[&str],
+        fingers: usize,
+    ) -> Result<Vec<usize>, String> {
+        group
+            .names(joints, fingers)
+            .iter()
+            .map(|n| self.index.get(n.as_str()).copied().ok_or_else(|| format!("no column '{n}'")))
+            .collect()
+    }
+
+    fn optional(&self, group: &ColumnGroup, joints: &[&str], fingers: usize) -> Option<Vec<usize>> {
+        self.group(group, joints, fingers).ok()
+    }
+}
+
+fn matrix(v: &[f64]) -> Matrix3<f64> {
+    Matrix3::from_row_slice(v)
+}
+
+/// The rows of `timeseries.csv`, at most [`MAX_FRAMES_PER_SECOND`] per simulated second, its
+/// first and last rows always among them.
+fn read_samples(path: &Path, joints: &[&str], fingers: usize) -> Result<Vec<Sample>, ViewError> {
+    let err = |reason: String| ViewError::new(path, reason);
+    let mut reader = csv::ReaderBuilder::new()
+        .has_headers(true)
+        .from_path(path)
+        .map_err(|e| err(e.to_string()))?;
+    let header = reader.headers().map_err(|e| err(e.to_string()))?.clone();
+    let columns = Columns { index: header.iter().enumerate().map(|(i, n)| (n, i)).collect() };
+    let position = COLUMNS
+        .iter()
+        .find(|g| g.key == "x_")
+        .ok_or_else(|| err("the record has no object position group".into()))?;
+    let need = |g: &ColumnGroup| columns.group(g, joints, fingers).map_err(&err);
+    let (t_col, q_cols, x_cols, r_cols) =
+        (need(&TIME)?, need(&JOINT_POSITION)?, need(position)?, need(&ATTITUDE)?);
+    let (f_cols, dr_cols, e_cols) = (need(&FORCE)?, need(&PENETRATION)?, need(&ENERGY)?);
+    let rd_cols = columns.optional(&DESIRED_ATTITUDE, joints, fingers);
+    let err_cols = columns.optional(&ATTITUDE_ERROR, joints, fingers);
+
+    let spacing = 1.0 / MAX_FRAMES_PER_SECOND;
+    let mut samples: Vec<Sample> = Vec::new();
+    let mut last: Option<Sample> = None;
+    let mut record = csv::StringRecord::new();
+    let mut line = 1;
+    let mut previous_t = f64::NEG_INFINITY;
+    loop {
+        match reader.read_record(&mut record) {
+            Ok(true) => line += 1,
+            Ok(false) => break,
+            Err(e) => return Err(err(e.to_string())),
+        }
+        let value = |c: usize| -> Result<f64, ViewError> {
+            let text = record.get(c).unwrap_or("");
+            match text.trim().parse::<f64>() {
+                Ok(x) if x.is_finite() => Ok(x),
+                _ => Err(err(format!(
+                    "line {line}, column '{}': '{text}' is not a finite number",
+                    header.get(c).unwrap_or("?")
+                ))),
+            }
+        };
+        let values = |cols: &[usize]| cols.iter().map(|&c| value(c)).collect::<Result<Vec<_>, _>>();
+        let t = value(t_col[0])?;
+        if t < previous_t {
+            return Err(err(format!("line {line}, column 't': time {t} runs backwards")));
+        }
+        previous_t = t;
+        let sample = Sample {
+            t,
+            q: values(&q_cols)?,
+            p_WO: Vector3::from_column_slice(&values(&x_cols)?),
+            R_WO: matrix(&values(&r_cols)?),
+            R_d: rd_cols.as_deref().map(values).transpose()?.map(|v| matrix(&v)),
+            attitude_error: err_cols.as_deref().map(values).transpose()?.map(|v| v[0]),
+            force: values(&f_cols)?,
+            delta_r: values(&dr_cols)?,
+            energy: value(e_cols[0])?,
+        };
+        let due = samples.last().is_none_or(|kept| t >= kept.t + spacing * (1.0 - 1e-9));
+        if due {
+            samples.push(sample);
+            last = None;
+        } else {
+            last = Some(sample);
+        }
+    }
+    // The last row always: in place of the last kept one when that is closer than the spacing.
+    if let Some(final_row) = last {
+        if samples.len() > 1 {
+            samples.pop();
+        }
+        samples.push(final_row);
+    }
+    if samples.is_empty() {
+        return Err(err("no rows: nothing to replay".into()));
+    }
+    Ok(samples)
+}

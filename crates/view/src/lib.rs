@@ -1,0 +1,91 @@
+//! A softgrasp run directory as one self-contained HTML replay (`softgrasp view`).
+//!
+//! [`build_replay`] reads `scenario.resolved.json` (the URDF, object and fingers),
+//! `timeseries.csv` (joint angles, object pose, forces, attitude error, `E`) and
+//! `summary.json` (the fault event), rebuilds the robot with the project's URDF loader, places
+//! every body by [`softgrasp_multibody::forward_kinematics`] at the recorded joint angles,
+//! keeps at most [`MAX_FRAMES_PER_SECOND`] frames per simulated second and embeds them,
+//! rounded, with three.js into one page. [`write_replay`] also writes it, atomically.
+
+mod frames;
+mod input;
+mod page;
+mod round;
+mod scene;
+
+use std::fmt;
+use std::io::Write;
+use std::path::Path;
+
+/// At most this many replay frames per simulated second.
+pub const MAX_FRAMES_PER_SECOND: f64 = 60.0;
+/// The replay's file name in its run directory when no other is given.
+pub const DEFAULT_FILE_NAME: &str = "replay.html";
+
+/// Why a replay could not be made: the file and the reason (the field or column named in it).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct ViewError {
+    pub file: String,
+    pub reason: String,
+}
+
+impl ViewError {
+    pub(crate) fn new(file: &Path, reason: impl Into<String>) -> Self {
+        let reason = softgrasp_message::one_line(&reason.into());
+        Self { file: file.display().to_string(), reason }
+    }
+}
+
+impl fmt::Display for ViewError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(f, "{}: {}", self.file, self.reason)
+    }
+}
+
+impl std::error::Error for ViewError {}
+
+/// A replay page and what went into it.
+#[derive(Debug, Clone)]
+pub struct Replay {
+    pub html: String,
+    /// Frames embedded (the record's rows, decimated).
+    pub frames: usize,
+    /// What is drawn as a stand-in (a missing or unsupported mesh: the link's frame axes), one
+    /// line each, naming the URDF and the link.
+    pub warnings: Vec<String>,
+}
+
+/// The replay page of the run in `run_dir`.
+pub fn build_replay(run_dir: &Path) -> Result<Replay, ViewError> {
+    let run = input::Run::read(run_dir)?;
+    let scene = scene::Scene::new(&run)?;
+    let frames = frames::Frames::new(&run, &scene)?;
+    let count = frames.len();
+    let html = page::render(&run, &scene, &frames)
+        .map_err(|reason| ViewError::new(run_dir, format!("cannot encode the replay: {reason}")))?;
+    Ok(Replay { html, frames: count, warnings: scene.warnings.clone() })
+}
+
+/// [`build_replay`], written to `out` through a temporary file beside it (renamed into place
+/// only when complete; on an error nothing is written).
+pub fn write_replay(run_dir: &Path, out: &Path) -> Result<Replay, ViewError> {
+    let replay = build_replay(run_dir)?;
+    let name = out
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .ok_or_else(|| ViewError::new(out, "not a file name"))?;
+    let dir = match out.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p,
+        _ => Path::new("."),
+    };
+    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
+    let written = std::fs::File::create_new(&tmp)
+        .and_then(|mut f| f.write_all(replay.html.as_bytes()).and_then(|()| f.sync_all()))
+        .and_then(|()| std::fs::rename(&tmp, out));
+    if let Err(e) = written {
+        // Best effort: the temporary file may not exist.
+        let _ = std::fs::remove_file(&tmp);
+        return Err(ViewError::new(out, format!("cannot write: {e}")));
+    }
+    Ok(replay)
+}
