@@ -136,7 +136,7 @@ if (F.desired) {
 
 // Contacts: a dot on the face and the normal force f_i as an arrow into the object.
 const forceMax = Math.max(1e-12, ...F.force.flat());
-const arrowMax = objectSize * 1.2;
+const arrowMax = objectSize * 0.9;
 const contacts = data.fingertips.map((tip, i) => {
   const dot = new THREE.Mesh(new THREE.SphereGeometry(tip.radius * 0.09, 16, 12),
     new THREE.MeshBasicMaterial({ color: fingerColor(i), depthTest: false }));
@@ -197,9 +197,12 @@ function showFrame(k) {
     const f = F.force[k][i];
     c.dot.position.copy(contactPoint);
     c.dot.visible = f > 0;
-    c.arrow.position.copy(contactPoint);
-    c.arrow.setDirection(contactPoint.clone().sub(centre).normalize());
+    // The force on the object, along the normal through the fingertip centre, its head at the
+    // contact point.
+    const inward = contactPoint.clone().sub(centre).normalize();
     const length = (arrowMax * f) / forceMax;
+    c.arrow.position.copy(contactPoint).addScaledVector(inward, -length);
+    c.arrow.setDirection(inward);
     c.arrow.visible = length > 1e-6;
     if (c.arrow.visible) c.arrow.setLength(length, Math.min(length * 0.35, objectSize * 0.25), objectSize * 0.12);
     c.lost.visible = afterFault && faultFinger === i;
