@@ -36,6 +36,7 @@ mod sweep;
 
 pub use build::{
     IK_TOLERANCE, MAX_INPUT_BYTES, MAX_STEPS, SADDLE_WARNING_RAD, SINGULAR_GRASP_RATIO, Scenario,
+    read_input,
 };
 pub use error::ScenarioError;
 pub use file::*;
