@@ -78,7 +78,8 @@ pub fn run(root: &Path, softgrasp: &Path) -> Result<(), String> {
     let step: Vec<(f64, f64)> = timings.iter().map(|t| (t.fingers as f64, t.rk4_step_ns)).collect();
     let (p_eval, p_step) = (fitted_exponent(&eval), fitted_exponent(&step));
     let mut table =
-        format!("| fingers N | joints n | evaluation (µs) | RK4 step (µs) |\n|---|---|---|---|\n");
+        "| fingers N | joints n | evaluation (µs) | RK4 step (µs) |\n|---|---|---|---|\n"
+            .to_string();
     for t in &timings {
         table.push_str(&format!(
             "| {} | {} | {:.2} | {:.2} |\n",
