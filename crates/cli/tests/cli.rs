@@ -319,7 +319,9 @@ fn a_bad_sweep_file_gets_a_one_line_error() {
 fn sigint_stops_a_run_with_its_record() {
     let out = temp_dir("sigint");
     let child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
+        // 300 s at 10 ms steps: far longer than the wait below on any machine.
         .args(["run", &scenario("paper_converging.toml"), "--out", out.to_str().unwrap()])
+        .args(["--duration", "300"])
         .stderr(std::process::Stdio::piped())
         .spawn()
         .unwrap();
@@ -332,7 +334,7 @@ fn sigint_stops_a_run_with_its_record() {
     let summary = read_json(&out.join("summary.json"));
     assert_eq!(summary["interrupted"], true);
     let rows = summary["rows"].as_u64().unwrap();
-    assert!(rows > 0 && rows < 3001, "{rows}");
+    assert!(rows > 0 && rows < 30_001, "{rows}");
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     assert_eq!(csv.lines().count() as u64, rows + 1);
     let parent = out.parent().unwrap();
