@@ -125,6 +125,10 @@ pub fn run(args: &Args) -> Result<Ended, String> {
         .finish()
         .map_err(|e| format!("{}: cannot write: {e}", out.join("timeseries.csv").display()))?;
     let summary = Summary::new(&scenario, &outcome, wall);
+    // The run's own warnings (a contact that would slip), after the scenario's.
+    for warning in summary.warnings.iter().skip(scenario.warnings.len()) {
+        eprintln!("softgrasp: warning: {warning}");
+    }
     dir.write("summary.json", &pretty(&summary)?)?;
     let resolved = softgrasp_scenario::resolved(&scenario, &outcome.settled, duration);
     dir.write("scenario.resolved.json", &pretty(&resolved)?)?;

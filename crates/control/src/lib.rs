@@ -53,6 +53,7 @@ mod controller;
 mod error;
 mod paper;
 mod potentials;
+mod trajectory;
 
 pub use controller::{ControlInput, Controller, EnergyTerms};
 pub use error::ControlError;
@@ -61,6 +62,7 @@ pub use paper::{PaperController, PaperGains, Potentials, Terms};
 pub use potentials::{
     attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
 };
+pub use trajectory::{AttitudeTrajectory, MAX_WAYPOINT_TURN};
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]

@@ -5,8 +5,8 @@ use softgrasp_contact::FingertipKinematics;
 use softgrasp_spatial::so3::{attitude_error, is_rotation};
 
 use crate::{
-    ControlError, ControlInput, Controller, EnergyTerms, attitude_coupling_power,
-    attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
+    AttitudeTrajectory, ControlError, ControlInput, Controller, EnergyTerms,
+    attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
 };
 
 /// Gains of the paper's law (Table II) and the fingertip radii it needs for `A_s`.
@@ -20,7 +20,8 @@ pub struct PaperGains {
     pub joint_damping: Vec<f64>,
     /// Attitude gain `K_o`.
     pub attitude_gain: f64,
-    /// Desired attitude `R_d` (world from object).
+    /// Desired attitude `R_d` (world from object); with an [`AttitudeTrajectory`], its value at
+    /// `t = 0`.
     pub R_d: Matrix3<f64>,
 }
 
@@ -118,6 +119,7 @@ pub struct Potentials {
 pub struct PaperController {
     gains: PaperGains,
     terms: Terms,
+    trajectory: AttitudeTrajectory,
     grasp_gain: f64,
     grasp: DVector<f64>,
     damping: DVector<f64>,
@@ -136,6 +138,7 @@ impl PaperController {
             grasp_gain: grasp_gain(gains.desired_force, &gains.fingertip_radii),
             gains,
             terms,
+            trajectory: AttitudeTrajectory::Constant,
             grasp: DVector::zeros(n),
             damping: DVector::zeros(n),
             attitude: DVector::zeros(n),
@@ -144,9 +147,27 @@ impl PaperController {
         })
     }
 
+    /// With `R_d` moving along `trajectory` from the gains' `R_d` (errors: those of
+    /// [`AttitudeTrajectory::validate`]).
+    pub fn with_trajectory(mut self, trajectory: AttitudeTrajectory) -> Result<Self, ControlError> {
+        trajectory.validate(&self.gains.R_d)?;
+        self.trajectory = trajectory;
+        Ok(self)
+    }
+
     /// The gains.
     pub fn gains(&self) -> &PaperGains {
         &self.gains
+    }
+
+    /// How `R_d` moves.
+    pub fn trajectory(&self) -> &AttitudeTrajectory {
+        &self.trajectory
+    }
+
+    /// `(R_d(t), ω_d(t))`.
+    pub fn desired(&self, t: f64) -> (Matrix3<f64>, Vector3<f64>) {
+        self.trajectory.at(&self.gains.R_d, t)
     }
 
     /// The terms switched on.
@@ -199,20 +220,18 @@ impl PaperController {
         &self.attitude_error
     }
 
-    /// The potentials `V_s` and `V_o` of the law at the given fingertip positions and attitude.
+    /// The potentials `V_s` and `V_o` of the law at the given fingertip positions and attitude,
+    /// at time `t` (for `R_d(t)`).
     pub fn potentials(
         &self,
         fingertips: &[FingertipKinematics],
         R_WO: &Matrix3<f64>,
+        t: f64,
     ) -> Potentials {
+        let (r_d, _) = self.desired(t);
         Potentials {
             grasp: grasp_potential(self.grasp_gain, fingertips),
-            attitude: attitude_potential(
-                self.gains.attitude_gain,
-                fingertips.len(),
-                R_WO,
-                &self.gains.R_d,
-            ),
+            attitude: attitude_potential(self.gains.attitude_gain, fingertips.len(), R_WO, &r_d),
         }
     }
 
@@ -251,7 +270,7 @@ impl Controller for PaperController {
         self.check(input, u)?;
         let n = self.n_joints();
         self.centroid = fingertip_centroid(input.fingertips);
-        self.attitude_error = attitude_error(&input.R_WO, &self.gains.R_d);
+        self.attitude_error = attitude_error(&input.R_WO, &self.desired(input.t).0);
         self.grasp.fill(0.0);
         self.attitude.fill(0.0);
         for tip in input.fingertips {
@@ -278,7 +297,9 @@ impl Controller for PaperController {
     }
 
     /// `E += V_s + V_o`, dissipation `q̇ᵀ C q̇`, other `D = K_o Σ_i (ω_i - ω)ᵀ B` (docs/model.md
-    /// §5), each only while its term is on: `q̇ᵀ u = -d(V_s + V_o)/dt - q̇ᵀ C q̇ - D`.
+    /// §5), each only while its term is on: `q̇ᵀ u = -d(V_s + V_o)/dt - q̇ᵀ C q̇ - D`. With a
+    /// moving `R_d(t)`, `V_o` depends on time: `dV_o/dt = N K_o (ω - ω_d)ᵀ B`, so other also
+    /// holds the tracking power `N K_o ω_dᵀ B` (docs/model.md §12).
     fn energy(
         &self,
         input: &ControlInput<'_>,
@@ -286,13 +307,16 @@ impl Controller for PaperController {
         omega_W: &Vector3<f64>,
         terms: &mut EnergyTerms,
     ) {
-        let (tips, k_o, r_d) = (input.fingertips, self.gains.attitude_gain, &self.gains.R_d);
+        let (tips, k_o) = (input.fingertips, self.gains.attitude_gain);
+        let (r_d, omega_d) = self.desired(input.t);
         if self.terms.grasp {
             terms.energy += grasp_potential(self.grasp_gain, tips);
         }
         if self.terms.attitude {
-            terms.energy += attitude_potential(k_o, tips.len(), &input.R_WO, r_d);
-            terms.other += attitude_coupling_power(k_o, tips, omega_W, &input.R_WO, r_d);
+            terms.energy += attitude_potential(k_o, tips.len(), &input.R_WO, &r_d);
+            terms.other += attitude_coupling_power(k_o, tips, omega_W, &input.R_WO, &r_d);
+            let b = -attitude_error(&input.R_WO, &r_d);
+            terms.other += tips.len() as f64 * k_o * omega_d.dot(&b);
         }
         if self.terms.damping {
             let c = &self.gains.joint_damping;
@@ -301,8 +325,8 @@ impl Controller for PaperController {
         }
     }
 
-    fn desired_attitude(&self, _t: f64) -> Option<Matrix3<f64>> {
-        Some(self.gains.R_d)
+    fn desired_attitude(&self, t: f64) -> Option<Matrix3<f64>> {
+        Some(self.desired(t).0)
     }
 
     fn paper(&self) -> Option<&PaperController> {

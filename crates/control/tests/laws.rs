@@ -264,7 +264,7 @@ fn grasp_potential_is_the_pair_sum_of_errata_5() {
         }
         let v_s = grasp_potential(a_s, &tips);
         assert!((v_s - a_s / (2.0 * n_f) * pairs).abs() < 1e-12 * (1.0 + v_s), "seed {seed}");
-        let potentials = case.controller().potentials(&tips, &case.R);
+        let potentials = case.controller().potentials(&tips, &case.R, 0.0);
         assert!((potentials.grasp - v_s).abs() < 1e-15);
         assert!(
             (potentials.attitude

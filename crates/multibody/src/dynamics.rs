@@ -223,6 +223,31 @@ pub fn kinematics_and_dynamics<'d>(
     Ok((&data.mass_matrix, &data.tau))
 }
 
+/// Gravity torques `g(q) = ∂V/∂q`, the gravity part of the bias `h` (what [`rnea`] gives at
+/// `q̇ = q̈ = 0`), into `out` (length nv), from the world-frame composite inertias and motion
+/// subspaces [`crba`] or [`kinematics_and_dynamics`] left in `data`; no kinematics of its own.
+///
+/// The subtree of body `i` (mass `M_i`, first moment `h_i = M_i c_i` in world coordinates)
+/// feels the gravity wrench `W_i = (h_i × g, M_i g)` about the world origin, so
+/// `g[c_i] -= m_i s_iᵀ W_i` with `s_i` the body's world motion subspace and `m_i` its mimic
+/// multiplier. Errors: a `data` or `out` of another size.
+pub fn gravity_torques(
+    model: &Model,
+    data: &Data,
+    gravity: &Vector3<f64>,
+    out: &mut [f64],
+) -> Result<(), SizeError> {
+    data.check(model)?;
+    check_size("out", model.nv(), out.len())?;
+    out.fill(0.0);
+    for i in 0..model.nbodies() {
+        let subtree = &data.composite[i];
+        let wrench = Force::new(subtree.first_moment.cross(gravity), gravity * subtree.mass);
+        out[model.coordinates[i]] -= model.multipliers[i] * data.subspace_world[i].dot(&wrench);
+    }
+    Ok(())
+}
+
 /// Forward dynamics: `q̈` from `τ`, into `data.ddq`.
 ///
 /// Without mimic joints, by the articulated-body algorithm in world coordinates, so

@@ -65,8 +65,8 @@ pub use cholesky::{
 };
 pub use data::Data;
 pub use dynamics::{
-    aba, crba, gravity_potential, kinematics_and_dynamics, kinetic_energy, nonlinear_effects,
-    potential_energy, rnea,
+    aba, crba, gravity_potential, gravity_torques, kinematics_and_dynamics, kinetic_energy,
+    nonlinear_effects, potential_energy, rnea,
 };
 pub use error::{ModelError, SizeError};
 pub use kinematics::{

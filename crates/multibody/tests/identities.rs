@@ -298,6 +298,32 @@ fn gravity_torque_is_the_gradient_of_potential_energy() {
     }
 }
 
+/// `gravity_torques` from the composite inertias equals RNEA at rest, after either algorithm
+/// that leaves them (so it is the gradient of the potential by the test above).
+#[test]
+fn gravity_torques_from_composite_inertias_equal_rnea_at_rest() {
+    let g = Vector3::new(0.7, -1.3, -9.81);
+    for (name, model) in models() {
+        let (nv, mut data) = (model.nv(), Data::new(&model));
+        let mut rng = Rng::new(23);
+        for _ in 0..SAMPLES {
+            let (q, v, _) = state(&mut rng, nv);
+            let zeros = vec![0.0; nv];
+            let expected = mb::rnea(&model, &mut data, &q, &zeros, &zeros, &g).unwrap().clone();
+            let mut out = vec![f64::NAN; nv];
+            mb::kinematics_and_dynamics(&model, &mut data, &q, &v, &g).unwrap();
+            mb::gravity_torques(&model, &data, &g, &mut out).unwrap();
+            let diff = max_abs_diff(&out, expected.as_slice());
+            assert!(diff < 1e-12 * (1.0 + expected.amax()), "{name}: {diff:e}");
+            mb::crba(&model, &mut data, &q).unwrap();
+            mb::gravity_torques(&model, &data, &g, &mut out).unwrap();
+            assert!(max_abs_diff(&out, expected.as_slice()) < 1e-12 * (1.0 + expected.amax()));
+        }
+        let mut short = vec![0.0; nv + 1];
+        assert!(mb::gravity_torques(&model, &data, &g, &mut short).is_err(), "{name}");
+    }
+}
+
 /// Free motion under gravity with zero torque conserves `KE + PE`; RK4 with step `dt` drifts
 /// as `dt⁴`, so halving the step must shrink the drift about 16 times.
 #[test]

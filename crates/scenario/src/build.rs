@@ -5,14 +5,19 @@
 //! naming the field of the file in every error.
 
 use crate::ScenarioError;
-use crate::file::{AttitudeSpec, InertiaSpec, IntegratorSpec, ScenarioFile, SettleSpec, ShapeSpec};
+use crate::file::{
+    AttitudeSpec, InertiaSpec, IntegratorSpec, ScenarioFile, SettleSpec, ShapeSpec, SlipPolicy,
+    TrajectorySpec,
+};
 use crate::ik::{GraspSolution, solve_grasp};
 use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
 use softgrasp_contact::{ContactError, ContactModel, Fingertip, Polyhedron, RigidObject};
-use softgrasp_control::{ControlError, PaperController, PaperGains, Terms};
+use softgrasp_control::{AttitudeTrajectory, ControlError, PaperController, PaperGains, Terms};
 use softgrasp_message::{Num, one_line, quoted};
 use softgrasp_multibody::{FrameId, Model};
-use softgrasp_sim::{AdaptiveSettings, Integration, SimError, State, System, Workspace};
+use softgrasp_sim::{
+    AdaptiveSettings, Disturbance, Integration, SensorSettings, SimError, State, System, Workspace,
+};
 use softgrasp_spatial::so3;
 use std::path::{Path, PathBuf};
 
@@ -45,6 +50,8 @@ pub struct Scenario {
     pub record_interval: f64,
     /// Most integration steps of each phase ([`Scenario::check_steps`]).
     pub max_steps: u64,
+    /// What attitude control does when a contact would slip (with friction coefficients).
+    pub on_slip: SlipPolicy,
     /// What is doubtful but allowed (a desired attitude at the attitude error's saddle), one
     /// line each.
     pub warnings: Vec<String>,
@@ -303,6 +310,7 @@ impl Builder {
         let R_WO = self.attitude("object.attitude", &spec.object.attitude)?;
         let fingers = self.fingers(&spec, self.object(&spec)?, &robot.model, (&p_WO, &R_WO))?;
         let controller = self.controller(&spec, robot.model.nv())?;
+        let controller = self.trajectory(&spec, controller)?;
         let (integration, duration, record_interval) = self.integration(&spec)?;
         let max_steps = match spec.simulation.max_steps {
             Some(0) => return Err(self.err("simulation.max_steps", "0 must be > 0")),
@@ -314,6 +322,7 @@ impl Builder {
         let (grasp, initial) =
             self.initial_grasp(&spec, &system, &controller, &fingers.targets, (p_WO, R_WO))?;
         let warnings = self.saddle_warning(&controller, &R_WO).into_iter().collect();
+        let on_slip = spec.simulation.on_slip.unwrap_or_default();
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem().map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
         });
@@ -331,6 +340,7 @@ impl Builder {
             duration,
             record_interval,
             max_steps,
+            on_slip,
             warnings,
         })
     }
@@ -509,6 +519,41 @@ impl Builder {
         })
     }
 
+    /// `[control.trajectory]`: `R_d(t)`, checked by [`AttitudeTrajectory::validate`].
+    fn trajectory(
+        &self,
+        spec: &ScenarioFile,
+        controller: PaperController,
+    ) -> Result<PaperController, ScenarioError> {
+        let field = "control.trajectory";
+        let trajectory = match &spec.control.trajectory {
+            None => return Ok(controller),
+            Some(TrajectorySpec::Rate { angular_velocity }) => AttitudeTrajectory::Rate(
+                self.finite3(&format!("{field}.angular_velocity"), *angular_velocity)?,
+            ),
+            Some(TrajectorySpec::Waypoints { waypoints }) => {
+                if waypoints.is_empty() {
+                    return Err(self.err(format!("{field}.waypoints"), "is empty"));
+                }
+                let points = waypoints.iter().enumerate().map(|(k, w)| {
+                    let attitude = format!("{field}.waypoints[{k}].attitude");
+                    Ok((w.t, self.attitude(&attitude, &w.attitude)?))
+                });
+                AttitudeTrajectory::Waypoints(points.collect::<Result<_, ScenarioError>>()?)
+            }
+        };
+        controller.with_trajectory(trajectory).map_err(|e| match e {
+            ControlError::InvalidGain { index: Some(k), value, expected, .. } => {
+                let what = if expected.starts_with("a turn") { "attitude" } else { "t" };
+                self.err(
+                    format!("{field}.waypoints[{k}].{what}"),
+                    format!("{} must be {expected}", Num(value)),
+                )
+            }
+            e => self.err(field, e.to_string()),
+        })
+    }
+
     /// `[initial.settle]`: the settling phase's controller, the grasp and damping terms of
     /// `controller` with the damping scaled.
     fn settling_controller(
@@ -604,7 +649,58 @@ impl Builder {
             let margin = self.non_negative("simulation.face_margin", margin)?;
             system = system.with_face_margin(margin).map_err(at("simulation.face_margin"))?;
         }
-        Ok(system)
+        if let Some(comp) = &spec.control.gravity_compensation {
+            let field = "control.gravity_compensation.object_mass";
+            let mass = self.non_negative(field, comp.object_mass)?;
+            system = system.with_gravity_compensation(mass).map_err(at(field))?;
+        }
+        if let Some(mu) = self.friction(spec)? {
+            system = system.with_friction(mu).map_err(at("fingers"))?;
+        } else if spec.simulation.on_slip.is_some() {
+            return Err(self.err(
+                "simulation.on_slip",
+                "needs a friction coefficient on every finger (fingers[i].friction)",
+            ));
+        }
+        if let Some(sensor) = &spec.sensor {
+            let settings = SensorSettings {
+                rate: self.positive("sensor.rate", sensor.rate)?,
+                latency: self.non_negative("sensor.latency", sensor.latency)?,
+                noise: self.non_negative("sensor.noise", sensor.noise)?,
+                seed: sensor.seed,
+            };
+            system = system.with_sensor(settings).map_err(at("sensor"))?;
+        }
+        let mut pulses = Vec::with_capacity(spec.disturbances.len());
+        for (k, d) in spec.disturbances.iter().enumerate() {
+            let field = |name: &str| format!("disturbance[{k}].{name}");
+            pulses.push(Disturbance {
+                start: self.non_negative(&field("start"), d.start)?,
+                duration: self.positive(&field("duration"), d.duration)?,
+                force_W: self.finite3(&field("force"), d.force)?,
+                torque_W: self.finite3(&field("torque"), d.torque)?,
+            });
+        }
+        system.with_disturbances(pulses).map_err(at("disturbance"))
+    }
+
+    /// `fingers[i].friction`: every finger's coefficient (finite, `≥ 0`) or none.
+    fn friction(&self, spec: &ScenarioFile) -> Result<Option<Vec<f64>>, ScenarioError> {
+        let given: Vec<Option<f64>> = spec.fingers.iter().map(|f| f.friction).collect();
+        if given.iter().all(Option::is_none) {
+            return Ok(None);
+        }
+        let mut mu = Vec::with_capacity(given.len());
+        for (i, m) in given.iter().enumerate() {
+            let field = format!("fingers[{i}].friction");
+            let Some(m) = m else {
+                return Err(
+                    self.err(field, "missing: give every finger a friction coefficient, or none")
+                );
+            };
+            mu.push(self.non_negative(&field, *m)?);
+        }
+        Ok(Some(mu))
     }
 
     /// `[initial]`: the grasp by IK, refused unless exact and regular, and the closed loop

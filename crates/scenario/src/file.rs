@@ -21,6 +21,47 @@ pub struct ScenarioFile {
     #[serde(default)]
     pub initial: InitialSpec,
     pub simulation: SimulationSpec,
+    /// How the controller measures the attitude (default: exactly, at once).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub sensor: Option<SensorSpec>,
+    /// External wrench pulses on the object, `[[disturbance]]` tables.
+    #[serde(default, rename = "disturbance", skip_serializing_if = "Vec::is_empty")]
+    pub disturbances: Vec<DisturbanceSpec>,
+}
+
+/// `[sensor]`: the attitude the controller sees is sampled at `rate`, delivered `latency` later
+/// and held; each sample is off by a rotation vector of `N(0, noise² I₃)` (docs/model.md §12).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct SensorSpec {
+    /// Samples per second, Hz.
+    pub rate: f64,
+    /// s (default 0).
+    #[serde(default)]
+    pub latency: f64,
+    /// `σ`, rad per axis (default 0).
+    #[serde(default)]
+    pub noise: f64,
+    /// Seed of the noise (default 0).
+    #[serde(default)]
+    pub seed: u64,
+}
+
+/// `[[disturbance]]`: a force and torque on the object's centre of mass, world frame, for
+/// `start ≤ t < start + duration` (t of attitude control).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct DisturbanceSpec {
+    /// s.
+    pub start: f64,
+    /// s.
+    pub duration: f64,
+    /// N (default zero).
+    #[serde(default, deserialize_with = "exact")]
+    pub force: [f64; 3],
+    /// N·m (default zero).
+    #[serde(default, deserialize_with = "exact")]
+    pub torque: [f64; 3],
 }
 
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
@@ -119,6 +160,10 @@ pub struct FingerSpec {
     /// Twist viscosity `b` of eq. (10), N·m·s/rad (default [`softgrasp_contact::DEFAULT_TWIST_VISCOSITY`]).
     #[serde(default)]
     pub twist_viscosity: Option<f64>,
+    /// Coulomb friction coefficient `μ` (every finger or none): the run records the slip margin
+    /// `μ f - |(λ_X, λ_Z)|` and acts on `simulation.on_slip` when it goes negative.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub friction: Option<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
@@ -143,6 +188,55 @@ pub struct ControlSpec {
     /// Which terms of eqs. (16)-(18) act (default all).
     #[serde(default)]
     pub terms: Option<TermsSpec>,
+    /// `R_d(t)` moving from `desired_attitude` (default: constant, as in the paper).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub trajectory: Option<TrajectorySpec>,
+    /// Gravity compensation added to the paper's law (default none).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub gravity_compensation: Option<GravityCompensationSpec>,
+}
+
+/// `[control.trajectory]`: `{ kind = "waypoints", waypoints = [{ t, attitude }, ...] }` (geodesics
+/// at constant rate from `desired_attitude` at `t = 0`, the last one held) or
+/// `{ kind = "rate", angular_velocity = [x, y, z] }` (rad/s, world).
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
+pub enum TrajectorySpec {
+    Waypoints {
+        waypoints: Vec<WaypointSpec>,
+    },
+    Rate {
+        #[serde(deserialize_with = "exact")]
+        angular_velocity: [f64; 3],
+    },
+}
+
+/// One waypoint of a trajectory.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct WaypointSpec {
+    /// s, after the previous waypoint's.
+    pub t: f64,
+    pub attitude: AttitudeSpec,
+}
+
+/// `[control.gravity_compensation]`: `u_g = g(q) - (m̂/N) Σ_i J_0iᵀ g` added to the law.
+#[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
+#[serde(deny_unknown_fields)]
+pub struct GravityCompensationSpec {
+    /// `m̂`, the object mass the compensation assumes, kg (it may differ from `object.mass`).
+    pub object_mass: f64,
+}
+
+/// What a run does when a finger's slip margin goes negative.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum SlipPolicy {
+    /// Note the first such event in the summary and go on.
+    #[default]
+    Warn,
+    /// End the run with a `WouldSlip` fault.
+    Stop,
 }
 
 /// How the initial state is found.
@@ -221,4 +315,7 @@ pub struct SimulationSpec {
     /// more is refused before it starts (default [`crate::MAX_STEPS`]).
     #[serde(default)]
     pub max_steps: Option<u64>,
+    /// With friction coefficients: warn (default) or stop when a contact would slip.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub on_slip: Option<SlipPolicy>,
 }

@@ -43,14 +43,18 @@ pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
 pub use limits::{BOUNDS, MAX_GRAVITY};
 pub use record::{
-    ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, CONSTRAINT_RESIDUAL, ColumnGroup,
-    DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DESIRED_ATTITUDE, DL_MISMATCH, ENERGY, FORCE,
-    JOINT_DISSIPATION, JOINT_POSITION, JOINT_VELOCITY, NORMAL_DISSIPATION, OBJECT_VELOCITY,
-    OTHER_POWER, PENETRATION, POWER_RESIDUAL, Presence, Record, Repeat, RowStats, TIME,
-    TWIST_DISSIPATION, format_number, markdown_table,
+    ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, COMPENSATION, CONSTRAINT_RESIDUAL,
+    ColumnGroup, DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DESIRED_ATTITUDE,
+    DISTURBANCE_FORCE, DISTURBANCE_POWER, DISTURBANCE_TORQUE, DL_MISMATCH, ENERGY, FORCE,
+    FRICTION_NEEDED, JOINT_DISSIPATION, JOINT_POSITION, JOINT_VELOCITY, MEASURED_ATTITUDE,
+    NORMAL_DISSIPATION, OBJECT_VELOCITY, OTHER_POWER, PENETRATION, POWER_RESIDUAL, Presence,
+    Record, Repeat, RowStats, SENSOR_ERROR, SLIP_MARGIN, SlipEvent, TIME, TWIST_DISSIPATION,
+    format_number, markdown_table,
 };
 pub use run::{Phase, RunOutcome, Settled, run, run_settled, settle};
-pub use summary::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, Summary, resolved};
+pub use summary::{
+    ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary, resolved,
+};
 pub use sweep::{
     ClassifySpec, MAX_RUNS, Mode, Outcome, ParameterSpec, SampleSpec, Sweep, SweepFile, SweepRow,
     csv_fields, shard,

@@ -14,6 +14,7 @@ pub const MAX_GRAVITY: f64 = 1e3;
 pub const BOUNDS: &[(&str, f64)] = &[
     ("gravity", MAX_GRAVITY),
     ("mass", MAX_MASS),
+    ("object_mass", MAX_MASS),
     ("inertia", MAX_INERTIA),
     // Lengths, m.
     ("position", MAX_LENGTH),
@@ -44,7 +45,20 @@ pub const BOUNDS: &[(&str, f64)] = &[
     ("record_rate", MAX_RATE),
     ("rtol", MAX_RATE),
     ("atol", MAX_RATE),
+    ("friction", MAX_RATE),
+    ("force", MAX_RATE),
+    ("torque", MAX_RATE),
+    ("angular_velocity", MAX_RATE),
+    ("noise", MAX_ANGLE),
+    // The sensor's samples in flight, `rate × latency`, are preallocated: at most 1e6.
+    ("rate", MAX_SENSOR_RATE),
+    ("latency", MAX_LATENCY),
 ];
+
+/// Largest attitude sensor rate, Hz.
+pub const MAX_SENSOR_RATE: f64 = 1e4;
+/// Largest attitude sensor latency, s.
+pub const MAX_LATENCY: f64 = 100.0;
 
 /// The bound of a key, if [`BOUNDS`] has one.
 fn bound(key: &str) -> Option<f64> {

@@ -33,6 +33,14 @@ pub enum Presence {
     /// The controller is the paper's law ([`Controller::paper`]): the nominal external forces
     /// of eqs. (35)-(38).
     NominalForces,
+    /// The system compensates gravity ([`System::with_gravity_compensation`]).
+    Compensation,
+    /// The fingers have friction coefficients ([`System::with_friction`]).
+    Friction,
+    /// The controller sees the attitude through a sensor ([`System::with_sensor`]).
+    Sensor,
+    /// The object feels wrench pulses ([`System::with_disturbances`]).
+    Disturbance,
 }
 
 /// What one row is computed from.
@@ -140,7 +148,91 @@ pub const COLUMNS: &[ColumnGroup] = &[
     DL_MISMATCH,
     POWER_RESIDUAL,
     CONSTRAINT_RESIDUAL,
+    FRICTION_NEEDED,
+    SLIP_MARGIN,
+    COMPENSATION,
+    MEASURED_ATTITUDE,
+    SENSOR_ERROR,
+    DISTURBANCE_FORCE,
+    DISTURBANCE_TORQUE,
+    DISTURBANCE_POWER,
 ];
+
+/// `mu_needed_<i>`.
+pub const FRICTION_NEEDED: ColumnGroup = ColumnGroup {
+    key: "mu_needed_",
+    repeat: Repeat::PerFinger,
+    unit: "",
+    meaning: "`|(λ_iX, λ_iZ)| / f_i`: the smallest friction coefficient that holds finger i without slipping",
+    presence: Presence::Always,
+    values: |r, v| v.extend(r.diag.friction_ratio.iter()),
+};
+/// `slip_margin_<i>`.
+pub const SLIP_MARGIN: ColumnGroup = ColumnGroup {
+    key: "slip_margin_",
+    repeat: Repeat::PerFinger,
+    unit: "N",
+    meaning: "`μ_i f_i − |(λ_iX, λ_iZ)|`; negative: the contact would slip",
+    presence: Presence::Friction,
+    values: |r, v| v.extend(r.diag.slip_margin.iter()),
+};
+/// `ug_<joint>`.
+pub const COMPENSATION: ColumnGroup = ColumnGroup {
+    key: "ug_",
+    repeat: Repeat::PerJoint,
+    unit: "N·m or N",
+    meaning: "gravity compensation `g(q) − (m̂/N) Σ J_0iᵀ g` added to the law's torques",
+    presence: Presence::Compensation,
+    values: |r, v| v.extend(r.ws.compensation.iter()),
+};
+/// `Rm_00` … `Rm_22`.
+pub const MEASURED_ATTITUDE: ColumnGroup = ColumnGroup {
+    key: "Rm_",
+    repeat: Repeat::Matrix,
+    unit: "",
+    meaning: "the attitude the controller sees (sampled, delayed, noisy), row-major",
+    presence: Presence::Sensor,
+    values: |r, v| rows3(&r.ws.measured_attitude, v),
+};
+/// `sensor_error`.
+pub const SENSOR_ERROR: ColumnGroup = ColumnGroup {
+    key: "sensor_error",
+    repeat: Repeat::Once,
+    unit: "rad",
+    meaning: "angle of `R_measured Rᵀ`",
+    presence: Presence::Sensor,
+    values: |r, v| {
+        let error = r.ws.measured_attitude * r.state.R_WO.transpose();
+        v.push(softgrasp_spatial::so3::log(&error).norm());
+    },
+};
+/// `Fd_x`, `Fd_y`, `Fd_z`.
+pub const DISTURBANCE_FORCE: ColumnGroup = ColumnGroup {
+    key: "Fd_",
+    repeat: Repeat::Xyz,
+    unit: "N",
+    meaning: "disturbance force on the object's centre of mass, world",
+    presence: Presence::Disturbance,
+    values: |r, v| v.extend(r.ws.disturbance_force_W.iter()),
+};
+/// `Td_x`, `Td_y`, `Td_z`.
+pub const DISTURBANCE_TORQUE: ColumnGroup = ColumnGroup {
+    key: "Td_",
+    repeat: Repeat::Xyz,
+    unit: "N·m",
+    meaning: "disturbance torque on the object, world",
+    presence: Presence::Disturbance,
+    values: |r, v| v.extend(r.ws.disturbance_torque_W.iter()),
+};
+/// `P_dist`.
+pub const DISTURBANCE_POWER: ColumnGroup = ColumnGroup {
+    key: "P_dist",
+    repeat: Repeat::Once,
+    unit: "W",
+    meaning: "the disturbance's power `F_dᵀẋ + τ_dᵀω` (enters the energy balance)",
+    presence: Presence::Disturbance,
+    values: |r, v| v.push(r.diag.disturbance_power),
+};
 
 /// `t`.
 pub const TIME: ColumnGroup = ColumnGroup {
@@ -352,6 +444,10 @@ pub fn markdown_table() -> String {
             Presence::Always => "always",
             Presence::DesiredAttitude => "controllers with a desired attitude",
             Presence::NominalForces => "the paper's law",
+            Presence::Compensation => "with `control.gravity_compensation`",
+            Presence::Friction => "with `fingers[i].friction`",
+            Presence::Sensor => "with `[sensor]`",
+            Presence::Disturbance => "with `[[disturbance]]`",
         };
         s.push_str(&format!("| {} | {} | {} | {presence} |\n", g.doc_names(), g.meaning, g.unit));
     }
@@ -389,6 +485,22 @@ pub struct RowStats {
     pub max_constraint_residual: f64,
     pub max_power_residual: f64,
     pub max_delta_lambda_mismatch: Option<f64>,
+    /// The largest attitude error of any row, rad.
+    pub max_attitude_error: Option<f64>,
+    /// The largest `mu_needed_<i>` over every step and finger: the friction the run needs.
+    pub max_friction_needed: f64,
+    /// The smallest slip margin over every step, with its finger and time (with friction).
+    pub min_slip_margin: Option<SlipEvent>,
+    /// The first step at which a slip margin was negative.
+    pub first_slip: Option<SlipEvent>,
+}
+
+/// A slip margin at one step: `μ_i f_i - |(λ_iX, λ_iZ)|` (N) of finger `finger` (from 0).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SlipEvent {
+    pub t: f64,
+    pub finger: usize,
+    pub margin: f64,
 }
 
 /// The recorded rows of a run, in memory or streamed to CSV, with their header and running
@@ -433,6 +545,10 @@ impl Record {
             Presence::Always => true,
             Presence::DesiredAttitude => controller.desired_attitude(0.0).is_some(),
             Presence::NominalForces => controller.paper().is_some(),
+            Presence::Compensation => system.compensated_object_mass().is_some(),
+            Presence::Friction => system.friction().is_some(),
+            Presence::Sensor => system.sensor().is_some(),
+            Presence::Disturbance => !system.disturbances().is_empty(),
         };
         let groups: Vec<&'static ColumnGroup> =
             COLUMNS.iter().filter(|g| present(g.presence)).collect();
@@ -496,7 +612,9 @@ impl Record {
     /// Take part in the energy balance (call at every integration step, rows or not): the
     /// power residual compares the change of `E` between consecutive observed states with
     /// the trapezoid of the predicted rates, `(E_k - E_{k-1}) / Δt - ½ (Ė_k + Ė_{k-1})`, the
-    /// exact power balance along the computed motion (to O(Δt²)).
+    /// exact power balance along the computed motion (to O(Δt²)). It also tracks the
+    /// friction the run needs and the slip margins, from `diag`'s friction fields
+    /// ([`softgrasp_sim::compute_friction`]).
     pub fn observe(&mut self, diag: &Diagnostics) {
         if let Some((t0, e0, rate0)) = self.last
             && diag.t > t0
@@ -505,6 +623,19 @@ impl Record {
             self.power_residual = self.power_residual.max(r.abs());
         }
         self.last = Some((diag.t, diag.energy, diag.energy_rate));
+        let s = &mut self.stats;
+        let needed = diag.friction_ratio.iter().copied().fold(s.max_friction_needed, f64::max);
+        s.max_friction_needed = needed;
+        let worst = diag.slip_margin.iter().enumerate().min_by(|a, b| a.1.total_cmp(b.1));
+        if let Some((finger, &margin)) = worst {
+            let event = SlipEvent { t: diag.t, finger, margin };
+            if s.min_slip_margin.is_none_or(|m| margin < m.margin) {
+                s.min_slip_margin = Some(event);
+            }
+            if margin < 0.0 && s.first_slip.is_none() {
+                s.first_slip = Some(event);
+            }
+        }
     }
 
     /// Append the state at `diag.t`; `ws` and `diag` must hold this state's evaluation. The
@@ -556,6 +687,9 @@ impl Record {
             s.first_attitude_error = error;
         }
         s.last_attitude_error = error;
+        if let Some(e) = error {
+            s.max_attitude_error = Some(s.max_attitude_error.map_or(e, |m| m.max(e)));
+        }
         s.first_energy.get_or_insert(e);
         s.last_energy = Some(e);
         s.max_abs_energy = s.max_abs_energy.max(e.abs());

@@ -2,9 +2,9 @@
 
 use std::ops::ControlFlow;
 
-use crate::{Record, Scenario};
+use crate::{Record, Scenario, SlipPolicy};
 use softgrasp_control::PaperController;
-use softgrasp_sim::{Diagnostics, Integration, SimError, Simulator, State};
+use softgrasp_sim::{Diagnostics, Fault, Integration, SimError, Simulator, State};
 
 /// The state attitude control starts from.
 #[derive(Debug, Clone)]
@@ -65,7 +65,9 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
             converged: true,
         });
     };
-    let (system, initial) = (scenario.system.clone(), scenario.initial.clone());
+    // Disturbances act on attitude control's clock, not while settling.
+    let system = scenario.system.clone().with_disturbances(Vec::new())?;
+    let initial = scenario.initial.clone();
     let integration = spec.step.map_or(scenario.integration, |step| Integration::Rk4 { step });
     let mut sim = Simulator::new(system, controller.clone(), integration, initial, 0.0)?
         .with_step_limit(step_limit(scenario));
@@ -144,12 +146,19 @@ pub fn run_settled(
     let eps = 1e-9 * interval;
     let mut rows_done = 0usize;
     let mut interrupted = false;
+    let mut slipped = None;
+    let stop_on_slip = scenario.on_slip == SlipPolicy::Stop;
     let mut observe = |sim: &Simulator<PaperController>| {
         let (t, state, ws) = (sim.t(), sim.state(), sim.workspace());
-        // The energy balance at every step; Δλ and the rest only for rows.
+        // The energy balance and the friction at every step; Δλ and the rest only for rows.
         softgrasp_sim::compute_energy(sim.system(), ws, sim.controller(), state, t, &mut diag);
+        softgrasp_sim::compute_friction(sim.system(), ws, &mut diag);
         record.observe(&diag);
-        if t >= rows_done as f64 * interval - eps || t >= duration - eps {
+        // A contact that would slip ends the run here, with this state's row, if so asked.
+        if stop_on_slip && slipped.is_none() {
+            slipped = record.stats().first_slip;
+        }
+        if slipped.is_some() || t >= rows_done as f64 * interval - eps || t >= duration - eps {
             softgrasp_sim::compute_diagnostics(
                 sim.system(),
                 ws,
@@ -160,6 +169,9 @@ pub fn run_settled(
             );
             record.push(sim.controller(), state, ws, &diag);
             rows_done = (t / interval + 1e-9).floor() as usize + 1;
+            if slipped.is_some() {
+                return ControlFlow::Break(());
+            }
             if progress(t).is_break() || record.failed() {
                 interrupted = true;
                 return ControlFlow::Break(());
@@ -172,6 +184,10 @@ pub fn run_settled(
         ControlFlow::Continue(()) => sim.run_until(duration, observe),
     };
     let steps = sim.steps();
-    let fault = result.err().map(|e| (Phase::AttitudeControl, e));
+    let slip_fault = slipped.map(|e| SimError::Fault {
+        t: e.t,
+        source: Fault::WouldSlip { finger: e.finger, margin: e.margin },
+    });
+    let fault = result.err().or(slip_fault).map(|e| (Phase::AttitudeControl, e));
     RunOutcome { record, settled, steps, fault, interrupted }
 }

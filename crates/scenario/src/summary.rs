@@ -17,6 +17,9 @@ pub struct Summary {
     /// desired attitude, or without rows).
     pub initial_attitude_error: Option<f64>,
     pub final_attitude_error: Option<f64>,
+    /// The largest attitude error of any row, rad.
+    #[serde(default)]
+    pub max_attitude_error: Option<f64>,
     /// `E` at the first and the last row, J.
     pub initial_energy: Option<f64>,
     pub final_energy: Option<f64>,
@@ -42,9 +45,28 @@ pub struct Summary {
     pub fault: Option<FaultSummary>,
     /// Whether the run was stopped from outside (a signal) before its end.
     pub interrupted: bool,
-    /// The scenario's warnings ([`Scenario::warnings`]), one line each.
+    /// The largest `|(λ_X, λ_Z)| / f` over every step and finger: the smallest friction
+    /// coefficient that holds every contact of this run.
+    #[serde(default)]
+    pub friction_needed: f64,
+    /// With friction coefficients: the smallest slip margin `μ f - |(λ_X, λ_Z)|` of the run.
+    #[serde(default)]
+    pub min_slip_margin: Option<SlipSummary>,
+    /// The scenario's warnings ([`Scenario::warnings`]) and the run's (a contact that would
+    /// slip), one line each.
     #[serde(default)]
     pub warnings: Vec<String>,
+}
+
+/// A slip margin of a [`Summary`].
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SlipSummary {
+    /// s.
+    pub time: f64,
+    /// From 1.
+    pub finger: usize,
+    /// N.
+    pub margin: f64,
 }
 
 /// The settling phase of a [`Summary`].
@@ -89,9 +111,24 @@ impl Summary {
             }
         });
         let settled = &outcome.settled;
+        let slip = |e: &crate::SlipEvent| SlipSummary {
+            time: e.t,
+            finger: e.finger + 1,
+            margin: e.margin,
+        };
+        let mut warnings = scenario.warnings.clone();
+        if let (Some(e), crate::SlipPolicy::Warn) = (&s.first_slip, scenario.on_slip) {
+            warnings.push(format!(
+                "t = {} s: finger {} would slip (friction margin {} N); simulation.on_slip = \"stop\" ends the run there",
+                softgrasp_message::Num(e.t),
+                e.finger + 1,
+                softgrasp_message::Num(e.margin)
+            ));
+        }
         Self {
             initial_attitude_error: s.first_attitude_error,
             final_attitude_error: s.last_attitude_error,
+            max_attitude_error: s.max_attitude_error,
             initial_energy: s.first_energy,
             final_energy: s.last_energy,
             energy_non_increasing: s.max_energy_increase <= ENERGY_TOLERANCE * scale,
@@ -111,7 +148,9 @@ impl Summary {
             },
             fault,
             interrupted: outcome.interrupted,
-            warnings: scenario.warnings.clone(),
+            friction_needed: s.max_friction_needed,
+            min_slip_margin: s.min_slip_margin.as_ref().map(slip),
+            warnings,
         }
     }
 }

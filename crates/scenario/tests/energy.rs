@@ -5,16 +5,19 @@
 //! 90°), gravity on or off. Each system is built from a project scenario file with those fields
 //! changed, so its initial grasp is solved and checked by the scenario crate.
 //!
-//! - the power balance `dE/dt = -(q̇ᵀCq̇ + Σ b_i s_i² + Σ ξ_i Δṙ_i² + D) - λᵀ(A v)` against a
-//!   five-point difference of `E` along the computed motion, on and off the manifold `A v = 0`,
-//!   and the drift correction's part `-(λ - λ₀)ᵀ(A v)` of it negative (it only removes energy);
+//! - the power balance `dE/dt = -(q̇ᵀCq̇ + Σ b_i s_i² + Σ ξ_i Δṙ_i² + D) - λᵀ(A v) + P_dist`
+//!   against a five-point difference of `E` along the computed motion, on and off the manifold
+//!   `A v = 0`, and the drift correction's part `-(λ - λ₀)ᵀ(A v)` of it negative (it only
+//!   removes energy); with, at random, gravity compensation (its potential in `E`), a
+//!   disturbance wrench (`P_dist`) and a moving `R_d(t)` (its tracking power in `D`);
 //! - with `K_o = 0`, `E` does not rise over any RK4 step of a kicked run, and ends below `E(0)`.
 
 use nalgebra::Vector3;
-use softgrasp_control::{Controller, PaperController};
+use softgrasp_control::{AttitudeTrajectory, Controller, PaperController};
 use softgrasp_scenario::Scenario;
 use softgrasp_sim::{
-    Diagnostics, Integration, Simulator, State, System, Workspace, compute_energy, diagnostics,
+    Diagnostics, Disturbance, Integration, Simulator, State, System, Workspace, compute_energy,
+    diagnostics,
 };
 use softgrasp_spatial::so3;
 use softgrasp_testkit::{Rng, five_point_derivative, project_admissible};
@@ -152,6 +155,10 @@ struct Balance {
     scale: f64,
     constraint_power: f64,
     av: f64,
+    /// `q̇ᵀ u_g`, `P_dist` and the tracking power `N K_o ω_dᵀ B`.
+    compensation_power: f64,
+    disturbance_power: f64,
+    tracking_power: f64,
 }
 
 fn balance<C: Controller + Clone>(system: &System, controller: &C, state: &State) -> Balance {
@@ -169,6 +176,12 @@ fn balance<C: Controller + Clone>(system: &System, controller: &C, state: &State
     let mut d = Diagnostics::new(system, controller);
     diagnostics(system, &mut ws, &mut c, state, 0.0, &mut d).unwrap();
     let constraint_power = ws.lambda.dot(&ws.constraint_velocity);
+    let n = system.n_joints();
+    let tracking_power = c.paper().map_or(0.0, |p| {
+        let (r_d, omega_d) = p.desired(0.0);
+        let b = -so3::attitude_error(&state.R_WO, &r_d);
+        system.n_fingers() as f64 * p.gains().attitude_gain * omega_d.dot(&b)
+    });
     Balance {
         fd,
         predicted: d.energy_rate - constraint_power,
@@ -176,10 +189,49 @@ fn balance<C: Controller + Clone>(system: &System, controller: &C, state: &State
             + d.twist_power
             + d.normal_damping_power
             + d.control_other_power.abs()
+            + d.disturbance_power.abs()
             + constraint_power.abs(),
         constraint_power,
         av: d.constraint_residual,
+        compensation_power: state.v.rows(0, n).dot(&ws.compensation),
+        disturbance_power: d.disturbance_power,
+        tracking_power,
     }
+}
+
+/// Beyond the paper, each at random (from its own stream, so the drawn systems stay those of the
+/// paper's terms alone): gravity compensation with the object mass off by up to ±50% (with
+/// gravity on), a constant disturbance wrench acting across `t = 0`, and `R_d(t)` turning at a
+/// constant rate or through a waypoint. Returns what was added, for messages.
+fn add_extras(rng: &mut Rng, s: &mut Scenario) -> String {
+    let mut what = String::new();
+    if s.system.gravity().norm() > 0.0 && rng.unit() < 0.7 {
+        let m = s.system.contact().object().mass() * rng.range(0.5, 1.5);
+        s.system = s.system.clone().with_gravity_compensation(m).unwrap();
+        what += &format!(", compensation m̂ {m:.4}");
+    }
+    if rng.unit() < 0.5 {
+        let (force_W, torque_W) = (rng.vec3(2.0), rng.vec3(0.05));
+        let pulse = Disturbance { start: -1.0, duration: 2.0, force_W, torque_W };
+        s.system = s.system.clone().with_disturbances(vec![pulse]).unwrap();
+        what += ", disturbance";
+    }
+    let trajectory = match rng.below(3) {
+        0 => AttitudeTrajectory::Constant,
+        1 => AttitudeTrajectory::Rate(rng.vec3(0.5)),
+        _ => {
+            let r_d = s.controller.gains().R_d;
+            AttitudeTrajectory::Waypoints(vec![(
+                rng.range(0.5, 2.0),
+                so3::exp(&rng.vec3(0.5)) * r_d,
+            )])
+        }
+    };
+    if trajectory != AttitudeTrajectory::Constant {
+        what += ", moving R_d";
+    }
+    s.controller = s.controller.clone().with_trajectory(trajectory).unwrap();
+    what
 }
 
 impl Balance {
@@ -213,10 +265,13 @@ fn power_balance_over_random_systems() {
     let mut fingers = [0usize; 5];
     // Cases where -λᵀ(A v), and its drift-correction part, are large enough to be tested.
     let mut significant = (0usize, 0usize);
+    // Cases where q̇ᵀu_g, P_dist and the tracking power are large enough to be tested.
+    let mut extras = [0usize; 3];
     for case in 0..BALANCE_CASES {
         let mut rng = Rng::new(0xE25 + case);
         let gravity = rng.unit() < 0.5;
-        let Drawn { what, scenario: s } = draw(&mut rng, None, gravity);
+        let Drawn { what, scenario: mut s } = draw(&mut rng, None, gravity);
+        let what = what + &add_extras(&mut Rng::new(0xBE + case), &mut s);
         fingers[s.system.n_fingers()] += 1;
         let on = admissible_state(&mut rng, &s, 0.3);
         let b = balance(&s.system, &s.controller, &on);
@@ -245,6 +300,12 @@ fn power_balance_over_random_systems() {
         // Where the constraint forces' power is 100 times the tolerance, leaving it out fails.
         let matters = |p: f64, b: &Balance| p.abs() > 100.0 * BALANCE_TOLERANCE * b.scale;
         significant.0 += usize::from(matters(b.constraint_power, &b));
+        // Likewise each input beyond the paper: a balance without it would fail.
+        for (k, p) in
+            [b.compensation_power, b.disturbance_power, b.tracking_power].iter().enumerate()
+        {
+            extras[k] += usize::from(matters(*p, &b));
+        }
         worst.1 = worst.1.max(b.residual());
         // The same state without drift correction: the difference of the two rates is the
         // correction's power, -(λ - λ₀)ᵀ(A v) = -α (A v)ᵀ G⁻¹ (A v) < 0 (docs/model.md §9.4).
@@ -266,9 +327,11 @@ fn power_balance_over_random_systems() {
     println!(
         "power balance: {BALANCE_CASES} systems ({} with 2, {} with 3, {} with 4 fingers); worst \
          relative residual {:.2e} on the manifold, {:.2e} off it; -λᵀ(A v) above 100 times the \
-         tolerance in {} cases, its drift-correction part in {}",
-        fingers[2], fingers[3], fingers[4], worst.0, worst.1, significant.0, significant.1
+         tolerance in {} cases, its drift-correction part in {}; q̇ᵀu_g, P_dist and the tracking \
+         power in {:?}",
+        fingers[2], fingers[3], fingers[4], worst.0, worst.1, significant.0, significant.1, extras
     );
+    assert!(extras.iter().all(|&k| k >= 8), "inputs beyond the paper tested in {extras:?} cases");
     let most = (BALANCE_CASES as usize * 3).div_ceil(4);
     assert!(significant.0 >= most && significant.1 >= most, "{significant:?} of {BALANCE_CASES}");
     assert!(fingers[2] > 0 && fingers[3] > 0 && fingers[4] > 0, "{fingers:?}");

@@ -17,8 +17,11 @@ pub struct Diagnostics {
     pub elastic_energy: f64,
     /// Potential of gravity on robot and object (0 with gravity off).
     pub gravity_potential: f64,
-    /// `E = K + V_c + P` (+ gravity potential), with `V_c` the potentials the controller
-    /// stores (`V_s + V_o` for the paper's law, eqs. 29-30).
+    /// The potential of the gravity compensation, `V_g = -V_robot(q) + m̂ gᵀ x̄` with `x̄` the
+    /// fingertip centroid (`q̇ᵀ u_g = -dV_g/dt`; 0 without compensation).
+    pub compensation_potential: f64,
+    /// `E = K + V_c + P` (+ gravity potential + `V_g`), with `V_c` the potentials the
+    /// controller stores (`V_s + V_o` for the paper's law, eqs. 29-30).
     pub energy: f64,
     /// Power the controller dissipates (`q̇ᵀ C q̇` for the paper's law).
     pub control_dissipation: f64,
@@ -29,9 +32,16 @@ pub struct Diagnostics {
     /// The rest of the controller's power, of either sign: `D = K_o Σ_i (ω_i - ω)ᵀ B` for the
     /// paper's law (docs/model.md §5), `-q̇ᵀ u` for a controller that declares no potential.
     pub control_other_power: f64,
-    /// The exact power balance: `dE/dt = -(dissipation + Σ b_i s_i² + Σ ξ_i Δṙ_i² + other)`,
-    /// valid where `A v = 0`.
+    /// Power of the disturbance pulses on the object, `F_dᵀ ẋ + τ_dᵀ ω`.
+    pub disturbance_power: f64,
+    /// The exact power balance: `dE/dt = -(dissipation + Σ b_i s_i² + Σ ξ_i Δṙ_i² + other) +
+    /// disturbance power`, valid where `A v = 0` and the controller sees the true attitude.
     pub energy_rate: f64,
+    /// `|(λ_iX, λ_iZ)| / f_i` per finger: the smallest friction coefficient that holds contact
+    /// `i` without slipping.
+    pub friction_ratio: Vec<f64>,
+    /// `μ_i f_i - |(λ_iX, λ_iZ)|` per finger, N (empty without friction coefficients).
+    pub slip_margin: Vec<f64>,
     /// Nominal external forces (eqs. 35-38), for the paper's law only.
     pub nominal_forces: Option<NominalForces>,
     /// Constraint residual `|A v|`.
@@ -68,12 +78,16 @@ impl Diagnostics {
             kinetic_energy: 0.0,
             elastic_energy: 0.0,
             gravity_potential: 0.0,
+            compensation_potential: 0.0,
             energy: 0.0,
             control_dissipation: 0.0,
             twist_power: 0.0,
             normal_damping_power: 0.0,
             control_other_power: 0.0,
+            disturbance_power: 0.0,
             energy_rate: 0.0,
+            friction_ratio: vec![0.0; system.n_fingers()],
+            slip_margin: vec![0.0; system.friction().map_or(0, <[f64]>::len)],
             nominal_forces: controller.paper().map(|_| NominalForces {
                 printed: DVector::zeros(nv),
                 dynamics: DVector::zeros(nv),
@@ -136,17 +150,36 @@ pub fn compute_energy<C: Controller + ?Sized>(
     let robot = softgrasp_multibody::gravity_potential(system.model(), &ws.multibody, g)
         .unwrap_or(f64::NAN);
     out.gravity_potential = robot - system.contact().object().mass() * g.dot(&state.p_WO);
-    out.energy = terms.energy + out.elastic_energy + out.gravity_potential;
+    out.compensation_potential = system.compensated_object_mass().map_or(0.0, |m| {
+        -robot + m * g.dot(&softgrasp_control::fingertip_centroid(&ws.fingertips))
+    });
+    out.energy =
+        terms.energy + out.elastic_energy + out.gravity_potential + out.compensation_potential;
 
     // Dissipation and the rest of the power (eq. 25 done exactly).
     out.control_dissipation = terms.dissipation;
     out.twist_power = ws.contact.twist_power();
     out.normal_damping_power = ws.contact.normal_damping_power();
     out.control_other_power = terms.other;
-    out.energy_rate = -(out.control_dissipation
-        + out.twist_power
-        + out.normal_damping_power
-        + out.control_other_power);
+    out.disturbance_power = ws.disturbance_force_W.dot(&state.v.fixed_rows::<3>(n))
+        + ws.disturbance_torque_W.dot(&state.omega_WO());
+    out.energy_rate = out.disturbance_power
+        - (out.control_dissipation
+            + out.twist_power
+            + out.normal_damping_power
+            + out.control_other_power);
+}
+
+/// Fills the friction ratios and slip margins of `out` from a workspace that [`evaluate`] has
+/// just filled. Allocates nothing.
+pub fn compute_friction(system: &System, ws: &Workspace, out: &mut Diagnostics) {
+    for (i, c) in ws.contact.contacts.iter().enumerate() {
+        let tangential = ws.lambda[2 * i].hypot(ws.lambda[2 * i + 1]);
+        out.friction_ratio[i] = tangential / c.normal_force;
+        if let Some(mu) = system.friction() {
+            out.slip_margin[i] = mu[i] * c.normal_force - tangential;
+        }
+    }
 }
 
 /// Fills `out` from a workspace that [`evaluate`] has just filled at the same `state` (as a
@@ -160,8 +193,9 @@ pub fn compute_diagnostics<C: Controller + ?Sized>(
     out: &mut Diagnostics,
 ) {
     compute_energy(system, ws, controller, state, t, out);
+    compute_friction(system, ws, out);
     if let (Some(paper), Some(forces)) = (controller.paper(), out.nominal_forces.as_mut()) {
-        nominal_forces(system, ws, paper, state, forces, &mut out.scratch);
+        nominal_forces(system, ws, paper, (state, t), forces, &mut out.scratch);
     }
     out.constraint_residual = ws.constraint_velocity.norm();
     out.attitude_error = controller
@@ -174,7 +208,7 @@ fn nominal_forces(
     system: &System,
     ws: &Workspace,
     paper: &PaperController,
-    state: &State,
+    (state, t): (&State, f64),
     out: &mut NominalForces,
     scratch: &mut DVector<f64>,
 ) {
@@ -188,7 +222,7 @@ fn nominal_forces(
     let damping_on = terms.damping;
     let tips = ws.fingertips.as_slice();
     let x_d = softgrasp_control::fingertip_centroid(tips);
-    let b = -softgrasp_spatial::so3::attitude_error(&state.R_WO, &gains.R_d);
+    let b = -softgrasp_spatial::so3::attitude_error(&state.R_WO, &paper.desired(t).0);
 
     // Δλ from the dynamics: -(M v̇ + h + C̃ v + Σ ∂T/∂v).
     ws.mass_product(system.contact().object().mass(), &ws.accel, scratch);

@@ -8,6 +8,7 @@ use softgrasp_control::{ControlInput, Controller};
 use softgrasp_multibody::Data;
 
 use crate::kkt::Kkt;
+use crate::sensor::SensorState;
 use crate::{Fault, SimError, State, System};
 
 /// Preallocated buffers for [`evaluate`], made once per [`System`]; after a call its public
@@ -21,16 +22,24 @@ pub struct Workspace {
     pub contact: ContactData,
     /// The object part of the state.
     pub object: ObjectState,
-    /// The attitude the controller was given (the true `R`).
+    /// The attitude the controller was given: the true `R`, or the sensor's
+    /// ([`System::with_sensor`]).
     pub measured_attitude: Matrix3<f64>,
     /// Control torque `u` (eq. 19 for the paper's law), n.
     pub control: DVector<f64>,
+    /// Gravity compensation `u_g` added to `u` ([`System::with_gravity_compensation`]; zero
+    /// without), n.
+    pub compensation: DVector<f64>,
+    /// The disturbance pulses' force and torque on the object at the evaluated time, world.
+    pub disturbance_force_W: Vector3<f64>,
+    pub disturbance_torque_W: Vector3<f64>,
     /// The object's inertia in world axes, `I_W = R Ī Rᵀ` (the last block of
     /// `M = blockdiag(H, m I₃, I_W)`; `H` is `multibody.mass_matrix`).
     pub inertia_W: Matrix3<f64>,
     /// Bias `h`: `(½Ḣ + S) q̇` (+ gravity), `-m g`, `ω × I ω` (n+6).
     pub bias: DVector<f64>,
-    /// Applied generalized force `τ = (u, 0, 0) - h - contact normal and twist terms` (n+6).
+    /// Applied generalized force `τ = (u + u_g, F_d, τ_d) - h - contact normal and twist
+    /// terms` (n+6).
     pub applied: DVector<f64>,
     /// Accelerations `v̇ = (q̈, ẍ, ω̇)` (n+6).
     pub accel: DVector<f64>,
@@ -42,6 +51,8 @@ pub struct Workspace {
     constraint_rate: DVector<f64>,
     /// The constrained solve's buffers.
     kkt: Kkt,
+    /// The attitude sensor's samples, with one.
+    sensor: Option<SensorState>,
 }
 
 impl std::fmt::Debug for Workspace {
@@ -67,6 +78,9 @@ impl Workspace {
             object: ObjectState::at_rest(Vector3::zeros(), Matrix3::identity()),
             measured_attitude: Matrix3::identity(),
             control: DVector::zeros(n),
+            compensation: DVector::zeros(n),
+            disturbance_force_W: Vector3::zeros(),
+            disturbance_torque_W: Vector3::zeros(),
             inertia_W: Matrix3::identity(),
             bias: DVector::zeros(nv),
             applied: DVector::zeros(nv),
@@ -75,7 +89,30 @@ impl Workspace {
             constraint_velocity: DVector::zeros(nc),
             constraint_rate: DVector::zeros(nc),
             kkt: Kkt::new(system),
+            sensor: system.sensor().map(|s| SensorState::new(*s)),
         }
+    }
+
+    /// Starts the attitude sensor over at `t` with attitude `R_WO`, with room for steps up to
+    /// `h_max` long; nothing without a sensor.
+    pub(crate) fn start_sensor(&mut self, t: f64, R_WO: &Matrix3<f64>, h_max: f64) {
+        if let Some(sensor) = self.sensor.as_mut() {
+            sensor.reserve_for_step(h_max);
+            sensor.reset(t, R_WO);
+        }
+    }
+
+    /// The sensor's samples due over an accepted step from `(t0, R0)` to `(t1, R1)`; returns
+    /// whether one is delivered by `t1` already (the evaluation at `t1` must then be redone).
+    pub(crate) fn sample_sensor(
+        &mut self,
+        (t0, R0): (f64, &Matrix3<f64>),
+        (t1, R1): (f64, &Matrix3<f64>),
+    ) -> bool {
+        let Some(sensor) = self.sensor.as_mut() else { return false };
+        let before = sensor.read(t1);
+        sensor.sample(t0, R0, t1, R1);
+        sensor.read(t1) != before
     }
 
     /// `out ← M x` with `M = blockdiag(H, m I₃, I_W)` at the evaluated state.
@@ -170,12 +207,38 @@ pub fn evaluate<'w, C: Controller + ?Sized>(
         .map_err(SimError::Contact)?;
     check_contacts(system.contact(), &ws.contact, system.face_margin())
         .map_err(|e| SimError::fault(t, Fault::Contact(e)))?;
-    ws.measured_attitude = state.R_WO;
+    // The attitude the controller sees: exact, or the sensor's last delivery (a sensor not
+    // started yet starts here).
+    ws.measured_attitude = match ws.sensor.as_mut() {
+        None => state.R_WO,
+        Some(sensor) => {
+            if sensor.read(t).is_none() {
+                sensor.reset(t, &state.R_WO);
+            }
+            sensor.read(t).unwrap_or(state.R_WO)
+        }
+    };
     let input =
         ControlInput { t, q, q_dot: qd, fingertips: &ws.fingertips, R_WO: ws.measured_attitude };
     controller
         .torques(&input, ws.control.as_mut_slice())
         .map_err(|e| SimError::from_control(t, e))?;
+
+    // Gravity compensation u_g = g(q) - (m̂/N) Σ_i J_0iᵀ g (docs/model.md §12).
+    if let Some(object_mass) = system.compensated_object_mass() {
+        softgrasp_multibody::gravity_torques(
+            model,
+            &ws.multibody,
+            g,
+            ws.compensation.as_mut_slice(),
+        )
+        .map_err(size_error)?;
+        let share = g * (-object_mass / system.n_fingers() as f64);
+        for tip in &ws.fingertips {
+            ws.compensation.gemv_tr(1.0, &tip.jacobian_linear, &share, 1.0);
+        }
+    }
+    (ws.disturbance_force_W, ws.disturbance_torque_W) = system.disturbance_at(t);
 
     // h, with I_W = R Ī Rᵀ.
     let object = system.contact().object();
@@ -186,10 +249,14 @@ pub fn evaluate<'w, C: Controller + ?Sized>(
     ws.bias.fixed_rows_mut::<3>(n).copy_from(&(-m * g));
     ws.bias.fixed_rows_mut::<3>(n + 3).copy_from(&omega.cross(&(ws.inertia_W * omega)));
 
-    // τ̃ = (u, 0, 0) - h - Σ(normal terms) - Σ ∂T/∂v.
+    // τ̃ = (u + u_g, F_d, τ_d) - h - Σ(normal terms) - Σ ∂T/∂v.
     for c in 0..nv {
-        let u = if c < n { ws.control[c] } else { 0.0 };
-        ws.applied[c] = u
+        let input = match c {
+            c if c < n => ws.control[c] + ws.compensation[c],
+            c if c < n + 3 => ws.disturbance_force_W[c - n],
+            c => ws.disturbance_torque_W[c - n - 3],
+        };
+        ws.applied[c] = input
             - ws.bias[c]
             - ws.contact.normal_generalized_force[c]
             - ws.contact.twist_generalized_force[c];

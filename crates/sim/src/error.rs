@@ -45,6 +45,11 @@ pub enum Fault {
     /// The run took as many steps as its limit ([`crate::Simulator::with_step_limit`]).
     #[error("the limit of {limit} integration steps was reached")]
     StepLimit { limit: usize },
+    /// A contact needs more friction than its coefficient gives: the slip margin
+    /// `μ f - |(λ_X, λ_Z)|` (N) went negative ([`crate::System::with_friction`]; raised by a
+    /// runner that stops on it).
+    #[error("finger {} would slip: friction margin {} N", .finger + 1, Num(*.margin))]
+    WouldSlip { finger: usize, margin: f64 },
 }
 
 impl Fault {
@@ -57,6 +62,7 @@ impl Fault {
             Self::StepSizeUnderflow { .. } => "StepSizeUnderflow",
             Self::NonFinite { .. } => "NonFinite",
             Self::StepLimit { .. } => "StepLimit",
+            Self::WouldSlip { .. } => "WouldSlip",
         }
     }
 
@@ -64,6 +70,7 @@ impl Fault {
     pub fn finger(&self) -> Option<usize> {
         match self {
             Self::Contact(e) => e.finger(),
+            Self::WouldSlip { finger, .. } => Some(*finger),
             _ => None,
         }
     }

@@ -84,12 +84,13 @@ mod error;
 mod integrate;
 mod kkt;
 pub mod linearize;
+mod sensor;
 mod simulator;
 mod state;
 mod system;
 
 pub use diagnostics::{
-    Diagnostics, NominalForces, compute_diagnostics, compute_energy, diagnostics,
+    Diagnostics, NominalForces, compute_diagnostics, compute_energy, compute_friction, diagnostics,
 };
 pub use dynamics::{Workspace, evaluate};
 pub use error::{Fault, KktBlock, SimError};
@@ -102,4 +103,6 @@ pub use linearize::{
 pub use nalgebra;
 pub use simulator::{AdaptiveSettings, Integration, Simulator};
 pub use state::State;
-pub use system::{DEFAULT_BAUMGARTE, DEFAULT_PIVOT_TOLERANCE, Finger, System};
+pub use system::{
+    DEFAULT_BAUMGARTE, DEFAULT_PIVOT_TOLERANCE, Disturbance, Finger, SensorSettings, System,
+};

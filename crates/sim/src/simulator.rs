@@ -112,9 +112,9 @@ impl<C: Controller> Simulator<C> {
             let (name, expected) = ("start time", "finite");
             return Err(SimError::InvalidParameter { name, value: t, expected });
         }
-        let h = match integration {
-            Integration::Rk4 { step } => step,
-            Integration::DormandPrince(s) => s.h_initial.min(s.h_max),
+        let (h, h_max) = match integration {
+            Integration::Rk4 { step } => (step, step),
+            Integration::DormandPrince(s) => (s.h_initial.min(s.h_max), s.h_max),
         };
         let mut sim = Self {
             stepper: Stepper::new(system, controller),
@@ -127,6 +127,7 @@ impl<C: Controller> Simulator<C> {
             sample_interval: None,
             step_limit: usize::MAX,
         };
+        sim.stepper.ws.start_sensor(t, &sim.state.R_WO, h_max);
         sim.stepper.evaluate(&sim.state, t)?;
         Ok(sim)
     }
@@ -199,6 +200,11 @@ impl<C: Controller> Simulator<C> {
             let (n, found) = (self.state.q.len(), state.q.len());
             return Err(SimError::DimensionMismatch { what: "state joints", expected: n, found });
         }
+        let h_max = match self.integration {
+            Integration::Rk4 { step } => step,
+            Integration::DormandPrince(s) => s.h_max,
+        };
+        self.stepper.ws.start_sensor(t, &state.R_WO, h_max);
         self.stepper.evaluate(state, t)?;
         self.state.copy_from(state);
         self.t = t;
@@ -270,6 +276,7 @@ impl<C: Controller> Simulator<C> {
         self.trial.copy_from(&self.state);
         self.stepper.rk_step(&RK4, &mut self.trial, (self.t, h), (0.0, 1.0), true)?;
         self.stepper.evaluate(&self.trial, t_next)?;
+        self.sample_sensor(t_next)?;
         std::mem::swap(&mut self.state, &mut self.trial);
         self.t = t_next;
         self.steps += 1;
@@ -296,6 +303,7 @@ impl<C: Controller> Simulator<C> {
                 });
             match outcome {
                 Ok(err) if err <= 1.0 => {
+                    self.sample_sensor(self.t + h_try)?;
                     std::mem::swap(&mut self.state, &mut self.trial);
                     self.t += h_try;
                     self.steps += 1;
@@ -313,6 +321,16 @@ impl<C: Controller> Simulator<C> {
                 return Err(SimError::fault(self.t, Fault::StepSizeUnderflow { h: self.h }));
             }
         }
+    }
+
+    /// The sensor's samples over the accepted step from the state to the trial state at
+    /// `t_next`, evaluated there again if one is delivered at once (latency below a step).
+    fn sample_sensor(&mut self, t_next: f64) -> Result<(), SimError> {
+        let (from, to) = ((self.t, &self.state.R_WO), (t_next, &self.trial.R_WO));
+        if self.stepper.ws.sample_sensor(from, to) {
+            self.stepper.evaluate(&self.trial, t_next)?;
+        }
+        Ok(())
     }
 
     fn check_step_limit(&self) -> Result<(), SimError> {

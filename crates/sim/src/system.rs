@@ -29,6 +29,40 @@ pub struct Finger {
     pub p_FC_F: Vector3<f64>,
 }
 
+/// An external wrench on the object's centre of mass, world frame, acting on
+/// `start ≤ t < start + duration`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Disturbance {
+    /// s.
+    pub start: f64,
+    /// s, `> 0`.
+    pub duration: f64,
+    /// N, world.
+    pub force_W: Vector3<f64>,
+    /// N·m, world.
+    pub torque_W: Vector3<f64>,
+}
+
+/// A camera-like attitude sensor: the controller sees `R_measured`, not `R` (docs/model.md
+/// §12).
+///
+/// Samples are taken every `1/rate` seconds from the start, each `exp(σ n) R(t_k)` with
+/// `n ~ N(0, I₃)` from a ChaCha stream seeded by `seed`, delivered `latency` seconds later and
+/// held until the next delivery; before the first delivery the controller sees the start
+/// attitude.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct SensorSettings {
+    /// Samples per second, Hz, `> 0`.
+    pub rate: f64,
+    /// Delay from a sample to its delivery, s, `≥ 0`.
+    pub latency: f64,
+    /// `σ`, rad, `≥ 0`: the standard deviation of each component of the rotation vector of the
+    /// error.
+    pub noise: f64,
+    /// Seed of the noise.
+    pub seed: u64,
+}
+
 /// Everything physical that does not change during a run: robot, fingertips, contact model and
 /// solver settings. The controller is separate (any [`softgrasp_control::Controller`]); pair
 /// the system with a [`crate::Workspace`] made from it, or let a [`crate::Simulator`] hold all
@@ -42,6 +76,10 @@ pub struct System {
     baumgarte: f64,
     face_margin: f64,
     pivot_tolerance: f64,
+    compensated_object_mass: Option<f64>,
+    friction: Option<Vec<f64>>,
+    sensor: Option<SensorSettings>,
+    disturbances: Vec<Disturbance>,
 }
 
 impl System {
@@ -75,6 +113,10 @@ impl System {
             baumgarte: DEFAULT_BAUMGARTE,
             face_margin: 0.0,
             pivot_tolerance: DEFAULT_PIVOT_TOLERANCE,
+            compensated_object_mass: None,
+            friction: None,
+            sensor: None,
+            disturbances: Vec::new(),
         })
     }
 
@@ -140,6 +182,101 @@ impl System {
         }
         self.pivot_tolerance = tol;
         Ok(self)
+    }
+
+    /// With gravity compensation added to the controller's torques: the robot's own `g(q)`
+    /// and the weight of an object of mass `object_mass` (kg, finite, `≥ 0`: an estimate, maybe
+    /// wrong) shared equally by the fingers, `u_g = g(q) - (m̂/N) Σ_i J_0iᵀ g` (docs/model.md
+    /// §12).
+    pub fn with_gravity_compensation(mut self, object_mass: f64) -> Result<Self, SimError> {
+        if !(object_mass.is_finite() && object_mass >= 0.0) {
+            let (name, expected) = ("compensated object mass", "finite, >= 0");
+            return Err(SimError::InvalidParameter { name, value: object_mass, expected });
+        }
+        self.compensated_object_mass = Some(object_mass);
+        Ok(self)
+    }
+
+    /// With a Coulomb friction coefficient `μ_i` per finger (finite, `≥ 0`), for the slip
+    /// margins `μ_i f_i - |(λ_iX, λ_iZ)|` of the diagnostics. The contacts still roll without
+    /// slipping: the margin says whether friction could hold them.
+    pub fn with_friction(mut self, mu: Vec<f64>) -> Result<Self, SimError> {
+        if mu.len() != self.n_fingers() {
+            let (expected, found) = (self.n_fingers(), mu.len());
+            return Err(SimError::DimensionMismatch {
+                what: "friction coefficients",
+                expected,
+                found,
+            });
+        }
+        if let Some(&value) = mu.iter().find(|m| !(m.is_finite() && **m >= 0.0)) {
+            let (name, expected) = ("friction coefficient", "finite, >= 0");
+            return Err(SimError::InvalidParameter { name, value, expected });
+        }
+        self.friction = Some(mu);
+        Ok(self)
+    }
+
+    /// With the controller seeing the attitude through `sensor` instead of exactly.
+    pub fn with_sensor(mut self, sensor: SensorSettings) -> Result<Self, SimError> {
+        let checks = [
+            ("sensor rate", sensor.rate, sensor.rate > 0.0, "finite, > 0"),
+            ("sensor latency", sensor.latency, sensor.latency >= 0.0, "finite, >= 0"),
+            ("sensor noise", sensor.noise, sensor.noise >= 0.0, "finite, >= 0"),
+        ];
+        for (name, value, ok, expected) in checks {
+            if !(value.is_finite() && ok) {
+                return Err(SimError::InvalidParameter { name, value, expected });
+            }
+        }
+        self.sensor = Some(sensor);
+        Ok(self)
+    }
+
+    /// With external wrench pulses on the object (start finite, duration finite and `> 0`,
+    /// force and torque finite).
+    pub fn with_disturbances(mut self, pulses: Vec<Disturbance>) -> Result<Self, SimError> {
+        for d in &pulses {
+            let finite = d.force_W.iter().chain(d.torque_W.iter()).chain([&d.start]);
+            if let Some(&value) = finite.into_iter().find(|x| !x.is_finite()) {
+                let (name, expected) = ("disturbance", "finite");
+                return Err(SimError::InvalidParameter { name, value, expected });
+            }
+            if !(d.duration.is_finite() && d.duration > 0.0) {
+                let (name, expected) = ("disturbance duration", "finite, > 0");
+                return Err(SimError::InvalidParameter { name, value: d.duration, expected });
+            }
+        }
+        self.disturbances = pulses;
+        Ok(self)
+    }
+
+    /// The object mass the gravity compensation assumes, if it is on.
+    pub fn compensated_object_mass(&self) -> Option<f64> {
+        self.compensated_object_mass
+    }
+
+    /// The friction coefficients, if given.
+    pub fn friction(&self) -> Option<&[f64]> {
+        self.friction.as_deref()
+    }
+
+    /// The attitude sensor, if the controller does not see the attitude exactly.
+    pub fn sensor(&self) -> Option<&SensorSettings> {
+        self.sensor.as_ref()
+    }
+
+    /// The wrench pulses on the object.
+    pub fn disturbances(&self) -> &[Disturbance] {
+        &self.disturbances
+    }
+
+    /// The sum of the pulses acting at `t`: `(force, torque)`, world.
+    pub fn disturbance_at(&self, t: f64) -> (Vector3<f64>, Vector3<f64>) {
+        self.disturbances
+            .iter()
+            .filter(|d| d.start <= t && t < d.start + d.duration)
+            .fold((Vector3::zeros(), Vector3::zeros()), |(f, n), d| (f + d.force_W, n + d.torque_W))
     }
 
     /// The robot.

@@ -4,7 +4,11 @@ mod common;
 
 use common::*;
 use nalgebra::Vector3;
-use softgrasp_sim::{AdaptiveSettings, Diagnostics, Integration, Simulator, compute_diagnostics};
+use softgrasp_control::AttitudeTrajectory;
+use softgrasp_sim::{
+    AdaptiveSettings, Diagnostics, Disturbance, Integration, SensorSettings, Simulator,
+    compute_diagnostics,
+};
 use softgrasp_testkit::{CountingAllocator, allocations};
 use std::ops::ControlFlow;
 
@@ -49,6 +53,57 @@ fn evaluate_and_steps_do_not_allocate() {
         sim.run_until(sim.t() + 2e-3, |_| ControlFlow::Continue(())).unwrap();
         let after = allocations();
         assert_eq!(after - before, 0, "allocations in evaluate/step/diagnostics ({integration:?})");
+    }
+}
+
+/// The same with every input beyond the paper on: gravity and its compensation, friction
+/// margins, a noisy delayed sensor (its samples taken and delivered over the steps), a
+/// disturbance pulse and a moving `R_d(t)`.
+#[test]
+fn steps_with_every_extra_input_do_not_allocate() {
+    let g = Vector3::new(0.0, 0.0, -9.81);
+    let mut s = setup_with_gravity(10.0, 0.05, nalgebra::Matrix3::identity(), 0.02, 0.01, 0.05, g);
+    let mut rng = Rng::new(2);
+    let state = random_admissible_state(&mut s, &mut rng, 0.1).unwrap();
+    let sensor = SensorSettings { rate: 200.0, latency: 0.012, noise: 0.01, seed: 5 };
+    let pulse = Disturbance {
+        start: 0.003,
+        duration: 0.004,
+        force_W: Vector3::new(0.1, 0.0, 0.0),
+        torque_W: Vector3::new(0.0, 0.0, 0.01),
+    };
+    let system = s
+        .system
+        .clone()
+        .with_gravity_compensation(0.06)
+        .and_then(|s| s.with_friction(vec![0.5, 0.5]))
+        .and_then(|s| s.with_sensor(sensor))
+        .and_then(|s| s.with_disturbances(vec![pulse]))
+        .unwrap();
+    let turn = softgrasp_spatial::so3::exp(&Vector3::new(0.0, 0.0, 0.2));
+    let controller = s
+        .controller
+        .clone()
+        .with_trajectory(AttitudeTrajectory::Waypoints(vec![(0.01, turn)]))
+        .unwrap();
+    let settings = AdaptiveSettings { rtol: 1e-8, atol: 1e-10, ..Default::default() };
+    for integration in [Integration::Rk4 { step: 1e-4 }, Integration::DormandPrince(settings)] {
+        let (system, controller) = (system.clone(), controller.clone());
+        let mut sim = Simulator::new(system, controller, integration, state.clone(), 0.0).unwrap();
+        let mut diag = Diagnostics::new(sim.system(), sim.controller());
+        sim.step().unwrap();
+        let before = allocations();
+        // 20 ms: four sensor samples and deliveries, the whole pulse, the waypoint.
+        sim.run_until(0.02, |sim| {
+            let (system, ws, c, x, t) =
+                (sim.system(), sim.workspace(), sim.controller(), sim.state(), sim.t());
+            compute_diagnostics(system, ws, c, x, t, &mut diag);
+            ControlFlow::Continue(())
+        })
+        .unwrap();
+        let after = allocations();
+        assert_eq!(after - before, 0, "allocations with every extra input ({integration:?})");
+        assert!(diag.slip_margin.len() == 2 && diag.compensation_potential != 0.0);
     }
 }
 

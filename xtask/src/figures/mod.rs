@@ -16,7 +16,7 @@ mod ticks;
 
 pub use canvas::save;
 pub use legend::{Entry, Key};
-pub use lines::COLORS;
+pub use lines::{COLORS, LineFigure, Panel, x_range};
 pub use map::{Curve, MapFigure};
 pub use run::plot_run;
 pub use stability::{plot_spectral_abscissa, plot_stability_map};

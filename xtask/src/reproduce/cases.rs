@@ -43,6 +43,11 @@ pub const CASES: &[Case] = &[
         scenario: "scenarios/allegro_box.toml",
         about: "the vendored Allegro right hand (16 DOF, fixed palm) turning a box held by three fingers and the thumb",
     },
+    Case {
+        stem: "allegro_gravity",
+        scenario: "scenarios/allegro_gravity.toml",
+        about: "allegro_box in gravity, the paper's law plus gravity compensation (beyond the paper)",
+    },
 ];
 
 /// What the report says about a run.

@@ -6,10 +6,13 @@
 //! 2. the stability map by simulation: `softgrasp sweep scenarios/sweeps/paper_map.toml`
 //!    (`sweep/`);
 //! 3. the same map by linearization at the grasp equilibrium (`stability/`);
-//! 4. the map figures, `REPORT.md`, and the key numbers against
+//! 4. the studies beyond the paper: gravity, friction, sensor, tracking, disturbances
+//!    (`figures/beyond/`, in process);
+//! 5. the map figures, `REPORT.md`, and the key numbers against
 //!    `docs/reproduction.expected.json` (`--check` fails on a difference; `--bless` rewrites
 //!    the file).
 
+mod beyond;
 mod cases;
 mod expected;
 mod report;
@@ -65,6 +68,15 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
         results.push(result);
     }
 
+    // Beyond the paper.
+    let beyond = beyond::reproduce(root, &out)?;
+    beyond::measure(&beyond, &mut measured);
+    eprintln!(
+        "beyond the paper: {} figures in {}",
+        beyond.figures.len() / 2,
+        out.join("figures").join("beyond").display()
+    );
+
     // 2. The map by simulation (the sweep shows its own progress bar on a terminal).
     let sweep_dir = out.join("sweep");
     let mut cmd = Command::new(bin);
@@ -109,7 +121,14 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
     )?);
     let agreement = report::agreement(&map, &linear);
     report::measure_maps(&map, &linear, &agreement, &mut measured);
-    let text = report::write(root, &out, &results, &map, &linear, &agreement, &stability_figures);
+    let mut text =
+        report::write(root, &out, &results, &map, &linear, &agreement, &stability_figures);
+    let friction: Vec<(&str, f64)> = cases::CASES
+        .iter()
+        .zip(&results)
+        .map(|(c, r)| (c.stem, r.summary.friction_needed))
+        .collect();
+    beyond::write(&mut text, &out, &beyond, &friction);
     let report_path = out.join("REPORT.md");
     std::fs::write(&report_path, text).map_err(|e| format!("{}: {e}", report_path.display()))?;
     eprintln!("{}", report::map_line(&map, &linear, &agreement));

@@ -10,7 +10,7 @@ use super::expected::Measured;
 use super::stability::LinearResults;
 
 /// Four significant digits, scientific notation outside `[1e-3, 1e4)`.
-fn g(x: f64) -> String {
+pub(super) fn g(x: f64) -> String {
     let a = x.abs();
     if !x.is_finite() {
         format!("{x}")
@@ -71,6 +71,7 @@ pub fn measure_case(case: &Case, r: &CaseResult, m: &mut Measured) {
         }
     }
     m.number(key("max_energy_increase"), s.max_energy_increase);
+    m.number(key("friction_needed"), s.friction_needed);
     m.number(key("simulated_time"), s.simulated_time);
     if let Some(t) = s.fault.as_ref().and_then(|f| f.time) {
         m.number(key("fault_time"), t);

@@ -167,6 +167,7 @@ pub fn scenario(n: usize, urdf_text: &str) -> Result<String, String> {
                 stiffness: STIFFNESS,
                 damping_coefficient: 1.0,
                 twist_viscosity: Some(1.0e-3),
+                friction: None,
             })
             .collect(),
         control: ControlSpec {
@@ -179,6 +180,8 @@ pub fn scenario(n: usize, urdf_text: &str) -> Result<String, String> {
             attitude_gain: 0.024,
             desired_attitude: AttitudeSpec::AxisAngle([0.1, 0.2, 0.2]),
             terms: None,
+            trajectory: None,
+            gravity_compensation: None,
         },
         initial: InitialSpec { q_guess: Some(q_guess(n)), settle: None },
         simulation: SimulationSpec {
@@ -188,7 +191,10 @@ pub fn scenario(n: usize, urdf_text: &str) -> Result<String, String> {
             baumgarte: None,
             face_margin: None,
             max_steps: None,
+            on_slip: None,
         },
+        sensor: None,
+        disturbances: Vec::new(),
     };
     let body =
         toml::to_string(&spec).map_err(|e| format!("scenarios/scaling/{}.toml: {e}", stem(n)))?;
