@@ -19,6 +19,10 @@ pub(crate) struct SensorState {
     queue: VecDeque<(f64, Matrix3<f64>)>,
     /// Time of the next sample.
     next_sample: f64,
+    /// The end of the last accepted step: deliveries up to it are seen from it on; later ones
+    /// only strictly after their time, so that a step ending at a delivery integrates up to
+    /// it with the value held before (the left limit).
+    released: f64,
     /// Start time and count of samples taken (sample `k` is at `start + k / rate`).
     start: f64,
     taken: u64,
@@ -32,6 +36,7 @@ impl SensorState {
             settings,
             queue: VecDeque::new(),
             next_sample: 0.0,
+            released: f64::NEG_INFINITY,
             start: 0.0,
             taken: 0,
             rng: ChaCha8Rng::seed_from_u64(settings.seed),
@@ -55,6 +60,7 @@ impl SensorState {
         self.queue.push_back((f64::NEG_INFINITY, *R_WO));
         self.rng = ChaCha8Rng::seed_from_u64(self.settings.seed);
         (self.start, self.taken, self.next_sample) = (t, 0, t);
+        self.released = t;
         self.sample(t, R_WO, t, R_WO);
     }
 
@@ -81,14 +87,17 @@ impl SensorState {
         while self.queue.len() >= 2 && self.queue[1].0 <= t1 + eps {
             self.queue.pop_front();
         }
+        self.released = t1;
     }
 
-    /// The attitude the controller sees at `t`: the last sample delivered by then (the oldest
-    /// held, if none is yet), `None` before [`SensorState::reset`]. Changes nothing, so stages
-    /// and retried steps at earlier times read consistently.
+    /// The attitude the controller sees at `t`: the last sample delivered before `t` (or at
+    /// `t`, once a step has ended there), the oldest held if none is yet; `None` before
+    /// [`SensorState::reset`]. Changes nothing, so stages and retried steps at earlier times
+    /// read consistently.
     pub(crate) fn read(&self, t: f64) -> Option<Matrix3<f64>> {
         let eps = 1e-12 * t.abs().max(1.0);
-        let delivered = self.queue.iter().rev().find(|(t_d, _)| *t_d <= t + eps);
+        let seen = |t_d: f64| t_d < t - eps || t_d <= self.released + eps;
+        let delivered = self.queue.iter().rev().find(|(t_d, _)| seen(*t_d));
         delivered.or(self.queue.front()).map(|(_, R)| *R)
     }
 }
