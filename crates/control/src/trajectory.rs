@@ -27,33 +27,32 @@ pub enum AttitudeTrajectory {
 impl AttitudeTrajectory {
     /// Checks the waypoints (times finite, positive and increasing, rotations, each turn below
     /// [`MAX_WAYPOINT_TURN`] from the one before, starting at `R_d`) or the rate (finite).
-    /// An error names the waypoint (from 0).
+    /// An error is named `angular_velocity`, or `waypoint_time` or `waypoint_turn` with the
+    /// waypoint's index (from 0).
     pub fn validate(&self, R_d: &Matrix3<f64>) -> Result<(), ControlError> {
-        let bad = |index, value, expected| {
-            Err(ControlError::InvalidGain { name: "trajectory", index, value, expected })
+        let bad = |name, index, value, expected| {
+            Err(ControlError::InvalidGain { name, index, value, expected })
         };
         match self {
             Self::Constant => Ok(()),
             Self::Rate(w) => match w.iter().find(|x| !x.is_finite()) {
-                Some(&x) => bad(None, x, "a finite angular velocity"),
+                Some(&x) => bad("angular_velocity", None, x, "finite"),
                 None => Ok(()),
             },
             Self::Waypoints(points) => {
                 let (mut t_prev, mut r_prev) = (0.0, *R_d);
                 for (k, (t, r)) in points.iter().enumerate() {
                     if !(t.is_finite() && *t > t_prev) {
-                        return bad(
-                            Some(k),
-                            *t,
-                            "a finite time after the previous waypoint's (0 first)",
-                        );
+                        let expected = "a finite time after the previous waypoint's (0 first)";
+                        return bad("waypoint_time", Some(k), *t, expected);
                     }
                     if !is_rotation(r, 1e-9) {
                         return Err(ControlError::NotARotation);
                     }
                     let turn = so3::log(&(r * r_prev.transpose())).norm();
                     if turn > MAX_WAYPOINT_TURN {
-                        return bad(Some(k), turn, "a turn from the previous waypoint below pi");
+                        let expected = "a turn from the previous waypoint below pi";
+                        return bad("waypoint_turn", Some(k), turn, expected);
                     }
                     (t_prev, r_prev) = (*t, *r);
                 }

@@ -62,21 +62,24 @@ fn ill_defined_trajectories_are_refused() {
     let turn = |a: f64| so3::exp(&Vector3::new(0.0, 0.0, a));
     let invalid = |traj: AttitudeTrajectory| traj.validate(&r0).unwrap_err();
     let index = |e: ControlError| match e {
-        ControlError::InvalidGain { name: "trajectory", index, .. } => index,
+        ControlError::InvalidGain { name, index, .. } => (name, index),
         e => panic!("{e}"),
     };
     // Times not after the previous one (0 first).
-    assert_eq!(index(invalid(AttitudeTrajectory::Waypoints(vec![(0.0, turn(0.1))]))), Some(0));
+    assert_eq!(
+        index(invalid(AttitudeTrajectory::Waypoints(vec![(0.0, turn(0.1))]))),
+        ("waypoint_time", Some(0))
+    );
     let back = AttitudeTrajectory::Waypoints(vec![(1.0, turn(0.1)), (0.5, turn(0.2))]);
-    assert_eq!(index(invalid(back)), Some(1));
+    assert_eq!(index(invalid(back)), ("waypoint_time", Some(1)));
     let nan = AttitudeTrajectory::Waypoints(vec![(f64::NAN, turn(0.1))]);
-    assert_eq!(index(invalid(nan)), Some(0));
+    assert_eq!(index(invalid(nan)), ("waypoint_time", Some(0)));
     // A half turn between waypoints has no unique geodesic; just below it is fine.
     let half = AttitudeTrajectory::Waypoints(vec![
         (1.0, turn(0.5)),
         (2.0, turn(0.5 + std::f64::consts::PI)),
     ]);
-    assert_eq!(index(invalid(half)), Some(1));
+    assert_eq!(index(invalid(half)), ("waypoint_turn", Some(1)));
     AttitudeTrajectory::Waypoints(vec![(1.0, turn(MAX_WAYPOINT_TURN - 1e-6))])
         .validate(&r0)
         .unwrap();
@@ -85,6 +88,6 @@ fn ill_defined_trajectories_are_refused() {
     assert_eq!(invalid(scaled), ControlError::NotARotation);
     assert_eq!(
         index(invalid(AttitudeTrajectory::Rate(Vector3::new(0.0, f64::INFINITY, 0.0)))),
-        None
+        ("angular_velocity", None)
     );
 }

@@ -543,12 +543,14 @@ impl Builder {
             }
         };
         controller.with_trajectory(trajectory).map_err(|e| match e {
-            ControlError::InvalidGain { index: Some(k), value, expected, .. } => {
-                let what = if expected.starts_with("a turn") { "attitude" } else { "t" };
-                self.err(
-                    format!("{field}.waypoints[{k}].{what}"),
-                    format!("{} must be {expected}", Num(value)),
-                )
+            ControlError::InvalidGain { name, index, value, expected } => {
+                let at = |what| format!("{field}.waypoints[{}].{what}", index.unwrap_or(0));
+                let path = match name {
+                    "waypoint_time" => at("t"),
+                    "waypoint_turn" => at("attitude"),
+                    name => format!("{field}.{name}"),
+                };
+                self.err(path, format!("{} must be {expected}", Num(value)))
             }
             e => self.err(field, e.to_string()),
         })

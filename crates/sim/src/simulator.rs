@@ -40,6 +40,14 @@ impl Default for AdaptiveSettings {
 }
 
 impl Integration {
+    /// The longest step it takes, s.
+    fn longest_step(&self) -> f64 {
+        match self {
+            Self::Rk4 { step } => *step,
+            Self::DormandPrince(s) => s.h_max,
+        }
+    }
+
     fn validate(&self) -> Result<(), SimError> {
         let positive: &[(&'static str, f64)] = match self {
             Self::Rk4 { step } => &[("time step", *step)],
@@ -112,9 +120,9 @@ impl<C: Controller> Simulator<C> {
             let (name, expected) = ("start time", "finite");
             return Err(SimError::InvalidParameter { name, value: t, expected });
         }
-        let (h, h_max) = match integration {
-            Integration::Rk4 { step } => (step, step),
-            Integration::DormandPrince(s) => (s.h_initial.min(s.h_max), s.h_max),
+        let h = match integration {
+            Integration::Rk4 { step } => step,
+            Integration::DormandPrince(s) => s.h_initial.min(s.h_max),
         };
         let mut sim = Self {
             stepper: Stepper::new(system, controller),
@@ -127,7 +135,7 @@ impl<C: Controller> Simulator<C> {
             sample_interval: None,
             step_limit: usize::MAX,
         };
-        sim.stepper.ws.start_sensor(t, &sim.state.R_WO, h_max);
+        sim.stepper.ws.start_sensor(t, &sim.state.R_WO, integration.longest_step());
         sim.stepper.evaluate(&sim.state, t)?;
         Ok(sim)
     }
@@ -193,18 +201,15 @@ impl<C: Controller> Simulator<C> {
         self.steps
     }
 
-    /// Puts the simulation at `state` and time `t` and evaluates there. On an error the
-    /// simulation keeps its previous state.
+    /// Puts the simulation at `state` and time `t`, starts the attitude sensor (if any) over
+    /// there, and evaluates. On an error the simulation keeps its previous state (the sensor
+    /// has started over all the same).
     pub fn set_state(&mut self, state: &State, t: f64) -> Result<(), SimError> {
         if (state.q.len(), state.v.len()) != (self.state.q.len(), self.state.v.len()) {
             let (n, found) = (self.state.q.len(), state.q.len());
             return Err(SimError::DimensionMismatch { what: "state joints", expected: n, found });
         }
-        let h_max = match self.integration {
-            Integration::Rk4 { step } => step,
-            Integration::DormandPrince(s) => s.h_max,
-        };
-        self.stepper.ws.start_sensor(t, &state.R_WO, h_max);
+        self.stepper.ws.start_sensor(t, &state.R_WO, self.integration.longest_step());
         self.stepper.evaluate(state, t)?;
         self.state.copy_from(state);
         self.t = t;

@@ -27,6 +27,8 @@ const LATENCIES: [f64; 14] =
     [0.0, 0.025, 0.05, 0.075, 0.1, 0.125, 0.15, 0.175, 0.2, 0.3, 0.4, 0.6, 0.8, 1.0];
 /// Noise levels studied (σ per axis), rad.
 const NOISES: [f64; 7] = [0.0, 0.001, 0.002, 0.005, 0.01, 0.02, 0.05];
+/// The sensor studies' peak error is taken over the run's last this many seconds.
+const STEADY_S: f64 = 10.0;
 /// The torque pulse: start, duration (s) and torque about world z (N·m).
 pub const PULSE: (f64, f64, f64) = (15.0, 0.1, 0.01);
 
@@ -49,8 +51,12 @@ impl Curves {
         }
     }
 
+    /// The largest attitude error over the last [`STEADY_S`] seconds (the start's own error
+    /// would hide what the sensor does).
     fn peak_error(&self) -> f64 {
-        self.attitude_error.iter().copied().fold(0.0, f64::max)
+        let t_end = *self.t.last().unwrap_or(&0.0);
+        let late = self.t.iter().zip(&self.attitude_error).filter(|(t, _)| **t >= t_end - STEADY_S);
+        late.fold(0.0, |m, (_, e)| m.max(*e))
     }
 
     fn converged(&self) -> bool {
@@ -78,21 +84,39 @@ pub struct Beyond {
     pub figures: Vec<PathBuf>,
 }
 
-fn load(root: &Path, file: &str, patch: impl FnOnce(&mut toml::Table)) -> Result<Scenario, String> {
+/// `file` with `patch` applied to its table.
+fn load(
+    root: &Path,
+    file: &str,
+    patch: impl FnOnce(&mut toml::Table) -> Result<(), String>,
+) -> Result<Scenario, String> {
     let path = root.join(file);
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
     let mut table: toml::Table = toml::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
-    patch(&mut table);
+    patch(&mut table)?;
     Scenario::from_table(table, &path).map_err(|e| e.to_string())
 }
 
-/// `value` (TOML) at `key` of the table `section` (created if missing).
-fn set(table: &mut toml::Table, section: &str, key: &str, value: &str) {
-    let v: toml::Table = toml::from_str(&format!("v = {value}")).unwrap_or_default();
-    let entry = table.entry(section).or_insert_with(|| toml::Value::Table(toml::Table::new()));
-    if let (Some(t), Some(v)) = (entry.as_table_mut(), v.get("v")) {
-        t.insert(key.to_string(), v.clone());
-    }
+/// `text` (a TOML value) at `key` of `table`, or of its table `section` (made if missing).
+fn set(
+    table: &mut toml::Table,
+    section: Option<&str>,
+    key: &str,
+    text: &str,
+) -> Result<(), String> {
+    let parsed: toml::Table =
+        toml::from_str(&format!("v = {text}")).map_err(|e| format!("{text}: {e}"))?;
+    let value = parsed.get("v").cloned().ok_or(format!("{text}: no value"))?;
+    let target = match section {
+        None => table,
+        Some(s) => table
+            .entry(s)
+            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
+            .as_table_mut()
+            .ok_or(format!("{s} is not a table"))?,
+    };
+    target.insert(key.to_string(), value);
+    Ok(())
 }
 
 /// The curves of a run's in-memory record.
@@ -133,16 +157,14 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
         ("no compensation", None),
     ] {
         let s = load(root, GRAVITY, |t| match mass {
-            Some(scale) => set(
-                t,
-                "control",
-                "gravity_compensation",
-                &format!("{{ object_mass = {} }}", 0.03 * scale),
-            ),
+            Some(scale) => {
+                let spec = format!("{{ object_mass = {} }}", 0.03 * scale);
+                set(t, Some("control"), "gravity_compensation", &spec)
+            }
             None => {
-                if let Some(c) = t.get_mut("control").and_then(toml::Value::as_table_mut) {
-                    c.remove("gravity_compensation");
-                }
+                let control = t.get_mut("control").and_then(toml::Value::as_table_mut);
+                let removed = control.and_then(|c| c.remove("gravity_compensation"));
+                removed.map(|_| ()).ok_or(format!("{GRAVITY}: no gravity_compensation"))
             }
         })?;
         let outcome = run(&s, s.duration, Record::new(&s.system, &s.controller), |_| {
@@ -154,18 +176,12 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
 
     // The sensor: latency at 60 Hz without noise, then noise at 60 Hz without latency; settling
     // does not see the sensor (its attitude term is off), so every run starts from one settle.
-    let base = load(root, PAPER, |_| {})?;
+    let base = load(root, PAPER, |_| Ok(()))?;
     let settled = settle(&base).map_err(|e| e.to_string())?;
     let sensor_run = |latency: f64, noise: f64| -> Result<Curves, String> {
-        let s = load(root, PAPER, |t| {
-            let spec = format!(
-                "{{ rate = {SENSOR_RATE}, latency = {latency}, noise = {noise}, seed = 1 }}"
-            );
-            let v: toml::Table = toml::from_str(&format!("v = {spec}")).unwrap_or_default();
-            if let Some(v) = v.get("v") {
-                t.insert("sensor".into(), v.clone());
-            }
-        })?;
+        let spec =
+            format!("{{ rate = {SENSOR_RATE}, latency = {latency}, noise = {noise}, seed = 1 }}");
+        let s = load(root, PAPER, |t| set(t, None, "sensor", &spec))?;
         curves(&format!("latency {latency} s, noise {noise} rad"), &attitude_control(&s, &settled))
     };
     let latency = LATENCIES
@@ -181,13 +197,13 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
     let s = load(root, PAPER, |t| {
         set(
             t,
-            "control",
+            Some("control"),
             "trajectory",
             "{ kind = \"waypoints\", waypoints = [\
             { t = 10.0, attitude = { axis_angle = [0.2, 0.2, 0.0] } }, \
             { t = 18.0, attitude = { axis_angle = [0.0, 0.3, -0.1] } }, \
             { t = 24.0, attitude = { axis_angle = [0.0, 0.0, 0.0] } }] }",
-        );
+        )
     })?;
     let outcome = attitude_control(&s, &settled);
     let tracking = curves("tracking", &outcome)?;
@@ -201,15 +217,9 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
     // A torque pulse after convergence, against the same run without it.
     let quiet = curves("no pulse", &attitude_control(&base, &settled))?;
     let (start, duration, torque) = PULSE;
-    let s = load(root, PAPER, |t| {
-        let spec = format!(
-            "[{{ start = {start}, duration = {duration}, torque = [0.0, 0.0, {torque}] }}]"
-        );
-        let v: toml::Table = toml::from_str(&format!("v = {spec}")).unwrap_or_default();
-        if let Some(v) = v.get("v") {
-            t.insert("disturbance".into(), v.clone());
-        }
-    })?;
+    let spec =
+        format!("[{{ start = {start}, duration = {duration}, torque = [0.0, 0.0, {torque}] }}]");
+    let s = load(root, PAPER, |t| set(t, None, "disturbance", &spec))?;
     let pushed = curves("torque pulse", &attitude_control(&s, &settled))?;
 
     let mut beyond = Beyond {
@@ -257,7 +267,7 @@ fn plot(b: &Beyond, dir: &Path) -> Result<Vec<PathBuf>, String> {
         let finals: Vec<f64> = points.iter().map(|p| p.curves.final_error()).collect();
         let peaks: Vec<f64> = points.iter().map(|p| p.curves.peak_error()).collect();
         panel.add("final (30 s; none: a fault)", &x, &finals);
-        panel.add("peak", &x, &peaks);
+        panel.add(&format!("peak over the last {STEADY_S} s"), &x, &peaks);
         panel.add(
             &format!("converged below {CONVERGED_RAD} rad"),
             &x,
@@ -367,28 +377,31 @@ pub fn measure(b: &Beyond, m: &mut Measured) {
     m.number("disturbance.recovery_time", since.unwrap_or(f64::NAN));
 }
 
+/// The PNG `name` of `files` as Markdown, relative to the report.
 fn image(out: &Path, files: &[PathBuf], name: &str, caption: &str) -> String {
     files
         .iter()
         .find(|f| {
             f.extension().is_some_and(|e| e == "png") && f.file_stem().is_some_and(|s| s == name)
         })
-        .map(|f| format!("![{caption}]({})\n", f.strip_prefix(out).unwrap_or(f).display()))
-        .unwrap_or_default()
+        .map_or_else(
+            || format!("(figure {name}.png was not drawn)\n"),
+            |f| format!("![{caption}]({})\n", f.strip_prefix(out).unwrap_or(f).display()),
+        )
 }
 
 /// The report's section: one paragraph and one figure per study; `friction` is each shipped
-/// case's stem and the friction it needs.
-pub fn write(r: &mut String, out: &Path, b: &Beyond, friction: &[(&str, f64)]) {
+/// case's stem, the friction it needs and its fault's kind.
+pub fn write(r: &mut String, out: &Path, b: &Beyond, friction: &[(&str, f64, Option<String>)]) {
     let _ = writeln!(r, "## Beyond the paper\n");
     let _ = writeln!(r, "What each of the paper's simplifications costs (docs/model.md §12).\n");
 
     let _ = writeln!(r, "### Gravity and its compensation\n");
     let row = |(c, sag): &(Curves, f64)| {
         format!(
-            "{}: settled {} m below the grasp, attitude error {} rad at {} s{}",
+            "{}: settled at {} m from the grasp's height, attitude error {} rad at {} s{}",
             c.label,
-            g(*sag),
+            g(-*sag),
             g(c.final_error()),
             g(*c.t.last().unwrap_or(&0.0)),
             c.fault.as_ref().map_or(String::new(), |f| format!(" ({f})"))
@@ -407,8 +420,17 @@ pub fn write(r: &mut String, out: &Path, b: &Beyond, friction: &[(&str, f64)]) {
     r.push_str(&image(out, &b.figures, "gravity", "gravity"));
 
     let _ = writeln!(r, "\n### Friction\n");
-    let list: Vec<String> =
-        friction.iter().map(|(stem, mu)| format!("{stem} μ ≥ {}", g(*mu))).collect();
+    let list: Vec<String> = friction
+        .iter()
+        .map(|(stem, mu, fault)| match fault {
+            None => format!("{stem} μ ≥ {}", g(*mu)),
+            // Near a lost contact f → 0 while λ does not: the ratio grows without bound.
+            Some(kind) => format!(
+                "{stem} μ ≥ {} (up to its {kind} fault, where a contact force falls to zero)",
+                g(*mu)
+            ),
+        })
+        .collect();
     let _ = writeln!(
         r,
         "The rolling constraint holds each fingertip with the tangential force `(λ_X, λ_Z)`; a \
@@ -424,7 +446,7 @@ pub fn write(r: &mut String, out: &Path, b: &Beyond, friction: &[(&str, f64)]) {
             .iter()
             .map(|p| {
                 format!(
-                    "{} {unit}: {} (peak {})",
+                    "{} {unit}: {} (peak over the last {STEADY_S} s {})",
                     g(p.value * scale),
                     g(p.curves.final_error()),
                     g(p.curves.peak_error())

@@ -123,10 +123,13 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
     report::measure_maps(&map, &linear, &agreement, &mut measured);
     let mut text =
         report::write(root, &out, &results, &map, &linear, &agreement, &stability_figures);
-    let friction: Vec<(&str, f64)> = cases::CASES
+    let friction: Vec<(&str, f64, Option<String>)> = cases::CASES
         .iter()
         .zip(&results)
-        .map(|(c, r)| (c.stem, r.summary.friction_needed))
+        .map(|(c, r)| {
+            let s = &r.summary;
+            (c.stem, s.friction_needed, s.fault.as_ref().map(|f| f.kind.clone()))
+        })
         .collect();
     beyond::write(&mut text, &out, &beyond, &friction);
     let report_path = out.join("REPORT.md");
