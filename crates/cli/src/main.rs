@@ -4,7 +4,6 @@
 mod bench;
 mod dynamics;
 mod input;
-mod output;
 mod run;
 mod sweep;
 mod view;

@@ -1,8 +1,7 @@
 //! `softgrasp run`: a scenario file in; `timeseries.csv`, `summary.json` and
 //! `scenario.resolved.json` out (`docs/outputs.md`), as one set.
 
-use crate::output::RunDir;
-use softgrasp_scenario::{Record, Scenario, Summary};
+use softgrasp_scenario::{Record, RunDir, Scenario, Summary};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -125,9 +124,7 @@ pub fn run(args: &Args) -> Result<Ended, String> {
         .finish()
         .map_err(|e| format!("{}: cannot write: {e}", out.join("timeseries.csv").display()))?;
     let summary = Summary::new(&scenario, &outcome, wall);
-    dir.write("summary.json", &pretty(&summary)?)?;
-    let resolved = softgrasp_scenario::resolved(&scenario, &outcome.settled, duration);
-    dir.write("scenario.resolved.json", &pretty(&resolved)?)?;
+    softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)?;
     dir.commit()?;
 
     let signal = signals.received().filter(|_| outcome.interrupted);
@@ -180,14 +177,6 @@ fn progress_bar(duration: f64) -> Option<indicatif::ProgressBar> {
         bar.set_style(style);
     }
     Some(bar)
-}
-
-fn pretty(v: &impl serde::Serialize) -> Result<String, String> {
-    // Through a JSON value: its object keys come out sorted, as they always have.
-    let value = serde_json::to_value(v).map_err(|e| format!("cannot write JSON: {e}"))?;
-    serde_json::to_string_pretty(&value)
-        .map(|s| s + "\n")
-        .map_err(|e| format!("cannot write JSON: {e}"))
 }
 
 #[cfg(test)]

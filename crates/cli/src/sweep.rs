@@ -1,8 +1,7 @@
 //! `softgrasp sweep`: a sweep file in; `sweep.csv` (one row per run) and `sweep.json` out
 //! (`docs/sweeps.md`), as one set.
 
-use crate::output::RunDir;
-use softgrasp_scenario::{Outcome, Sweep, csv_fields, shard};
+use softgrasp_scenario::{Outcome, RunDir, Sweep, csv_fields, shard};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};

@@ -29,6 +29,7 @@ mod exact;
 mod file;
 mod ik;
 mod limits;
+mod output;
 mod record;
 mod run;
 mod summary;
@@ -42,6 +43,7 @@ pub use error::ScenarioError;
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
 pub use limits::{BOUNDS, MAX_GRAVITY};
+pub use output::{RunDir, pretty_json, write_run_files, write_timeseries};
 pub use record::{
     ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, CONSTRAINT_RESIDUAL, ColumnGroup,
     DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DESIRED_ATTITUDE, DL_MISMATCH, ENERGY, FORCE,
@@ -49,7 +51,7 @@ pub use record::{
     OTHER_POWER, PENETRATION, POWER_RESIDUAL, Presence, Record, Repeat, RowStats, TIME,
     TWIST_DISSIPATION, format_number, markdown_table,
 };
-pub use run::{Phase, RunOutcome, Settled, run, run_settled, settle};
+pub use run::{Phase, RunOutcome, Settled, run, run_settled, run_settled_with, settle};
 pub use summary::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, Summary, resolved};
 pub use sweep::{
     ClassifySpec, MAX_RUNS, Mode, Outcome, ParameterSpec, SampleSpec, Sweep, SweepFile, SweepRow,

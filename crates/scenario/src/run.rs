@@ -3,7 +3,7 @@
 use std::ops::ControlFlow;
 
 use crate::{Record, Scenario};
-use softgrasp_control::PaperController;
+use softgrasp_control::Controller;
 use softgrasp_sim::{Diagnostics, Integration, SimError, Simulator, State};
 
 /// The state attitude control starts from.
@@ -110,6 +110,21 @@ pub fn run_settled(
     scenario: &Scenario,
     settled: Result<Settled, SimError>,
     duration: f64,
+    record: Record,
+    progress: impl FnMut(f64) -> ControlFlow<()>,
+) -> RunOutcome {
+    let controller = scenario.controller.clone();
+    run_settled_with(scenario, settled, controller, duration, record, progress)
+}
+
+/// [`run_settled`] with another controller for attitude control (the settling phase is the
+/// scenario's, as [`settle`] does it); `record` made for the scenario's system and
+/// `controller`.
+pub fn run_settled_with<C: Controller>(
+    scenario: &Scenario,
+    settled: Result<Settled, SimError>,
+    controller: C,
+    duration: f64,
     mut record: Record,
     mut progress: impl FnMut(f64) -> ControlFlow<()>,
 ) -> RunOutcome {
@@ -126,7 +141,7 @@ pub fn run_settled(
             return RunOutcome { record, settled, steps: 0, fault, interrupted: false };
         }
     };
-    let (system, controller) = (scenario.system.clone(), scenario.controller.clone());
+    let system = scenario.system.clone();
     let start = settled.state.clone();
     let sim = Simulator::new(system, controller, scenario.integration, start, 0.0)
         .and_then(|s| s.with_sample_interval(scenario.record_interval))
@@ -144,7 +159,7 @@ pub fn run_settled(
     let eps = 1e-9 * interval;
     let mut rows_done = 0usize;
     let mut interrupted = false;
-    let mut observe = |sim: &Simulator<PaperController>| {
+    let mut observe = |sim: &Simulator<C>| {
         let (t, state, ws) = (sim.t(), sim.state(), sim.workspace());
         // The energy balance at every step; Δλ and the rest only for rows.
         softgrasp_sim::compute_energy(sim.system(), ws, sim.controller(), state, t, &mut diag);

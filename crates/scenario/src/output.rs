@@ -1,4 +1,5 @@
-//! A run's output directory, written as one set: the files go into a fresh temporary directory
+//! A run's output directory, written as one set (the command line's and the Python
+//! package's): the files go into a fresh temporary directory
 //! beside the target, which replaces the target only when every file is complete. Until then
 //! the previous set stays as it was; a run that fails or is killed leaves at most a hidden
 //! temporary directory behind, never a mixed or half-written set. A lock beside the target
@@ -8,6 +9,8 @@ use std::fs::{File, OpenOptions};
 use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
+
+use crate::{Record, RunOutcome, Scenario, Summary};
 
 /// The temporary directory of one run and the target it will replace.
 pub struct RunDir {
@@ -114,6 +117,42 @@ impl Drop for RunDir {
             let _ = std::fs::remove_dir_all(&self.tmp);
         }
     }
+}
+
+/// A value as pretty JSON with a closing newline (through a JSON value: object keys sorted,
+/// as the output files always have them).
+pub fn pretty_json(v: &impl serde::Serialize) -> Result<String, String> {
+    let value = serde_json::to_value(v).map_err(|e| format!("cannot write JSON: {e}"))?;
+    serde_json::to_string_pretty(&value)
+        .map(|s| s + "\n")
+        .map_err(|e| format!("cannot write JSON: {e}"))
+}
+
+/// Writes an in-memory record as `timeseries.csv` writes a streamed one
+/// ([`Record::streaming`]): the header, then every row.
+pub fn write_timeseries(record: &Record, out: impl Write) -> Result<(), String> {
+    let mut writer = csv::WriterBuilder::new().has_headers(false).from_writer(out);
+    let fail = |e: &dyn std::fmt::Display| format!("cannot write: {e}");
+    writer.write_record(record.header()).map_err(|e| fail(&e))?;
+    let values = record.values().ok_or("a streamed record has no rows in memory")?;
+    for row in values.chunks(record.width().max(1)) {
+        writer.write_record(row.iter().map(|x| crate::format_number(*x))).map_err(|e| fail(&e))?;
+    }
+    writer.flush().map_err(|e| fail(&e))
+}
+
+/// Writes `summary.json` and `scenario.resolved.json` of a run of `scenario` for `duration`
+/// seconds into `dir` (`docs/outputs.md`).
+pub fn write_run_files(
+    dir: &RunDir,
+    scenario: &Scenario,
+    outcome: &RunOutcome,
+    summary: &Summary,
+    duration: f64,
+) -> Result<(), String> {
+    dir.write("summary.json", &pretty_json(summary)?)?;
+    let resolved = crate::resolved(scenario, &outcome.settled, duration);
+    dir.write("scenario.resolved.json", &pretty_json(&resolved)?)
 }
 
 /// A name no other run uses: the process id and the time in nanoseconds.

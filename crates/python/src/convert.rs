@@ -1,0 +1,145 @@
+//! NumPy arrays in and out: shapes and values checked, with a `ValueError` naming the argument.
+
+use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
+use numpy::ndarray::Array2;
+use numpy::{
+    PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods,
+};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use crate::value_error;
+
+/// A float64 vector argument: borrowed from a contiguous NumPy array, or converted.
+pub enum Vector<'py> {
+    Borrowed(PyReadonlyArray1<'py, f64>),
+    Owned(Vec<f64>),
+}
+
+impl Vector<'_> {
+    pub fn as_slice(&self) -> &[f64] {
+        match self {
+            // Only contiguous arrays are kept borrowed.
+            Self::Borrowed(a) => a.as_slice().unwrap_or(&[]),
+            Self::Owned(v) => v,
+        }
+    }
+}
+
+/// `(7,)`, `(3, 3)`: a shape as NumPy prints it.
+fn shape_text(shape: &[usize]) -> String {
+    match shape {
+        [n] => format!("({n},)"),
+        _ => format!("({})", shape.iter().map(|d| d.to_string()).collect::<Vec<_>>().join(", ")),
+    }
+}
+
+/// Any array-like as a float64 NumPy array (no copy for one already).
+fn as_float_array<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
+        return Ok(a.clone());
+    }
+    let py = obj.py();
+    let np = py.import("numpy")?;
+    let kwargs = PyDict::new(py);
+    kwargs.set_item("dtype", "float64")?;
+    let converted = np
+        .call_method("asarray", (obj,), Some(&kwargs))
+        .map_err(|e| value_error(format!("{name}: not an array of numbers ({e})")))?;
+    converted
+        .cast_into::<PyArrayDyn<f64>>()
+        .map_err(|_| value_error(format!("{name}: not an array of numbers")))
+}
+
+/// The first non-finite element, as an error naming `name`.
+fn check_finite(name: &str, values: &[f64]) -> PyResult<()> {
+    match values.iter().position(|x| !x.is_finite()) {
+        Some(i) => Err(value_error(format!("{name}[{i}] = {} is not finite", values[i]))),
+        None => Ok(()),
+    }
+}
+
+/// A vector argument `name` of length `len`, every element finite.
+pub fn vector<'py>(obj: &Bound<'py, PyAny>, name: &str, len: usize) -> PyResult<Vector<'py>> {
+    // The fast path: a float64 vector of the right length.
+    let v = if let Ok(a) = obj.cast::<PyArray1<f64>>() {
+        let a = a.readonly();
+        if a.is_contiguous() { Vector::Borrowed(a) } else { Vector::Owned(a.as_array().to_vec()) }
+    } else {
+        let a = as_float_array(obj, name)?;
+        if a.ndim() != 1 {
+            return Err(value_error(format!(
+                "{name}: expected shape ({len},), got {}",
+                shape_text(a.shape())
+            )));
+        }
+        Vector::Owned(a.readonly().as_array().iter().copied().collect())
+    };
+    let found = v.as_slice().len();
+    if found != len {
+        return Err(value_error(format!("{name}: expected shape ({len},), got ({found},)")));
+    }
+    check_finite(name, v.as_slice())?;
+    Ok(v)
+}
+
+/// A 3-vector argument, or zero when `None`.
+pub fn vector3_or_zero(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vector3<f64>> {
+    match obj {
+        None => Ok(Vector3::zeros()),
+        Some(o) if o.is_none() => Ok(Vector3::zeros()),
+        Some(o) => Ok(Vector3::from_column_slice(vector(o, name, 3)?.as_slice())),
+    }
+}
+
+/// A 1-D float64 array.
+pub fn array1<'py>(py: Python<'py>, values: &[f64]) -> Bound<'py, PyArray1<f64>> {
+    PyArray1::from_slice(py, values)
+}
+
+/// A 2-D float64 array of `rows` x `cols` from `at(i, j)` (C order).
+pub fn array2<'py>(
+    py: Python<'py>,
+    rows: usize,
+    cols: usize,
+    at: impl Fn(usize, usize) -> f64,
+) -> Bound<'py, PyArray2<f64>> {
+    PyArray2::from_owned_array(py, Array2::from_shape_fn((rows, cols), |(i, j)| at(i, j)))
+}
+
+pub fn dmatrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
+    array2(py, m.nrows(), m.ncols(), |i, j| m[(i, j)])
+}
+
+pub fn matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
+    array2(py, 3, 3, |i, j| m[(i, j)])
+}
+
+pub fn matrix3x<'py>(py: Python<'py>, m: &Matrix3xX<f64>) -> Bound<'py, PyArray2<f64>> {
+    array2(py, 3, m.ncols(), |i, j| m[(i, j)])
+}
+
+/// A 3 x 3 matrix argument (a rotation a Python controller returns, say).
+pub fn matrix3_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>> {
+    let a = as_float_array(obj, name)?;
+    if a.shape() != [3, 3] {
+        return Err(value_error(format!(
+            "{name}: expected shape (3, 3), got {}",
+            shape_text(a.shape())
+        )));
+    }
+    let ro = a.readonly();
+    let view = ro.as_array();
+    let m = Matrix3::from_fn(|i, j| view[[i, j]]);
+    check_finite(name, m.as_slice())?;
+    Ok(m)
+}
+
+/// A JSON value as Python objects (`json.loads` of its text).
+pub fn json_to_py<'py>(py: Python<'py>, value: &serde_json::Value) -> PyResult<Bound<'py, PyAny>> {
+    let text = serde_json::to_string(value).map_err(|e| value_error(format!("JSON: {e}")))?;
+    py.import("json")?.call_method1("loads", (text,))
+}

@@ -1,0 +1,418 @@
+//! `softgrasp.Scenario`: a scenario file, its run (with the paper's controller or one written
+//! in Python), and the result.
+
+use nalgebra::Matrix3;
+use numpy::{PyArray1, PyArray2};
+use pyo3::exceptions::PyTypeError;
+use pyo3::prelude::*;
+use pyo3::types::{PyDict, PyList};
+use softgrasp_contact::FingertipKinematics;
+use softgrasp_control::{ControlError, ControlInput, Controller};
+use softgrasp_scenario::{Record, RunDir, RunOutcome, Scenario, Summary};
+use std::ops::ControlFlow;
+use std::path::PathBuf;
+use std::sync::{Arc, Mutex, PoisonError};
+use std::time::Instant;
+
+use crate::convert::{array1, array2, json_to_py, matrix3, matrix3_arg, matrix3x, vector};
+use crate::{FaultError, input_error, value_error, warn_all};
+
+/// A scenario file, validated, with its initial grasp solved.
+#[pyclass(frozen, module = "softgrasp", name = "Scenario")]
+pub struct PyScenario {
+    scenario: Scenario,
+}
+
+/// What a run produced.
+///
+/// `columns` maps every column of `timeseries.csv` (docs/outputs.md) to a float64 array, in
+/// the file's order; `values` is the same table as one (rows x columns) array; `summary` is
+/// `summary.json` as a dict, `fault` its `fault` entry (`None`, or a dict with `time`, `kind`,
+/// `finger`, `phase` and `message`).
+#[pyclass(frozen, module = "softgrasp")]
+pub struct RunResult {
+    #[pyo3(get)]
+    columns: Py<PyDict>,
+    #[pyo3(get)]
+    values: Py<PyArray2<f64>>,
+    #[pyo3(get)]
+    summary: Py<PyAny>,
+    #[pyo3(get)]
+    fault: Py<PyAny>,
+    /// Whether the run stopped before its end (Ctrl-C, or an exception of a Python controller).
+    #[pyo3(get)]
+    interrupted: bool,
+    rows: usize,
+}
+
+#[pymethods]
+impl RunResult {
+    fn __len__(&self) -> usize {
+        self.rows
+    }
+
+    fn __repr__(&self, py: Python<'_>) -> String {
+        let how = if self.fault.is_none(py) { "" } else { ", stopped by a fault" };
+        let interrupted = if self.interrupted { ", interrupted" } else { "" };
+        format!("RunResult({} rows{how}{interrupted})", self.rows)
+    }
+}
+
+/// The kinematics of one fingertip, as a controller sees it (world frame, n joints).
+#[pyclass(frozen, module = "softgrasp")]
+pub struct Fingertip {
+    k: FingertipKinematics,
+}
+
+#[pymethods]
+impl Fingertip {
+    /// `x_0i` (3,): centre of the fingertip hemisphere.
+    #[getter]
+    fn p_W<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.k.p_W.as_slice())
+    }
+    /// Its velocity (3,).
+    #[getter]
+    fn v_W<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.k.v_W.as_slice())
+    }
+    /// Angular velocity of the fingertip link (3,).
+    #[getter]
+    fn omega_W<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.k.omega_W.as_slice())
+    }
+    /// `J_0i` (3 x n): the linear-velocity Jacobian of the centre.
+    #[getter]
+    fn jacobian_linear<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix3x(py, &self.k.jacobian_linear)
+    }
+    /// `J_Ωi` (3 x n): the angular-velocity Jacobian of the link.
+    #[getter]
+    fn jacobian_angular<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray2<f64>> {
+        matrix3x(py, &self.k.jacobian_angular)
+    }
+    /// `J̇_0i q̇` (3,).
+    #[getter]
+    fn bias_linear<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.k.bias_linear.as_slice())
+    }
+    /// `J̇_Ωi q̇` (3,).
+    #[getter]
+    fn bias_angular<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.k.bias_angular.as_slice())
+    }
+    fn __repr__(&self) -> String {
+        let p = &self.k.p_W;
+        format!("Fingertip(p_W=[{}, {}, {}])", p.x, p.y, p.z)
+    }
+}
+
+/// The first Python exception of a run's controller, kept for the caller.
+type Raised = Arc<Mutex<Option<PyErr>>>;
+
+/// A controller written in Python: an object with `torques(t, q, qd, fingertips, R_measured)`
+/// and optionally `desired_attitude(t)`; each call takes the GIL.
+struct PyController {
+    object: Py<PyAny>,
+    has_desired_attitude: bool,
+    n: usize,
+    raised: Raised,
+}
+
+/// What the simulator is told when the Python controller raised (the exception itself
+/// reaches the caller instead).
+const RAISED: ControlError = ControlError::NonFinite { what: "torques of the Python controller" };
+
+impl PyController {
+    fn keep(&self, e: PyErr) {
+        let mut raised = self.raised.lock().unwrap_or_else(PoisonError::into_inner);
+        raised.get_or_insert(e);
+    }
+
+    fn has_raised(&self) -> bool {
+        self.raised.lock().unwrap_or_else(PoisonError::into_inner).is_some()
+    }
+
+    fn call(&self, py: Python<'_>, input: &ControlInput<'_>, u: &mut [f64]) -> PyResult<()> {
+        let tips = input
+            .fingertips
+            .iter()
+            .map(|k| Bound::new(py, Fingertip { k: k.clone() }))
+            .collect::<PyResult<Vec<_>>>()?;
+        let args = (
+            input.t,
+            array1(py, input.q),
+            array1(py, input.q_dot),
+            PyList::new(py, tips)?,
+            matrix3(py, &input.R_WO),
+        );
+        let out = self.object.bind(py).call_method1("torques", args)?;
+        let torques = vector(&out, "controller.torques() result", self.n)?;
+        u.copy_from_slice(torques.as_slice());
+        Ok(())
+    }
+}
+
+impl Controller for PyController {
+    fn torques(&mut self, input: &ControlInput<'_>, u: &mut [f64]) -> Result<(), ControlError> {
+        if self.has_raised() {
+            return Err(RAISED);
+        }
+        Python::attach(|py| self.call(py, input, u)).map_err(|e| {
+            self.keep(e);
+            RAISED
+        })
+    }
+
+    fn desired_attitude(&self, t: f64) -> Option<Matrix3<f64>> {
+        if !self.has_desired_attitude {
+            return None;
+        }
+        let r = Python::attach(|py| -> PyResult<Option<Matrix3<f64>>> {
+            let out = self.object.bind(py).call_method1("desired_attitude", (t,))?;
+            if out.is_none() {
+                return Ok(None);
+            }
+            matrix3_arg(&out, "controller.desired_attitude() result").map(Some)
+        });
+        // An exception stops the run at the next torques call.
+        r.unwrap_or_else(|e| {
+            self.keep(e);
+            None
+        })
+    }
+}
+
+/// What a run left, in plain data (a [`Record`] may not cross threads).
+struct Ran {
+    header: Vec<String>,
+    values: Vec<f64>,
+    summary: Summary,
+    /// The `KeyboardInterrupt` that stopped it, or the exception its Python controller raised.
+    raised: Option<PyErr>,
+    /// Writing `out` failed (the run itself is in the result).
+    write_error: Option<String>,
+}
+
+/// Runs `scenario` with `controller` for attitude control without the GIL, and writes the
+/// output directory when there is one; Ctrl-C (checked at every recorded row) stops the run
+/// at that row. `raised` is where a Python controller keeps its exception.
+fn execute<C: Controller + Send>(
+    py: Python<'_>,
+    scenario: &Scenario,
+    controller: C,
+    duration: f64,
+    raised: &Raised,
+    dir: Option<RunDir>,
+) -> Ran {
+    py.detach(|| {
+        let record = Record::new(&scenario.system, &controller);
+        let started = Instant::now();
+        let mut interrupt = None;
+        let settled = softgrasp_scenario::settle(scenario);
+        let mut outcome = softgrasp_scenario::run_settled_with(
+            scenario,
+            settled,
+            controller,
+            duration,
+            record,
+            |_t| match Python::attach(|py| py.check_signals()) {
+                Ok(()) => ControlFlow::Continue(()),
+                Err(e) => {
+                    interrupt = Some(e);
+                    ControlFlow::Break(())
+                }
+            },
+        );
+        let wall = started.elapsed().as_secs_f64();
+        // The controller's exception, not the stand-in fault it left in the simulator.
+        let raised = raised.lock().unwrap_or_else(PoisonError::into_inner).take();
+        if raised.is_some() {
+            outcome.fault = None;
+            outcome.interrupted = true;
+        }
+        let summary = Summary::new(scenario, &outcome, wall);
+        let write_error =
+            dir.and_then(|dir| write(&dir, scenario, &outcome, &summary, duration).err());
+        Ran {
+            header: outcome.record.header().to_vec(),
+            values: outcome.record.values().unwrap_or(&[]).to_vec(),
+            summary,
+            raised: raised.or(interrupt),
+            write_error,
+        }
+    })
+}
+
+/// The files of `softgrasp run --out` into `dir`.
+fn write(
+    dir: &RunDir,
+    scenario: &Scenario,
+    outcome: &RunOutcome,
+    summary: &Summary,
+    duration: f64,
+) -> Result<(), String> {
+    let file = dir.create_file("timeseries.csv")?;
+    softgrasp_scenario::write_timeseries(&outcome.record, std::io::BufWriter::new(file))?;
+    softgrasp_scenario::write_run_files(dir, scenario, outcome, summary, duration)?;
+    Ok(())
+}
+
+impl RunResult {
+    fn new(py: Python<'_>, ran: &Ran) -> PyResult<Self> {
+        let (width, values) = (ran.header.len(), &ran.values);
+        let rows = values.len().checked_div(width).unwrap_or(0);
+        let columns = PyDict::new(py);
+        for (c, name) in ran.header.iter().enumerate() {
+            let column: Vec<f64> = values.iter().skip(c).step_by(width).copied().collect();
+            columns.set_item(name, array1(py, &column))?;
+        }
+        let table = array2(py, rows, width, |i, j| values[i * width + j]);
+        let json =
+            serde_json::to_value(&ran.summary).map_err(|e| value_error(format!("JSON: {e}")))?;
+        let summary = json_to_py(py, &json)?;
+        let fault = summary.get_item("fault")?;
+        Ok(Self {
+            columns: columns.unbind(),
+            values: table.unbind(),
+            summary: summary.unbind(),
+            fault: fault.unbind(),
+            interrupted: json["interrupted"].as_bool().unwrap_or(false),
+            rows,
+        })
+    }
+}
+
+/// `e` with `result` as its `.result` attribute.
+fn with_result(py: Python<'_>, e: PyErr, result: &Py<RunResult>) -> PyErr {
+    // An exception object that takes no attributes still propagates, without it.
+    let _ = e.value(py).setattr("result", result.clone_ref(py));
+    e
+}
+
+#[pymethods]
+impl PyScenario {
+    /// Reads and validates a scenario file (TOML) and solves its initial grasp. Raises
+    /// `softgrasp.InputError` with the one-line message of `softgrasp run`; the scenario's
+    /// warnings are issued as `softgrasp.SoftgraspWarning`.
+    #[staticmethod]
+    fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
+        let scenario = py.detach(|| Scenario::load(&path)).map_err(input_error)?;
+        warn_all(py, &scenario.warnings)?;
+        Ok(Self { scenario })
+    }
+
+    /// The scenario's name.
+    #[getter]
+    fn name(&self) -> &str {
+        &self.scenario.name
+    }
+
+    /// The file it was read from.
+    #[getter]
+    fn path(&self) -> String {
+        self.scenario.path.display().to_string()
+    }
+
+    /// Seconds of attitude control a run lasts by default.
+    #[getter]
+    fn duration(&self) -> f64 {
+        self.scenario.duration
+    }
+
+    /// Seconds between recorded rows.
+    #[getter]
+    fn record_interval(&self) -> f64 {
+        self.scenario.record_interval
+    }
+
+    /// The robot's joints, in the order of `q`.
+    #[getter]
+    fn joint_names(&self) -> Vec<String> {
+        self.scenario.system.model().joint_names().map(String::from).collect()
+    }
+
+    /// Number of fingers.
+    #[getter]
+    fn n_fingers(&self) -> usize {
+        self.scenario.system.n_fingers()
+    }
+
+    /// Joint angles of the initial grasp (after the IK, before any settling phase).
+    #[getter]
+    fn initial_q<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        array1(py, self.scenario.initial.q.as_slice())
+    }
+
+    /// The scenario's warnings, one line each.
+    #[getter]
+    fn warnings(&self) -> Vec<String> {
+        self.scenario.warnings.clone()
+    }
+
+    /// Runs the scenario: its settling phase, then `duration` seconds of attitude control
+    /// (default: the scenario's), recorded in memory; with `out`, also writes
+    /// `timeseries.csv`, `summary.json` and `scenario.resolved.json` there as
+    /// `softgrasp run --out` does. `controller` replaces the paper's controller during
+    /// attitude control (an object with `torques(t, q, qd, fingertips, R_measured)`).
+    ///
+    /// The GIL is released while Rust integrates. Ctrl-C stops the run at its next row and
+    /// raises `KeyboardInterrupt` whose `.result` is the record so far; an exception of a
+    /// Python controller propagates the same way. A fault event ends the run early with
+    /// `result.fault` set, or raises `softgrasp.FaultError` (with `.result`) when
+    /// `raise_on_fault`.
+    #[pyo3(signature = (duration = None, out = None, controller = None, raise_on_fault = false))]
+    fn run(
+        &self,
+        py: Python<'_>,
+        duration: Option<f64>,
+        out: Option<PathBuf>,
+        controller: Option<Py<PyAny>>,
+        raise_on_fault: bool,
+    ) -> PyResult<Py<RunResult>> {
+        let scenario = &self.scenario;
+        let duration = match duration {
+            Some(d) if d.is_finite() && d > 0.0 => d,
+            Some(d) => {
+                let d = softgrasp_message::Num(d);
+                return Err(value_error(format!("duration: {d} must be a finite number > 0")));
+            }
+            None => scenario.duration,
+        };
+        scenario.check_steps(duration).map_err(input_error)?;
+        let dir = out.as_deref().map(RunDir::create).transpose().map_err(input_error)?;
+        let raised: Raised = Arc::default();
+        let ran = match controller {
+            None => execute(py, scenario, scenario.controller.clone(), duration, &raised, dir),
+            Some(object) => {
+                let bound = object.bind(py);
+                if !bound.getattr("torques").is_ok_and(|t| t.is_callable()) {
+                    return Err(PyTypeError::new_err(
+                        "controller: needs a method torques(t, q, qd, fingertips, R_measured)",
+                    ));
+                }
+                let has_desired_attitude =
+                    bound.getattr("desired_attitude").is_ok_and(|d| d.is_callable());
+                let n = scenario.system.n_joints();
+                let c = PyController { object, has_desired_attitude, n, raised: raised.clone() };
+                execute(py, scenario, c, duration, &raised, dir)
+            }
+        };
+        let result = Py::new(py, RunResult::new(py, &ran)?)?;
+        if let Some(e) = ran.raised {
+            return Err(with_result(py, e, &result));
+        }
+        if let Some(e) = ran.write_error {
+            return Err(with_result(py, input_error(e), &result));
+        }
+        if let (true, Some(fault)) = (raise_on_fault, &ran.summary.fault) {
+            let e = FaultError::new_err(fault.message.clone());
+            return Err(with_result(py, e, &result));
+        }
+        Ok(result)
+    }
+
+    fn __repr__(&self) -> String {
+        format!("Scenario('{}', {})", self.scenario.name, self.scenario.path.display())
+    }
+}

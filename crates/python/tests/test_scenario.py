@@ -1,0 +1,266 @@
+"""softgrasp.Scenario: runs against `softgrasp run`, Python controllers, faults, interrupts."""
+
+import csv
+import json
+import threading
+import _thread
+import time
+
+import numpy as np
+import pytest
+
+import softgrasp
+from conftest import ROOT, cli_error, run_cli
+
+PAPER = ROOT / "scenarios" / "paper.toml"
+
+
+def read_csv(path):
+    with open(path, newline="") as f:
+        rows = list(csv.reader(f))
+    header, body = rows[0], np.array(rows[1:], dtype=float)
+    return header, body
+
+
+@pytest.fixture(scope="module")
+def paper():
+    return softgrasp.Scenario.load(PAPER)
+
+
+def test_a_short_paper_run_equals_the_cli(paper, tmp_path):
+    run_cli("run", PAPER, "--duration", "0.2", "--out", tmp_path / "cli")
+    result = paper.run(duration=0.2, out=tmp_path / "py")
+    header, body = read_csv(tmp_path / "cli" / "timeseries.csv")
+    assert list(result.columns) == header
+    assert len(result) == body.shape[0] == 21
+    for c, name in enumerate(header):
+        # The CSV's numbers are shortest round-trip digits: equal, not just close.
+        np.testing.assert_array_equal(result.columns[name], body[:, c], err_msg=name)
+    np.testing.assert_array_equal(result.values, body)
+    # The files of `out` are the CLI's, byte for byte (summary: but for the wall time).
+    for name in ("timeseries.csv", "scenario.resolved.json"):
+        assert (tmp_path / "py" / name).read_bytes() == (tmp_path / "cli" / name).read_bytes(), name
+    cli_summary = json.loads((tmp_path / "cli" / "summary.json").read_text())
+    py_summary = json.loads((tmp_path / "py" / "summary.json").read_text())
+    for s in (cli_summary, py_summary, result.summary):
+        s.pop("wall_time_s")
+        s.pop("realtime_ratio")
+    assert py_summary == cli_summary
+    assert result.summary == cli_summary
+    assert result.fault is None and not result.interrupted
+    assert result.summary["rows"] == 21 and result.summary["simulated_time"] == pytest.approx(0.2)
+
+
+def test_scenario_attributes(paper):
+    assert paper.name == "paper"
+    assert paper.n_fingers == 3
+    assert len(paper.joint_names) == 18 and paper.initial_q.shape == (18,)
+    assert paper.duration == 10.0 and paper.record_interval == pytest.approx(0.01)
+
+
+class HoldGrasp:
+    """The paper's stable-grasp term (eq. 16 without damping) plus a joint PD that holds the
+    initial configuration: u = A_s sum_j J_0j^T (x_d - x_0j) + Kp (q0 - q) - Kd qd."""
+
+    def __init__(self, q0, desired_force=10.0, radii=(0.07, 0.07, 0.07), kp=0.5, kd=0.2):
+        self.q0, self.kp, self.kd = np.asarray(q0), kp, kd
+        self.gain = desired_force / sum(radii)
+        self.calls = 0
+
+    def torques(self, t, q, qd, fingertips, R_measured):
+        self.calls += 1
+        x = [f.p_W for f in fingertips]
+        x_d = np.mean(x, axis=0)
+        u = sum(f.jacobian_linear.T @ (x_d - xi) for f, xi in zip(fingertips, x)) * self.gain
+        return u + self.kp * (self.q0 - q) - self.kd * qd
+
+
+def attitude_drift(result):
+    """Largest angle of R(t) R(0)^T over the run, rad."""
+    c = result.columns
+    R = np.stack([np.stack([c[f"R_{i}{j}"] for j in range(3)], -1) for i in range(3)], -2)
+    rel = np.einsum("tij,kj->tik", R, R[0])
+    cos = np.clip((np.trace(rel, axis1=1, axis2=2) - 1) / 2, -1, 1)
+    return float(np.arccos(cos).max())
+
+
+def test_a_python_pd_controller_holds_the_grasp(paper):
+    # "Holds": 1 s without a fault event, every normal force within 50% of f_d = 10 N, the
+    # object turned by less than 0.05 rad and every joint within 0.05 rad of its start.
+    controller = HoldGrasp(paper.initial_q)
+    result = paper.run(duration=1.0, controller=controller)
+    assert result.fault is None, result.fault
+    assert len(result) == 101 and result.summary["simulated_time"] == pytest.approx(1.0)
+    assert controller.calls >= 4 * 1000  # RK4: four evaluations per 1 ms step
+    forces = np.stack([result.columns[f"f_{i}"] for i in (1, 2, 3)])
+    assert forces.min() > 5.0 and forces.max() < 15.0, (forces.min(), forces.max())
+    assert attitude_drift(result) < 0.05
+    q = np.stack([result.columns[f"q_{j}"] for j in paper.joint_names], -1)
+    assert np.abs(q - paper.initial_q).max() < 0.05
+    # No desired attitude, not the paper's law: those columns are left out.
+    assert "attitude_error" not in result.columns and "dlq_" + paper.joint_names[0] not in result.columns
+    assert result.summary["final_attitude_error"] is None
+
+
+def test_zero_torques_do_not_hold_the_grasp(paper):
+    # The check above can fail: without the grasp term the fingertips' springs push the
+    # fingers off the object.
+    class Limp:
+        def torques(self, t, q, qd, fingertips, R_measured):
+            return np.zeros(len(q))
+
+    result = paper.run(duration=1.0, controller=Limp())
+    forces = np.stack([result.columns[f"f_{i}"] for i in (1, 2, 3)])
+    assert result.fault is not None or forces.min() < 5.0 or attitude_drift(result) > 0.05
+
+
+def test_a_desired_attitude_adds_its_columns(paper):
+    class Held(HoldGrasp):
+        def desired_attitude(self, t):
+            return np.eye(3)
+
+    result = paper.run(duration=0.05, controller=Held(paper.initial_q))
+    np.testing.assert_array_equal(result.columns["Rd_00"], np.ones(len(result)))
+    assert result.columns["attitude_error"].shape == (len(result),)
+    assert result.summary["final_attitude_error"] == result.columns["attitude_error"][-1]
+
+
+def test_bad_scenarios_raise_input_error_with_the_cli_message(tmp_path):
+    missing = tmp_path / "missing.toml"
+    with pytest.raises(softgrasp.InputError) as e:
+        softgrasp.Scenario.load(missing)
+    assert str(e.value) == cli_error("run", missing, "--out", tmp_path / "o")
+    bad = tmp_path / "bad.toml"
+    bad.write_text(PAPER.read_text().replace("desired_force = 10.0", "desired_force = -1.0"))
+    with pytest.raises(softgrasp.InputError) as e:
+        softgrasp.Scenario.load(bad)
+    # The robot path is relative to the file: the message names the field.
+    assert "control.desired_force" in str(e.value) or "robot" in str(e.value)
+    assert str(e.value) == cli_error("run", bad, "--out", tmp_path / "o")
+
+
+@pytest.mark.parametrize("duration", [0.0, -1.0, float("nan"), float("inf")])
+def test_bad_durations_raise_value_error(paper, duration):
+    with pytest.raises(ValueError, match=r"^duration: .* must be a finite number > 0$"):
+        paper.run(duration=duration)
+
+
+def test_too_many_steps_raise_input_error_with_the_cli_message(paper, tmp_path):
+    with pytest.raises(softgrasp.InputError) as e:
+        paper.run(duration=1e9)
+    assert str(e.value) == cli_error("run", PAPER, "--duration", "1e9", "--out", tmp_path / "o")
+
+
+def test_bad_controllers(paper):
+    with pytest.raises(TypeError, match="controller: needs a method torques"):
+        paper.run(duration=0.05, controller=object())
+
+    class Short:
+        def torques(self, t, q, qd, fingertips, R_measured):
+            return np.zeros(3)
+
+    with pytest.raises(ValueError, match=r"controller.torques\(\) result: expected shape \(18,\), got \(3,\)") as e:
+        paper.run(duration=0.05, controller=Short())
+    assert len(e.value.result) == 0 or e.value.result.interrupted
+
+    class Broken:
+        def __init__(self):
+            self.calls = 0
+
+        def torques(self, t, q, qd, fingertips, R_measured):
+            self.calls += 1
+            if t > 0.02:
+                raise RuntimeError("controller broke")
+            return np.zeros(len(q))
+
+    broken = Broken()
+    with pytest.raises(RuntimeError, match="controller broke") as e:
+        paper.run(duration=0.1, controller=broken)
+    result = e.value.result
+    # The record up to the step that raised; the run is marked interrupted, without a fault.
+    assert result.interrupted and result.fault is None and result.summary["interrupted"]
+    assert 2 <= len(result) <= 4 and result.columns["t"][-1] <= 0.03
+    calls = broken.calls
+    assert calls < 200  # not called again after it raised
+
+
+def pushing_away(paper):
+    """A controller that pulls every fingertip away from the fingertips' centroid."""
+
+    class Open:
+        def torques(self, t, q, qd, fingertips, R_measured):
+            x = [f.p_W for f in fingertips]
+            c = np.mean(x, axis=0)
+            return 50.0 * sum(f.jacobian_linear.T @ (xi - c) for f, xi in zip(fingertips, x))
+
+    return Open()
+
+
+def test_a_fault_is_in_the_result_or_raised(paper):
+    result = paper.run(duration=1.0, controller=pushing_away(paper))
+    fault = result.fault
+    assert fault is not None and fault == result.summary["fault"]
+    assert set(fault) == {"time", "kind", "finger", "phase", "message"}
+    assert fault["kind"] == "ContactLost" and fault["phase"] == "attitude_control"
+    assert 0 < fault["time"] < 1.0 and fault["finger"] in (1, 2, 3)
+    assert len(result) >= 1 and result.columns["t"][-1] <= fault["time"]
+    with pytest.raises(softgrasp.FaultError) as e:
+        paper.run(duration=1.0, controller=pushing_away(paper), raise_on_fault=True)
+    assert str(e.value) == fault["message"]
+    assert e.value.result.fault == fault
+
+
+def interrupt_after(seconds):
+    timer = threading.Timer(seconds, _thread.interrupt_main)
+    timer.start()
+    return timer
+
+
+def test_ctrl_c_stops_a_run_and_keeps_the_record(paper):
+    # A 100 s run takes far longer than the 0.5 s after which Ctrl-C comes.
+    started = time.monotonic()
+    timer = interrupt_after(0.5)
+    try:
+        with pytest.raises(KeyboardInterrupt) as e:
+            paper.run(duration=100.0)
+    finally:
+        timer.cancel()
+    assert time.monotonic() - started < 30.0
+    result = e.value.result
+    assert result.interrupted and result.summary["interrupted"] and result.fault is None
+    assert 1 <= len(result) < 10001
+    assert result.columns["t"][-1] < 100.0
+
+
+def test_ctrl_c_in_a_python_controller(paper):
+    class Interrupted(HoldGrasp):
+        def torques(self, t, q, qd, fingertips, R_measured):
+            if t >= 0.05:
+                raise KeyboardInterrupt
+            return super().torques(t, q, qd, fingertips, R_measured)
+
+    with pytest.raises(KeyboardInterrupt) as e:
+        paper.run(duration=10.0, controller=Interrupted(paper.initial_q))
+    assert e.value.result.interrupted and 5 <= len(e.value.result) <= 7
+
+
+def test_the_gil_is_released_during_a_run(paper):
+    # Another Python thread keeps running while Rust integrates.
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        started = time.monotonic()
+        paper.run(duration=1.0)
+        elapsed = time.monotonic() - started
+    finally:
+        stop.set()
+        t.join()
+    assert elapsed > 0.05 and len(ticks) > 0.2 * elapsed / 0.0011, (len(ticks), elapsed)
