@@ -233,7 +233,7 @@ fn execute<C: Controller + Send>(
         }
         let summary = Summary::new(scenario, &outcome, wall);
         let write_error =
-            dir.and_then(|dir| write(&dir, scenario, &outcome, &summary, duration).err());
+            dir.and_then(|dir| write(dir, scenario, &outcome, &summary, duration).err());
         Ran {
             header: outcome.record.header().to_vec(),
             values: outcome.record.values().unwrap_or(&[]).to_vec(),
@@ -246,7 +246,7 @@ fn execute<C: Controller + Send>(
 
 /// The files of `softgrasp run --out` into `dir`.
 fn write(
-    dir: &RunDir,
+    dir: RunDir,
     scenario: &Scenario,
     outcome: &RunOutcome,
     summary: &Summary,
@@ -254,8 +254,8 @@ fn write(
 ) -> Result<(), String> {
     let file = dir.create_file("timeseries.csv")?;
     softgrasp_scenario::write_timeseries(&outcome.record, std::io::BufWriter::new(file))?;
-    softgrasp_scenario::write_run_files(dir, scenario, outcome, summary, duration)?;
-    Ok(())
+    softgrasp_scenario::write_run_files(&dir, scenario, outcome, summary, duration)?;
+    dir.commit()
 }
 
 impl RunResult {

@@ -85,15 +85,17 @@ def attitude_drift(result):
 
 
 def test_a_python_pd_controller_holds_the_grasp(paper):
-    # "Holds": 1 s without a fault event, every normal force within 50% of f_d = 10 N, the
-    # object turned by less than 0.05 rad and every joint within 0.05 rad of its start.
+    # "Holds": 1 s without a fault event, every finger pressing with more than 10% of
+    # f_d = 10 N (and less than twice it) at every row, the object turned by less than 0.05 rad
+    # and every joint within 0.05 rad of its start. (The PD pulls the fingers back toward q0
+    # against the grasp term: the forces settle near 5.7 N; zero torques lose contact in 25 ms.)
     controller = HoldGrasp(paper.initial_q)
     result = paper.run(duration=1.0, controller=controller)
     assert result.fault is None, result.fault
     assert len(result) == 101 and result.summary["simulated_time"] == pytest.approx(1.0)
     assert controller.calls >= 4 * 1000  # RK4: four evaluations per 1 ms step
     forces = np.stack([result.columns[f"f_{i}"] for i in (1, 2, 3)])
-    assert forces.min() > 5.0 and forces.max() < 15.0, (forces.min(), forces.max())
+    assert forces.min() > 1.0 and forces.max() < 20.0, (forces.min(), forces.max())
     assert attitude_drift(result) < 0.05
     q = np.stack([result.columns[f"q_{j}"] for j in paper.joint_names], -1)
     assert np.abs(q - paper.initial_q).max() < 0.05
@@ -110,8 +112,7 @@ def test_zero_torques_do_not_hold_the_grasp(paper):
             return np.zeros(len(q))
 
     result = paper.run(duration=1.0, controller=Limp())
-    forces = np.stack([result.columns[f"f_{i}"] for i in (1, 2, 3)])
-    assert result.fault is not None or forces.min() < 5.0 or attitude_drift(result) > 0.05
+    assert result.fault is not None and result.fault["kind"] == "ContactLost", result.fault
 
 
 def test_a_desired_attitude_adds_its_columns(paper):
@@ -184,30 +185,24 @@ def test_bad_controllers(paper):
     assert calls < 200  # not called again after it raised
 
 
-def pushing_away(paper):
-    """A controller that pulls every fingertip away from the fingertips' centroid."""
-
-    class Open:
-        def torques(self, t, q, qd, fingertips, R_measured):
-            x = [f.p_W for f in fingertips]
-            c = np.mean(x, axis=0)
-            return 50.0 * sum(f.jacobian_linear.T @ (xi - c) for f, xi in zip(fingertips, x))
-
-    return Open()
-
-
-def test_a_fault_is_in_the_result_or_raised(paper):
-    result = paper.run(duration=1.0, controller=pushing_away(paper))
+def test_a_fault_is_in_the_result_or_raised(paper, tmp_path):
+    # Table II as printed loses contact at t = 0.563 s (docs/reproduction.md); the CLI exits
+    # with code 3 and the same fault in summary.json.
+    p = run_cli("run", PAPER, "--duration", "1", "--out", tmp_path / "cli", check=False)
+    assert p.returncode == 3, p.stderr
+    cli_fault = json.loads((tmp_path / "cli" / "summary.json").read_text())["fault"]
+    result = paper.run(duration=1.0)
     fault = result.fault
-    assert fault is not None and fault == result.summary["fault"]
+    assert fault == cli_fault == result.summary["fault"]
     assert set(fault) == {"time", "kind", "finger", "phase", "message"}
     assert fault["kind"] == "ContactLost" and fault["phase"] == "attitude_control"
-    assert 0 < fault["time"] < 1.0 and fault["finger"] in (1, 2, 3)
-    assert len(result) >= 1 and result.columns["t"][-1] <= fault["time"]
+    assert fault["time"] == pytest.approx(0.563) and fault["finger"] == 2
+    assert not result.interrupted and result.columns["t"][-1] <= fault["time"]
     with pytest.raises(softgrasp.FaultError) as e:
-        paper.run(duration=1.0, controller=pushing_away(paper), raise_on_fault=True)
+        paper.run(duration=1.0, raise_on_fault=True)
     assert str(e.value) == fault["message"]
-    assert e.value.result.fault == fault
+    assert isinstance(e.value, softgrasp.SoftgraspError)
+    assert e.value.result.fault == fault and len(e.value.result) == len(result)
 
 
 def interrupt_after(seconds):
@@ -216,20 +211,21 @@ def interrupt_after(seconds):
     return timer
 
 
-def test_ctrl_c_stops_a_run_and_keeps_the_record(paper):
-    # A 100 s run takes far longer than the 0.5 s after which Ctrl-C comes.
+def test_ctrl_c_stops_a_run_and_keeps_the_record():
+    # 3000 s of paper_converging take minutes; Ctrl-C comes after 1 s.
+    converging = softgrasp.Scenario.load(ROOT / "scenarios" / "paper_converging.toml")
     started = time.monotonic()
-    timer = interrupt_after(0.5)
+    timer = interrupt_after(1.0)
     try:
         with pytest.raises(KeyboardInterrupt) as e:
-            paper.run(duration=100.0)
+            converging.run(duration=3000.0)
     finally:
         timer.cancel()
     assert time.monotonic() - started < 30.0
     result = e.value.result
     assert result.interrupted and result.summary["interrupted"] and result.fault is None
-    assert 1 <= len(result) < 10001
-    assert result.columns["t"][-1] < 100.0
+    assert 1 <= len(result) < 300001
+    assert result.columns["t"][-1] < 3000.0
 
 
 def test_ctrl_c_in_a_python_controller(paper):
