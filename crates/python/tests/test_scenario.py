@@ -260,3 +260,22 @@ def test_the_gil_is_released_during_a_run(paper):
         stop.set()
         t.join()
     assert elapsed > 0.05 and len(ticks) > 0.2 * elapsed / 0.0011, (len(ticks), elapsed)
+
+
+def test_the_paper_law_in_python_reproduces_the_built_in_controller(paper):
+    from paper_law import PaperLaw, desired_attitude_of
+
+    rust = paper.run(duration=0.3)
+    law = PaperLaw(PAPER, desired_attitude_of(rust))
+    python = paper.run(duration=0.3, controller=law)
+    assert law.calls >= 4 * 300
+    # The state, forces and multipliers agree; the energy columns differ by design (a Python
+    # controller declares no potential: its power is in D).
+    skip = {"E", "diss_joint", "D", "power_residual"}
+    common = [c for c in rust.columns if c in python.columns and c not in skip]
+    assert len(common) >= 70 and "attitude_error" in common and "lambda_X_1" in common
+    assert [c for c in python.columns if c not in rust.columns] == []
+    for name in common:
+        r, p = rust.columns[name], python.columns[name]
+        np.testing.assert_allclose(p, r, rtol=1e-9, atol=1e-9, err_msg=name)
+    assert python.summary["final_attitude_error"] == pytest.approx(rust.summary["final_attitude_error"], rel=1e-9)
