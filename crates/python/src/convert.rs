@@ -1,7 +1,6 @@
 //! NumPy arrays in and out: shapes and values checked, with a `ValueError` naming the argument.
 
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
-use numpy::ndarray::Array2;
 use numpy::{
     PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods,
 };
@@ -107,7 +106,14 @@ pub fn array2<'py>(
     cols: usize,
     at: impl Fn(usize, usize) -> f64,
 ) -> Bound<'py, PyArray2<f64>> {
-    PyArray2::from_owned_array(py, Array2::from_shape_fn((rows, cols), |(i, j)| at(i, j)))
+    let array = PyArray2::<f64>::zeros(py, [rows, cols], false);
+    // SAFETY: the array was just made here, C-contiguous, and nothing else refers to it yet.
+    if let Ok(slice) = unsafe { array.as_slice_mut() } {
+        for (k, x) in slice.iter_mut().enumerate() {
+            *x = at(k / cols, k % cols);
+        }
+    }
+    array
 }
 
 pub fn dmatrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {

@@ -1,10 +1,9 @@
 //! `import softgrasp`: the Python bindings of the softgrasp crates (docs/python.md).
 //!
-//! - [`model::PyModel`] (`softgrasp.Model`): a URDF robot's kinematics and dynamics, NumPy
-//!   arrays in and out;
-//! - [`run::PyScenario`] (`softgrasp.Scenario`): a scenario file, run with the paper's
-//!   controller or one written in Python, into a [`run::RunResult`];
-//! - [`sweep::sweep`] (`softgrasp.sweep`): a sweep file over the engine of `softgrasp sweep`.
+//! - `softgrasp.Model`: a URDF robot's kinematics and dynamics, NumPy arrays in and out;
+//! - `softgrasp.Scenario`: a scenario file, run with the paper's controller or one written in
+//!   Python, into a `softgrasp.RunResult`;
+//! - `softgrasp.sweep`: a sweep file over the engine of `softgrasp sweep`.
 //!
 //! Errors of the Rust side keep their one-line messages: `softgrasp.InputError` for files and
 //! values the Rust side refuses, `softgrasp.FaultError` for a fault event when asked to raise
@@ -46,7 +45,7 @@ create_exception!(
     "A loader or scenario warning (one line): the input loaded, but something in it is doubtful."
 );
 
-/// An [`InputError`] with `message`.
+/// An `InputError` with `message`.
 pub(crate) fn input_error(message: impl std::fmt::Display) -> PyErr {
     InputError::new_err(message.to_string())
 }
@@ -56,7 +55,7 @@ pub(crate) fn value_error(message: impl std::fmt::Display) -> PyErr {
     PyValueError::new_err(message.to_string())
 }
 
-/// Issues each line of `warnings` as a [`SoftgraspWarning`].
+/// Issues each line of `warnings` as a `SoftgraspWarning`.
 pub(crate) fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
     if warnings.is_empty() {
         return Ok(());
