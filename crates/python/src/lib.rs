@@ -68,8 +68,10 @@ pub(crate) fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
     Ok(())
 }
 
+/// The module `softgrasp`.
 #[pymodule]
-fn softgrasp(m: &Bound<'_, PyModule>) -> PyResult<()> {
+#[pyo3(name = "softgrasp")]
+fn softgrasp_python(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("SoftgraspError", py.get_type::<SoftgraspError>())?;

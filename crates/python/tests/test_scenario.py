@@ -240,8 +240,10 @@ def test_ctrl_c_in_a_python_controller(paper):
     assert e.value.result.interrupted and 5 <= len(e.value.result) <= 7
 
 
-def test_the_gil_is_released_during_a_run(paper):
-    # Another Python thread keeps running while Rust integrates.
+def test_the_gil_is_released_during_a_run():
+    # Another Python thread keeps running while Rust integrates (with the GIL held it could
+    # not tick at all during the run).
+    converging = softgrasp.Scenario.load(ROOT / "scenarios" / "paper_converging.toml")
     ticks = []
     stop = threading.Event()
 
@@ -253,13 +255,16 @@ def test_the_gil_is_released_during_a_run(paper):
     t = threading.Thread(target=count)
     t.start()
     try:
-        started = time.monotonic()
-        paper.run(duration=1.0)
-        elapsed = time.monotonic() - started
+        time.sleep(0.01)
+        before, started = len(ticks), time.monotonic()
+        result = converging.run(duration=5.0)
+        elapsed, during = time.monotonic() - started, len(ticks) - before
     finally:
         stop.set()
         t.join()
-    assert elapsed > 0.05 and len(ticks) > 0.2 * elapsed / 0.0011, (len(ticks), elapsed)
+    assert result.fault is None and elapsed > 0.2, elapsed
+    # At most one tick per ms; a quarter of that is far from zero.
+    assert during > 0.25 * elapsed / 0.001, (during, elapsed)
 
 
 def test_the_paper_law_in_python_reproduces_the_built_in_controller(paper):
