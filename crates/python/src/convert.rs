@@ -109,8 +109,10 @@ pub fn array2<'py>(
     let array = PyArray2::<f64>::zeros(py, [rows, cols], false);
     // SAFETY: the array was just made here, C-contiguous, and nothing else refers to it yet.
     if let Ok(slice) = unsafe { array.as_slice_mut() } {
-        for (k, x) in slice.iter_mut().enumerate() {
-            *x = at(k / cols, k % cols);
+        for (i, row) in slice.chunks_exact_mut(cols.max(1)).enumerate() {
+            for (j, x) in row.iter_mut().enumerate() {
+                *x = at(i, j);
+            }
         }
     }
     array
