@@ -13,7 +13,6 @@ import json
 import statistics
 import sys
 import time
-import timeit
 from pathlib import Path
 
 import numpy as np
@@ -47,19 +46,28 @@ def main():
         ratios.append((t2 - t1) / (t1 - t0))
         calls = law.calls
         diff = max(float(np.abs(a.columns[c] - b.columns[c]).max()) for c in ("attitude_error", "f_1", "f_2", "f_3"))
-    # The law's own Python time (its NumPy calls and the fingertip getters), on one call's
-    # arguments: the rest of the extra time per call is the binding's (GIL, conversions).
-    captured = []
+    # The binding's own cost per call: a controller that returns a fixed array (zeros: it
+    # holds the grasp for the first 25 ms only, so 20 ms runs), against the Rust controller on
+    # the same 20 ms, interleaved.
+    class Null:
+        def __init__(self):
+            self.calls, self.u = 0, np.zeros(len(scenario.joint_names))
 
-    class Capture(PaperLaw):
-        def torques(self, *a):
-            if not captured:
-                captured.extend(a)
-            return super().torques(*a)
+        def torques(self, t, q, qd, fingertips, R_measured):
+            self.calls += 1
+            return self.u
 
-    scenario.run(duration=0.01, controller=Capture(args.scenario, R_d))
-    law = PaperLaw(args.scenario, R_d)
-    law_us = min(timeit.repeat(lambda: law.torques(*captured), number=2000, repeat=5)) / 2000 * 1e6
+    null_wall = rust_short = 0.0
+    null_calls = 0
+    for _ in range(10 * args.rounds):
+        c = Null()
+        t0 = time.perf_counter()
+        scenario.run(duration=0.02, controller=c)
+        t1 = time.perf_counter()
+        scenario.run(duration=0.02)
+        t2 = time.perf_counter()
+        null_wall, rust_short, null_calls = null_wall + t1 - t0, rust_short + t2 - t1, null_calls + c.calls
+    binding_us = (null_wall - rust_short) / null_calls * 1e6
     extra_us = (statistics.median(python) - statistics.median(rust)) / calls * 1e6
     print(json.dumps({
         "scenario": str(Path(args.scenario).relative_to(ROOT)) if Path(args.scenario).is_relative_to(ROOT) else args.scenario,
@@ -71,8 +79,8 @@ def main():
         "ratio_min_max": [min(ratios), max(ratios)],
         "python_controller_calls": calls,
         "extra_us_per_python_call": extra_us,
-        "law_python_us_per_call": law_us,
-        "binding_us_per_call": extra_us - law_us,
+        "binding_us_per_call_null_controller": binding_us,
+        "law_us_per_call_rest": extra_us - binding_us,
         "max_difference_attitude_error_forces": diff,
     }, indent=2))
 
