@@ -60,3 +60,34 @@ def test_bad_sweeps(tmp_path):
         softgrasp.sweep(spec, jobs=0)
     with pytest.raises(ValueError, match=r"shard: \(4, 3\)"):
         softgrasp.sweep(spec, shard=(4, 3))
+
+
+def test_ctrl_c_stops_a_sweep_and_keeps_the_rows_done(tmp_path):
+    import _thread
+    import threading
+
+    spec = tmp_path / "long.toml"
+    spec.write_text(
+        f'base = "{(ROOT / "scenarios" / "paper.toml").as_posix()}"\n'
+        "duration = 0.5\n"
+        "[[parameters]]\n"
+        'field = "control.attitude_gain"\n'
+        "range = [0.1, 0.5]\n"
+        "steps = 20\n"
+        "[[parameters]]\n"
+        'field = "control.joint_damping"\n'
+        'mode = "scale"\n'
+        "range = [1.0, 2.0]\n"
+        "steps = 10\n"
+    )
+    # 200 runs of about 40 ms each on one thread; Ctrl-C after 0.5 s.
+    timer = threading.Timer(0.5, _thread.interrupt_main)
+    timer.start()
+    try:
+        with pytest.raises(KeyboardInterrupt) as e:
+            softgrasp.sweep(spec, jobs=1)
+    finally:
+        timer.cancel()
+    result = e.value.result
+    assert not result.complete and 0 < result.rows < result.runs == 200
+    assert len(result.columns["run"]) == result.rows
