@@ -29,6 +29,7 @@ mod exact;
 mod file;
 mod ik;
 mod limits;
+mod output;
 mod record;
 mod run;
 mod summary;
@@ -42,6 +43,7 @@ pub use error::ScenarioError;
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
 pub use limits::{BOUNDS, MAX_GRAVITY};
+pub use output::{RunDir, pretty_json, write_run_files, write_timeseries};
 pub use record::{
     ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, COMPENSATION, CONSTRAINT_RESIDUAL,
     ColumnGroup, DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DESIRED_ATTITUDE,
@@ -51,7 +53,7 @@ pub use record::{
     Record, Repeat, RowStats, SENSOR_ERROR, SLIP_MARGIN, SlipEvent, TIME, TWIST_DISSIPATION,
     format_number, markdown_table,
 };
-pub use run::{Phase, RunOutcome, Settled, run, run_settled, settle};
+pub use run::{Phase, RunOutcome, Settled, run, run_settled, run_settled_with, settle};
 pub use summary::{
     ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary, resolved,
 };

@@ -3,7 +3,7 @@
 use std::ops::ControlFlow;
 
 use crate::{Record, Scenario, SlipPolicy};
-use softgrasp_control::PaperController;
+use softgrasp_control::Controller;
 use softgrasp_sim::{Diagnostics, Fault, Integration, SimError, Simulator, State};
 
 /// The state attitude control starts from.
@@ -112,6 +112,21 @@ pub fn run_settled(
     scenario: &Scenario,
     settled: Result<Settled, SimError>,
     duration: f64,
+    record: Record,
+    progress: impl FnMut(f64) -> ControlFlow<()>,
+) -> RunOutcome {
+    let controller = scenario.controller.clone();
+    run_settled_with(scenario, settled, controller, duration, record, progress)
+}
+
+/// [`run_settled`] with another controller for attitude control (the settling phase is the
+/// scenario's, as [`settle`] does it); `record` made for the scenario's system and
+/// `controller`.
+pub fn run_settled_with<C: Controller>(
+    scenario: &Scenario,
+    settled: Result<Settled, SimError>,
+    controller: C,
+    duration: f64,
     mut record: Record,
     mut progress: impl FnMut(f64) -> ControlFlow<()>,
 ) -> RunOutcome {
@@ -128,7 +143,7 @@ pub fn run_settled(
             return RunOutcome { record, settled, steps: 0, fault, interrupted: false };
         }
     };
-    let (system, controller) = (scenario.system.clone(), scenario.controller.clone());
+    let system = scenario.system.clone();
     let start = settled.state.clone();
     let sim = Simulator::new(system, controller, scenario.integration, start, 0.0)
         .and_then(|s| s.with_sample_interval(scenario.record_interval))
@@ -148,7 +163,7 @@ pub fn run_settled(
     let mut interrupted = false;
     let mut slipped = None;
     let stop_on_slip = scenario.on_slip == SlipPolicy::Stop;
-    let mut observe = |sim: &Simulator<PaperController>| {
+    let mut observe = |sim: &Simulator<C>| {
         let (t, state, ws) = (sim.t(), sim.state(), sim.workspace());
         // The energy balance and the friction at every step; Δλ and the rest only for rows.
         softgrasp_sim::compute_energy(sim.system(), ws, sim.controller(), state, t, &mut diag);
