@@ -164,6 +164,7 @@ fn unique() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use std::ops::ControlFlow;
 
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("softgrasp-out-{name}-{}", std::process::id()));
@@ -201,6 +202,25 @@ mod tests {
         assert!(err.contains("another softgrasp run is writing"), "{err}");
         drop(first);
         assert!(RunDir::create(&target).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_in_memory_record_writes_what_a_streamed_one_does() {
+        let scenario = crate::Scenario::load("../../scenarios/paper.toml").unwrap();
+        let dir = scratch("csv");
+        let path = dir.join("streamed.csv");
+        let file = Box::new(File::create(&path).unwrap());
+        let streamed = Record::streaming(&scenario.system, &scenario.controller, file);
+        let mut outcome = crate::run(&scenario, 0.05, streamed, |_| ControlFlow::Continue(()));
+        outcome.record.finish().unwrap();
+        drop(outcome);
+        let memory = Record::new(&scenario.system, &scenario.controller);
+        let outcome = crate::run(&scenario, 0.05, memory, |_| ControlFlow::Continue(()));
+        let mut written = Vec::new();
+        write_timeseries(&outcome.record, &mut written).unwrap();
+        assert_eq!(outcome.record.len(), 6);
+        assert_eq!(String::from_utf8(written).unwrap(), std::fs::read_to_string(&path).unwrap());
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
