@@ -80,8 +80,8 @@ def test_ctrl_c_stops_a_sweep_and_keeps_the_rows_done(tmp_path):
         "range = [1.0, 2.0]\n"
         "steps = 10\n"
     )
-    # 200 runs of about 40 ms each on one thread; Ctrl-C after 0.5 s.
-    timer = threading.Timer(0.5, _thread.interrupt_main)
+    # 200 runs of about 85 ms each (IK included) on one thread: 17 s; Ctrl-C after 1 s.
+    timer = threading.Timer(1.0, _thread.interrupt_main)
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt) as e:
