@@ -62,7 +62,7 @@ pub use paper::{PaperController, PaperGains, Potentials, Terms};
 pub use potentials::{
     attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
 };
-pub use trajectory::{AttitudeTrajectory, MAX_WAYPOINT_TURN};
+pub use trajectory::{AttitudeTrajectory, MAX_WAYPOINT_RATE, MAX_WAYPOINT_TURN};
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]

@@ -314,9 +314,9 @@ impl Controller for PaperController {
         }
         if self.terms.attitude {
             terms.energy += attitude_potential(k_o, tips.len(), &input.R_WO, &r_d);
-            terms.other += attitude_coupling_power(k_o, tips, omega_W, &input.R_WO, &r_d);
-            let b = -attitude_error(&input.R_WO, &r_d);
-            terms.other += tips.len() as f64 * k_o * omega_d.dot(&b);
+            // D + N K_o ω_dᵀB = K_o Σ_i (ω_i - (ω - ω_d))ᵀB.
+            let relative = omega_W - omega_d;
+            terms.other += attitude_coupling_power(k_o, tips, &relative, &input.R_WO, &r_d);
         }
         if self.terms.damping {
             let c = &self.gains.joint_damping;

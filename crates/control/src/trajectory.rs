@@ -10,6 +10,9 @@ use crate::ControlError;
 /// turn apart is not unique.
 pub const MAX_WAYPOINT_TURN: f64 = std::f64::consts::PI - 1e-6;
 
+/// The fastest turn between waypoints, rad/s.
+pub const MAX_WAYPOINT_RATE: f64 = 1e4;
+
 /// How `R_d` moves from its value at `t = 0` (the gains' `R_d`).
 #[derive(Debug, Clone, PartialEq, Default)]
 pub enum AttitudeTrajectory {
@@ -50,6 +53,12 @@ impl AttitudeTrajectory {
                         return Err(ControlError::NotARotation);
                     }
                     let turn = so3::log(&(r * r_prev.transpose())).norm();
+                    let rate = turn / (t - t_prev);
+                    if !rate.is_finite() || rate > MAX_WAYPOINT_RATE {
+                        let expected =
+                            "late enough after the previous waypoint for a turn rate <= 1e4 rad/s";
+                        return bad("waypoint_time", Some(k), *t, expected);
+                    }
                     if turn > MAX_WAYPOINT_TURN {
                         let expected = "a turn from the previous waypoint below pi";
                         return bad("waypoint_turn", Some(k), turn, expected);

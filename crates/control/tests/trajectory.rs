@@ -72,6 +72,9 @@ fn ill_defined_trajectories_are_refused() {
     );
     let back = AttitudeTrajectory::Waypoints(vec![(1.0, turn(0.1)), (0.5, turn(0.2))]);
     assert_eq!(index(invalid(back)), ("waypoint_time", Some(1)));
+    // So close after the previous one that the turn rate is beyond any use (or infinite).
+    let sudden = AttitudeTrajectory::Waypoints(vec![(1e-320, turn(0.1))]);
+    assert_eq!(index(invalid(sudden)), ("waypoint_time", Some(0)));
     let nan = AttitudeTrajectory::Waypoints(vec![(f64::NAN, turn(0.1))]);
     assert_eq!(index(invalid(nan)), ("waypoint_time", Some(0)));
     // A half turn between waypoints has no unique geodesic; just below it is fine.

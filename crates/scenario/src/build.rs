@@ -312,6 +312,7 @@ impl Builder {
         let controller = self.controller(&spec, robot.model.nv())?;
         let controller = self.trajectory(&spec, controller)?;
         let (integration, duration, record_interval) = self.integration(&spec)?;
+        self.sensor_queue(&spec, &integration)?;
         let max_steps = match spec.simulation.max_steps {
             Some(0) => return Err(self.err("simulation.max_steps", "0 must be > 0")),
             Some(n) => n,
@@ -684,6 +685,28 @@ impl Builder {
             });
         }
         system.with_disturbances(pulses).map_err(at("disturbance"))
+    }
+
+    /// `[sensor]`: its samples in flight over the longest step, `(latency + step) × rate`, are
+    /// preallocated, so at most [`softgrasp_sim::MAX_SAMPLES_IN_FLIGHT`].
+    fn sensor_queue(
+        &self,
+        spec: &ScenarioFile,
+        integration: &Integration,
+    ) -> Result<(), ScenarioError> {
+        let Some(sensor) = &spec.sensor else { return Ok(()) };
+        let in_flight = (sensor.latency + integration.longest_step()) * sensor.rate;
+        if in_flight <= softgrasp_sim::MAX_SAMPLES_IN_FLIGHT {
+            return Ok(());
+        }
+        Err(self.err(
+            "sensor.rate",
+            format!(
+                "(latency + longest integration step) × rate = {} samples in flight, more than {:e}",
+                Num(in_flight),
+                softgrasp_sim::MAX_SAMPLES_IN_FLIGHT
+            ),
+        ))
     }
 
     /// `fingers[i].friction`: every finger's coefficient (finite, `≥ 0`) or none.

@@ -422,7 +422,7 @@ pub const POWER_RESIDUAL: ColumnGroup = ColumnGroup {
     key: "power_residual",
     repeat: Repeat::Once,
     unit: "W",
-    meaning: "the energy balance along the computed motion: the largest, over the integration steps since the previous row, of `(E_k − E_{k−1})/h − ½(Ė_k + Ė_{k−1})` with `Ė = −(diss_joint + diss_twist + diss_normal + D)` (docs/model.md); O(h²) for RK4 steps",
+    meaning: "the energy balance along the computed motion: the largest, over the integration steps since the previous row, of `(E_k − E_{k−1})/h − ½(Ė_k + Ė_{k−1})` with `Ė = −(diss_joint + diss_twist + diss_normal + D) + P_dist` (docs/model.md); O(h²) for RK4 steps, about `|P_dist|/2` at a disturbance's edges, and not a balance at all with a `[sensor]` (docs/model.md §12 c)",
     presence: Presence::Always,
     values: |r, v| v.push(r.power_residual),
 };

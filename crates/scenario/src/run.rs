@@ -65,8 +65,9 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
             converged: true,
         });
     };
-    // Disturbances act on attitude control's clock, not while settling.
-    let system = scenario.system.clone().with_disturbances(Vec::new())?;
+    // Disturbances act on attitude control's clock, not while settling; its controller has
+    // no attitude term, so it needs no sensor.
+    let system = scenario.system.clone().with_disturbances(Vec::new())?.without_sensor();
     let initial = scenario.initial.clone();
     let integration = spec.step.map_or(scenario.integration, |step| Integration::Rk4 { step });
     let mut sim = Simulator::new(system, controller.clone(), integration, initial, 0.0)?

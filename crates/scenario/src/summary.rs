@@ -46,9 +46,10 @@ pub struct Summary {
     /// Whether the run was stopped from outside (a signal) before its end.
     pub interrupted: bool,
     /// The largest `|(λ_X, λ_Z)| / f` over every step and finger: the smallest friction
-    /// coefficient that holds every contact of this run.
+    /// coefficient that holds every contact of this run; absent where a contact had a
+    /// tangential force and no normal force (no coefficient holds it).
     #[serde(default)]
-    pub friction_needed: f64,
+    pub friction_needed: Option<f64>,
     /// With friction coefficients: the smallest slip margin `μ f - |(λ_X, λ_Z)|` of the run.
     #[serde(default)]
     pub min_slip_margin: Option<SlipSummary>,
@@ -148,7 +149,7 @@ impl Summary {
             },
             fault,
             interrupted: outcome.interrupted,
-            friction_needed: s.max_friction_needed,
+            friction_needed: s.max_friction_needed.is_finite().then_some(s.max_friction_needed),
             min_slip_margin: s.min_slip_margin.as_ref().map(slip),
             warnings,
         }

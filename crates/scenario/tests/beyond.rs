@@ -68,7 +68,8 @@ const ROBOTS: [(&str, &str); 2] = [
 ];
 
 /// `u_g` equals RNEA at rest (an independent algorithm) minus the fingers' shares of the
-/// assumed weight through their Jacobians, on both robots, with the mass 20% off.
+/// assumed weight through their Jacobians, on both robots, with an assumed mass of 1 kg (not
+/// the object's).
 #[test]
 fn compensation_is_rnea_gravity_minus_the_weight_through_the_jacobians() {
     for (name, _) in ROBOTS {
@@ -155,7 +156,7 @@ fn a_contact_that_needs_more_friction_would_slip() {
         assert!(*margins.last().unwrap() < 0.0, "{name}: last margin {:?}", margins.last());
         assert_eq!(*column(&stopped.record, "t").last().unwrap(), fault.time.unwrap());
         // Every earlier row had every margin positive: it stopped at the first slip.
-        for i in 1..=stopped.settled.state.q.len().min(4) {
+        for i in 1..=table(name)["fingers"].as_array().unwrap().len() {
             let Some(k) =
                 stopped.record.header().iter().position(|h| *h == format!("slip_margin_{i}"))
             else {
@@ -179,7 +180,7 @@ fn a_contact_that_needs_more_friction_would_slip() {
         let (_, held, summary) = with(2.0 * needed, "stop");
         assert!(held.fault.is_none(), "{name}");
         assert!(summary.min_slip_margin.unwrap().margin > 0.0);
-        assert!((summary.friction_needed - needed).abs() < 1e-12 * needed);
+        assert!((summary.friction_needed.unwrap() - needed).abs() < 1e-12 * needed);
     }
 }
 
@@ -188,14 +189,15 @@ fn a_contact_that_needs_more_friction_would_slip() {
 #[test]
 fn a_noisy_delayed_sensor_is_recorded_and_seeded() {
     for (name, short) in ROBOTS {
-        let sensor = |seed: u64| {
+        let with_latency = |seed: u64, latency: f64| {
             load(
                 name,
                 &format!(
-                    "{short}[sensor]\nrate = 60.0\nlatency = 0.05\nnoise = 0.002\nseed = {seed}\n"
+                    "{short}[sensor]\nrate = 60.0\nlatency = {latency}\nnoise = 0.002\nseed = {seed}\n"
                 ),
             )
         };
+        let sensor = |seed: u64| with_latency(seed, 0.05);
         let a = go(&sensor(1), 0.5);
         let b = go(&sensor(1), 0.5);
         let c = go(&sensor(2), 0.5);
@@ -203,9 +205,12 @@ fn a_noisy_delayed_sensor_is_recorded_and_seeded() {
         assert_eq!(a.record.values(), b.record.values(), "{name}: same seed, another run");
         assert_ne!(a.record.values(), c.record.values(), "{name}: another seed, the same run");
         let error = column(&a.record, "sensor_error");
-        // Noise of σ = 0.002 per axis and 50 ms of delay: off by more than the noise alone.
         assert!(error.iter().all(|e| e.is_finite() && *e < 0.1), "{name}");
-        assert!(error.iter().any(|e| *e > 1e-3), "{name}");
+        // 50 ms of delay on a turning object: off by more than the same noise without it.
+        let prompt = go(&with_latency(1, 0.0), 0.5);
+        let mean = |e: &[f64]| e.iter().sum::<f64>() / e.len() as f64;
+        let (late, now) = (mean(&error), mean(&column(&prompt.record, "sensor_error")));
+        assert!(late > now, "{name}: mean sensor error {late:e} with latency, {now:e} without");
         // The measured attitude is a rotation held between deliveries: 60 Hz, 100 rows/s.
         let rm00 = column(&a.record, "Rm_00");
         let changes = rm00.windows(2).filter(|w| w[0] != w[1]).count();
@@ -317,6 +322,7 @@ fn bad_values_of_the_new_fields_are_refused_naming_the_field() {
         ("[sensor]\nrate = 60.0\nlatency = -0.01\n", "sensor.latency", "≥ 0"),
         ("[sensor]\nrate = 60.0\nlatency = 1e3\n", "sensor.latency", "out of range"),
         ("[sensor]\nrate = 1e6\n", "sensor.rate", "out of range"),
+        ("[sensor]\nrate = 1e4\nlatency = 100.0\n", "sensor.rate", "samples in flight"),
         ("[sensor]\nrate = 60.0\nnoise = -1.0\n", "sensor.noise", "≥ 0"),
         ("[sensor]\nrate = 60.0\nseed = -1\n", "sensor", "seed"),
         ("[[disturbance]]\nstart = 0.1\nduration = 0.0\n", "disturbance[0].duration", "> 0"),

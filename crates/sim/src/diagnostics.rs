@@ -38,7 +38,7 @@ pub struct Diagnostics {
     /// disturbance power`, valid where `A v = 0` and the controller sees the true attitude.
     pub energy_rate: f64,
     /// `|(λ_iX, λ_iZ)| / f_i` per finger: the smallest friction coefficient that holds contact
-    /// `i` without slipping.
+    /// `i` without slipping (infinite where `f_i ≤ 0` and the tangential force is not zero).
     pub friction_ratio: Vec<f64>,
     /// `μ_i f_i - |(λ_iX, λ_iZ)|` per finger, N (empty without friction coefficients).
     pub slip_margin: Vec<f64>,
@@ -175,7 +175,12 @@ pub fn compute_energy<C: Controller + ?Sized>(
 pub fn compute_friction(system: &System, ws: &Workspace, out: &mut Diagnostics) {
     for (i, c) in ws.contact.contacts.iter().enumerate() {
         let tangential = ws.lambda[2 * i].hypot(ws.lambda[2 * i + 1]);
-        out.friction_ratio[i] = tangential / c.normal_force;
+        // No normal force (f = k s² - ξ Δṙ can reach 0 as a contact is lost): no μ holds it.
+        out.friction_ratio[i] = match (c.normal_force > 0.0, tangential > 0.0) {
+            (true, _) => tangential / c.normal_force,
+            (false, true) => f64::INFINITY,
+            (false, false) => 0.0,
+        };
         if let Some(mu) = system.friction() {
             out.slip_margin[i] = mu[i] * c.normal_force - tangential;
         }

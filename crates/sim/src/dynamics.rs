@@ -23,7 +23,8 @@ pub struct Workspace {
     /// The object part of the state.
     pub object: ObjectState,
     /// The attitude the controller was given: the true `R`, or the sensor's
-    /// ([`System::with_sensor`]).
+    /// ([`System::with_sensor`]) in a [`crate::Simulator`], which runs the sensor's clock; a
+    /// plain [`evaluate`] on a workspace of its own gives the true `R`.
     pub measured_attitude: Matrix3<f64>,
     /// Control torque `u` (eq. 19 for the paper's law), n.
     pub control: DVector<f64>,
@@ -207,17 +208,9 @@ pub fn evaluate<'w, C: Controller + ?Sized>(
         .map_err(SimError::Contact)?;
     check_contacts(system.contact(), &ws.contact, system.face_margin())
         .map_err(|e| SimError::fault(t, Fault::Contact(e)))?;
-    // The attitude the controller sees: exact, or the sensor's last delivery (a sensor not
-    // started yet starts here).
-    ws.measured_attitude = match ws.sensor.as_mut() {
-        None => state.R_WO,
-        Some(sensor) => {
-            if sensor.read(t).is_none() {
-                sensor.reset(t, &state.R_WO);
-            }
-            sensor.read(t).unwrap_or(state.R_WO)
-        }
-    };
+    // The attitude the controller sees: the sensor's last delivery once a simulator has
+    // started it, else exact (a one-off evaluation, the linearization).
+    ws.measured_attitude = ws.sensor.as_ref().and_then(|s| s.read(t)).unwrap_or(state.R_WO);
     let input =
         ControlInput { t, q, q_dot: qd, fingertips: &ws.fingertips, R_WO: ws.measured_attitude };
     controller

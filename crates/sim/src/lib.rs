@@ -101,6 +101,7 @@ pub use linearize::{
     eigenvalues, find_equilibrium, linearize, linearize_checked, stability,
 };
 pub use nalgebra;
+pub use sensor::MAX_SAMPLES_IN_FLIGHT;
 pub use simulator::{AdaptiveSettings, Integration, Simulator};
 pub use state::State;
 pub use system::{

@@ -11,6 +11,15 @@ use softgrasp_spatial::so3;
 
 use crate::SensorSettings;
 
+/// The most samples a sensor may have in flight, `(latency + longest step) × rate`: its queue
+/// is preallocated.
+pub const MAX_SAMPLES_IN_FLIGHT: f64 = 1e6;
+
+/// `(latency + h_max) × rate`: the samples in flight over a step of `h_max`.
+pub(crate) fn samples_in_flight(settings: &SensorSettings, h_max: f64) -> f64 {
+    (settings.latency + h_max) * settings.rate
+}
+
 /// Samples of [`SensorSettings`] between the start of a run and now.
 #[derive(Debug, Clone)]
 pub(crate) struct SensorState {
@@ -30,9 +39,10 @@ pub(crate) struct SensorState {
 }
 
 impl SensorState {
-    /// A sensor that has seen nothing yet; [`SensorState::reset`] starts it.
+    /// A sensor that has seen nothing yet (and reserves nothing); [`SensorState::reset`]
+    /// starts it.
     pub(crate) fn new(settings: SensorSettings) -> Self {
-        let mut state = Self {
+        Self {
             settings,
             queue: VecDeque::new(),
             next_sample: 0.0,
@@ -40,16 +50,15 @@ impl SensorState {
             start: 0.0,
             taken: 0,
             rng: ChaCha8Rng::seed_from_u64(settings.seed),
-        };
-        state.reserve_for_step(0.0);
-        state
+        }
     }
 
     /// Room for every sample in flight when steps are at most `h_max` long, so that sampling
-    /// never allocates.
+    /// never allocates: `(latency + h_max) × rate` (at most [`MAX_SAMPLES_IN_FLIGHT`], which
+    /// [`crate::Simulator::new`] checks) and the one held.
     pub(crate) fn reserve_for_step(&mut self, h_max: f64) {
-        let in_flight = ((self.settings.latency + h_max) * self.settings.rate).ceil();
-        let needed = if in_flight.is_finite() { in_flight as usize + 3 } else { 3 };
+        let in_flight = samples_in_flight(&self.settings, h_max).min(MAX_SAMPLES_IN_FLIGHT);
+        let needed = in_flight.ceil() as usize + 3;
         self.queue.reserve(needed.saturating_sub(self.queue.len()));
     }
 
@@ -87,7 +96,8 @@ impl SensorState {
         while self.queue.len() >= 2 && self.queue[1].0 <= t1 + eps {
             self.queue.pop_front();
         }
-        self.released = t1;
+        // (A backward step takes no sample and releases nothing new.)
+        self.released = self.released.max(t1);
     }
 
     /// The attitude the controller sees at `t`: the last sample delivered before `t` (or at

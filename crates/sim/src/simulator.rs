@@ -41,7 +41,7 @@ impl Default for AdaptiveSettings {
 
 impl Integration {
     /// The longest step it takes, s.
-    fn longest_step(&self) -> f64 {
+    pub fn longest_step(&self) -> f64 {
         match self {
             Self::Rk4 { step } => *step,
             Self::DormandPrince(s) => s.h_max,
@@ -116,6 +116,16 @@ impl<C: Controller> Simulator<C> {
         t: f64,
     ) -> Result<Self, SimError> {
         integration.validate()?;
+        if let Some(sensor) = system.sensor() {
+            let in_flight = crate::sensor::samples_in_flight(sensor, integration.longest_step());
+            if !in_flight.is_finite() || in_flight > crate::sensor::MAX_SAMPLES_IN_FLIGHT {
+                return Err(SimError::InvalidParameter {
+                    name: "sensor samples in flight, (latency + longest step) x rate",
+                    value: in_flight,
+                    expected: "<= 1e6",
+                });
+            }
+        }
         if !t.is_finite() {
             let (name, expected) = ("start time", "finite");
             return Err(SimError::InvalidParameter { name, value: t, expected });
@@ -329,7 +339,8 @@ impl<C: Controller> Simulator<C> {
     }
 
     /// The sensor's samples over the accepted step from the state to the trial state at
-    /// `t_next`, evaluated there again if one is delivered at once (latency below a step).
+    /// `t_next`, evaluated there again if one is delivered at once (latency below a step). A
+    /// failure of that evaluation fails the step with the sensor's samples already taken.
     fn sample_sensor(&mut self, t_next: f64) -> Result<(), SimError> {
         let (from, to) = ((self.t, &self.state.R_WO), (t_next, &self.trial.R_WO));
         if self.stepper.ws.sample_sensor(from, to) {

@@ -233,6 +233,12 @@ impl System {
         Ok(self)
     }
 
+    /// Without an attitude sensor: the controller sees the attitude exactly.
+    pub fn without_sensor(mut self) -> Self {
+        self.sensor = None;
+        self
+    }
+
     /// With external wrench pulses on the object (start finite, duration finite and `> 0`,
     /// force and torque finite).
     pub fn with_disturbances(mut self, pulses: Vec<Disturbance>) -> Result<Self, SimError> {

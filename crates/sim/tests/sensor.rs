@@ -124,8 +124,8 @@ fn noise_is_seeded_and_of_the_stated_size() {
 /// Adaptive steps that land on the sample and delivery times (a latency of one period) see the
 /// samples fine fixed steps see (and a rejected trial step, at earlier stage times, reads the
 /// same held values). Steps that land anywhere take each sample on the geodesic between their
-/// ends (first order) and straddle the deliveries, where the torque jumps: they agree to a few
-/// 1e-6 here.
+/// ends (first order) and straddle the deliveries, where the torque jumps: they agree to about
+/// 1e-5 here (measured 7.5e-6 and 9.7e-6), within the bound of 5e-5.
 #[test]
 fn adaptive_steps_see_the_same_samples_as_fine_fixed_steps() {
     let (s, state) = turning();

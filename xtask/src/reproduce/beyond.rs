@@ -149,6 +149,7 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
     std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
 
     // Gravity: the compensation with the true mass, 20% over and under, and none.
+    let true_mass = load(root, GRAVITY, |_| Ok(()))?.system.contact().object().mass();
     let mut gravity = Vec::new();
     for (label, mass) in [
         ("exact mass", Some(1.0)),
@@ -158,7 +159,7 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
     ] {
         let s = load(root, GRAVITY, |t| match mass {
             Some(scale) => {
-                let spec = format!("{{ object_mass = {} }}", 0.03 * scale);
+                let spec = format!("{{ object_mass = {} }}", true_mass * scale);
                 set(t, Some("control"), "gravity_compensation", &spec)
             }
             None => {
@@ -392,7 +393,12 @@ fn image(out: &Path, files: &[PathBuf], name: &str, caption: &str) -> String {
 
 /// The report's section: one paragraph and one figure per study; `friction` is each shipped
 /// case's stem, the friction it needs and its fault's kind.
-pub fn write(r: &mut String, out: &Path, b: &Beyond, friction: &[(&str, f64, Option<String>)]) {
+pub fn write(
+    r: &mut String,
+    out: &Path,
+    b: &Beyond,
+    friction: &[(&str, Option<f64>, Option<String>)],
+) {
     let _ = writeln!(r, "## Beyond the paper\n");
     let _ = writeln!(r, "What each of the paper's simplifications costs (docs/model.md §12).\n");
 
@@ -422,13 +428,16 @@ pub fn write(r: &mut String, out: &Path, b: &Beyond, friction: &[(&str, f64, Opt
     let _ = writeln!(r, "\n### Friction\n");
     let list: Vec<String> = friction
         .iter()
-        .map(|(stem, mu, fault)| match fault {
-            None => format!("{stem} μ ≥ {}", g(*mu)),
-            // Near a lost contact f → 0 while λ does not: the ratio grows without bound.
-            Some(kind) => format!(
-                "{stem} μ ≥ {} (up to its {kind} fault, where a contact force falls to zero)",
-                g(*mu)
-            ),
+        .map(|(stem, mu, fault)| {
+            let mu = mu
+                .map_or("∞ (a contact with no normal force)".into(), |mu| format!("≥ {}", g(mu)));
+            match fault {
+                None => format!("{stem} μ {mu}"),
+                // Near a lost contact f → 0 while λ does not: the ratio grows without bound.
+                Some(kind) => format!(
+                    "{stem} μ {mu} (up to its {kind} fault, where a contact force falls to zero)"
+                ),
+            }
         })
         .collect();
     let _ = writeln!(

@@ -123,7 +123,7 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
     report::measure_maps(&map, &linear, &agreement, &mut measured);
     let mut text =
         report::write(root, &out, &results, &map, &linear, &agreement, &stability_figures);
-    let friction: Vec<(&str, f64, Option<String>)> = cases::CASES
+    let friction: Vec<(&str, Option<f64>, Option<String>)> = cases::CASES
         .iter()
         .zip(&results)
         .map(|(c, r)| {

@@ -71,7 +71,10 @@ pub fn measure_case(case: &Case, r: &CaseResult, m: &mut Measured) {
         }
     }
     m.number(key("max_energy_increase"), s.max_energy_increase);
-    m.number(key("friction_needed"), s.friction_needed);
+    match s.friction_needed {
+        Some(mu) => m.number(key("friction_needed"), mu),
+        None => m.text(key("friction_needed"), "unbounded"),
+    }
     m.number(key("simulated_time"), s.simulated_time);
     if let Some(t) = s.fault.as_ref().and_then(|f| f.time) {
         m.number(key("fault_time"), t);
