@@ -49,8 +49,7 @@ fn go(scenario: &Scenario, duration: f64) -> RunOutcome {
 
 /// The column `name` of an in-memory record.
 fn column(record: &Record, name: &str) -> Vec<f64> {
-    let k = record.header().iter().position(|h| h == name).unwrap_or_else(|| panic!("no {name}"));
-    record.values().unwrap().chunks(record.width()).map(|row| row[k]).collect()
+    record.column(name).unwrap_or_else(|| panic!("no {name}")).collect()
 }
 
 /// The row recorded at time `t`.
@@ -157,14 +156,8 @@ fn a_contact_that_needs_more_friction_would_slip() {
         assert_eq!(*column(&stopped.record, "t").last().unwrap(), fault.time.unwrap());
         // Every earlier row had every margin positive: it stopped at the first slip.
         for i in 1..=table(name)["fingers"].as_array().unwrap().len() {
-            let Some(k) =
-                stopped.record.header().iter().position(|h| *h == format!("slip_margin_{i}"))
-            else {
-                break;
-            };
-            let rows: Vec<&[f64]> =
-                stopped.record.values().unwrap().chunks(stopped.record.width()).collect();
-            assert!(rows[..rows.len() - 1].iter().all(|r| r[k] >= 0.0), "{name}: finger {i}");
+            let margins = column(&stopped.record, &format!("slip_margin_{i}"));
+            assert!(margins[..margins.len() - 1].iter().all(|m| *m >= 0.0), "{name}: finger {i}");
         }
         assert!(fault.time.unwrap() < duration && fault.message.contains("would slip"));
         // Warned: the whole run, one warning line, the negative minimum in the summary.

@@ -26,8 +26,6 @@ pub(crate) struct SensorState {
     settings: SensorSettings,
     /// `(delivery time, measured attitude)`, oldest first; the front one is delivered.
     queue: VecDeque<(f64, Matrix3<f64>)>,
-    /// Time of the next sample.
-    next_sample: f64,
     /// The end of the last accepted step: deliveries up to it are seen from it on; later ones
     /// only strictly after their time, so that a step ending at a delivery integrates up to
     /// it with the value held before (the left limit).
@@ -45,7 +43,6 @@ impl SensorState {
         Self {
             settings,
             queue: VecDeque::new(),
-            next_sample: 0.0,
             released: f64::NEG_INFINITY,
             start: 0.0,
             taken: 0,
@@ -68,7 +65,7 @@ impl SensorState {
         self.queue.clear();
         self.queue.push_back((f64::NEG_INFINITY, *R_WO));
         self.rng = ChaCha8Rng::seed_from_u64(self.settings.seed);
-        (self.start, self.taken, self.next_sample) = (t, 0, t);
+        (self.start, self.taken) = (t, 0);
         self.released = t;
         self.sample(t, R_WO, t, R_WO);
     }
@@ -79,9 +76,9 @@ impl SensorState {
     pub(crate) fn sample(&mut self, t0: f64, R0: &Matrix3<f64>, t1: f64, R1: &Matrix3<f64>) {
         let eps = 1e-12 * t1.abs().max(1.0);
         let step = so3::log(&(R1 * R0.transpose()));
-        while self.next_sample <= t1 + eps {
-            let s =
-                if t1 > t0 { ((self.next_sample - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 1.0 };
+        while self.next_sample() <= t1 + eps {
+            let t_k = self.next_sample();
+            let s = if t1 > t0 { ((t_k - t0) / (t1 - t0)).clamp(0.0, 1.0) } else { 1.0 };
             let R_true = so3::exp(&(step * s)) * R0;
             let n = Vector3::from_fn(|_, _| StandardNormal.sample(&mut self.rng));
             let R_measured = so3::exp(&(n * self.settings.noise)) * R_true;
@@ -89,15 +86,19 @@ impl SensorState {
                 // Full only if the steps are longer than reserved for: drop the oldest.
                 self.queue.pop_front();
             }
-            self.queue.push_back((self.next_sample + self.settings.latency, R_measured));
+            self.queue.push_back((t_k + self.settings.latency, R_measured));
             self.taken += 1;
-            self.next_sample = self.start + self.taken as f64 / self.settings.rate;
         }
         while self.queue.len() >= 2 && self.queue[1].0 <= t1 + eps {
             self.queue.pop_front();
         }
         // (A backward step takes no sample and releases nothing new.)
         self.released = self.released.max(t1);
+    }
+
+    /// Time of the next sample, `start + taken / rate`.
+    fn next_sample(&self) -> f64 {
+        self.start + self.taken as f64 / self.settings.rate
     }
 
     /// The attitude the controller sees at `t`: the last sample delivered before `t` (or at

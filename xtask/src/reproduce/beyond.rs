@@ -123,10 +123,7 @@ fn set(
 fn curves(label: &str, outcome: &RunOutcome) -> Result<Curves, String> {
     let record = &outcome.record;
     let column = |name: &str| -> Result<Vec<f64>, String> {
-        let k =
-            record.header().iter().position(|h| h == name).ok_or(format!("no column {name}"))?;
-        let values = record.values().ok_or("the record is not in memory")?;
-        Ok(values.chunks(record.width()).map(|row| row[k]).collect())
+        Ok(record.column(name).ok_or(format!("no column {name} in memory"))?.collect())
     };
     Ok(Curves {
         label: label.to_string(),
