@@ -26,6 +26,9 @@ pub(crate) struct Kkt {
     /// The joint coordinates supporting each finger's fingertip (where its rows of `A` and
     /// columns of `Y` can be nonzero), ascending.
     support: Vec<Vec<usize>>,
+    /// `shared_support[i][j]`: the coordinates supporting both finger `i` and finger `j`
+    /// (those of their common ancestors), ascending.
+    shared_support: Vec<Vec<Vec<usize>>>,
     /// `C̄⁻¹` and its transpose, and the pivots `C̄_kk` (`Ī = C̄ C̄ᵀ`).
     inertia_factor_inv: Matrix3<f64>,
     inertia_pivots: Vector3<f64>,
@@ -44,6 +47,10 @@ impl Kkt {
                 true => (0..n).collect(),
                 false => supporting_coordinates(model, model.frame(f.frame).body),
             })
+            .collect::<Vec<Vec<usize>>>();
+        let shared_support = support
+            .iter()
+            .map(|si| support.iter().map(|sj| shared(si, sj).collect()).collect())
             .collect();
         // The object's inertia is checked positive definite when it is built.
         let c = Cholesky::new(*system.contact().object().inertia_O())
@@ -53,6 +60,7 @@ impl Kkt {
             z: DVector::zeros(n + 6),
             schur: Some(DMatrix::zeros(nc, nc)),
             support,
+            shared_support,
             inertia_factor_inv: c.try_inverse().unwrap_or_else(Matrix3::identity),
             inertia_pivots: c.diagonal(),
         }
@@ -165,12 +173,8 @@ impl Kkt {
     /// `y_kᵀ y_l` over the coordinates both supports share, and the object rows.
     fn dot_yy(&self, n: usize, k: usize, l: usize) -> f64 {
         let (yk, yl) = (self.y.column(k), self.y.column(l));
-        let (sk, sl) = (&self.support[k / 2], &self.support[l / 2]);
-        let joints = if k / 2 == l / 2 {
-            sk.iter().map(|&c| yk[c] * yl[c]).sum::<f64>()
-        } else {
-            shared(sk, sl).map(|c| yk[c] * yl[c]).sum::<f64>()
-        };
+        let joints =
+            self.shared_support[k / 2][l / 2].iter().map(|&c| yk[c] * yl[c]).sum::<f64>();
         joints + (n..n + 6).map(|c| yk[c] * yl[c]).sum::<f64>()
     }
 
