@@ -135,8 +135,9 @@ pub fn write_timeseries(record: &Record, out: impl Write) -> Result<(), String> 
     let fail = |e: &dyn std::fmt::Display| format!("cannot write: {e}");
     writer.write_record(record.header()).map_err(|e| fail(&e))?;
     let values = record.values().ok_or("a streamed record has no rows in memory")?;
+    let mut text = String::new();
     for row in values.chunks(record.width().max(1)) {
-        writer.write_record(row.iter().map(|x| crate::format_number(*x))).map_err(|e| fail(&e))?;
+        crate::record::write_number_row(&mut writer, row, &mut text).map_err(|e| fail(&e))?;
     }
     writer.flush().map_err(|e| fail(&e))
 }

@@ -460,6 +460,23 @@ pub fn format_number(x: f64) -> String {
     softgrasp_message::Num(x).to_string()
 }
 
+/// Writes `row` as one CSV record, each number as [`format_number`] gives it, through the
+/// text buffer `buf` (reused: no allocation per number).
+pub(crate) fn write_number_row<W: Write>(
+    writer: &mut csv::Writer<W>,
+    row: &[f64],
+    buf: &mut String,
+) -> csv::Result<()> {
+    use std::fmt::Write as _;
+    for &x in row {
+        buf.clear();
+        // Formatting into a String cannot fail.
+        let _ = write!(buf, "{}", softgrasp_message::Num(x));
+        writer.write_field(buf.as_bytes())?;
+    }
+    writer.write_record(None::<&[u8]>)
+}
+
 /// Where rows go.
 enum Rows {
     /// Kept in memory, row-major.
@@ -511,7 +528,8 @@ pub struct Record {
     n_joints: usize,
     rows: Rows,
     row: Vec<f64>,
-    text: Vec<String>,
+    /// One number's text while a row is streamed (reused: no allocation per number).
+    text: String,
     stats: RowStats,
     /// The energy balance between observed states: `(t, E, dE/dt)` of the last one, and the
     /// largest residual since the last row.
@@ -556,7 +574,7 @@ impl Record {
             groups.iter().flat_map(|g| g.names(&joints, system.n_fingers())).collect();
         Self {
             row: Vec::with_capacity(header.len()),
-            text: Vec::with_capacity(header.len()),
+            text: String::new(),
             header,
             groups,
             n_joints: system.n_joints(),
@@ -664,13 +682,12 @@ impl Record {
         self.update_stats(&input);
         match &mut self.rows {
             Rows::Memory(v) => v.extend_from_slice(&self.row),
-            Rows::Csv { .. } => {
-                let mut text = std::mem::take(&mut self.text);
-                text.clear();
-                text.extend(self.row.iter().map(|x| format_number(*x)));
-                self.write_csv(&text);
-                self.text = text;
+            Rows::Csv { writer, error: error @ None } => {
+                if let Err(e) = write_number_row(writer, &self.row, &mut self.text) {
+                    *error = Some(e.to_string());
+                }
             }
+            Rows::Csv { .. } => {}
         }
     }
 

@@ -173,8 +173,7 @@ impl Kkt {
     /// `y_kᵀ y_l` over the coordinates both supports share, and the object rows.
     fn dot_yy(&self, n: usize, k: usize, l: usize) -> f64 {
         let (yk, yl) = (self.y.column(k), self.y.column(l));
-        let joints =
-            self.shared_support[k / 2][l / 2].iter().map(|&c| yk[c] * yl[c]).sum::<f64>();
+        let joints = self.shared_support[k / 2][l / 2].iter().map(|&c| yk[c] * yl[c]).sum::<f64>();
         joints + (n..n + 6).map(|c| yk[c] * yl[c]).sum::<f64>()
     }
 
