@@ -141,7 +141,10 @@ fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
     let mut bare: Vec<f64> = Vec::with_capacity(RUNS);
     for _ in 0..RUNS {
         let clock = Instant::now();
-        let record = Record::new(&scenario.system, &scenario.controller);
+        // Recorded as `softgrasp run` records: rows streamed as CSV text (into a sink: the
+        // formatting is timed, the disk is not).
+        let sink = Box::new(std::io::sink());
+        let record = Record::streaming(&scenario.system, &scenario.controller, sink);
         let outcome = softgrasp_scenario::run(&scenario, scenario.duration, record, |_| {
             ControlFlow::Continue(())
         });
