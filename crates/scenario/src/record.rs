@@ -460,7 +460,8 @@ pub fn format_number(x: f64) -> String {
     softgrasp_message::Num(x).to_string()
 }
 
-/// Writes `row` as one CSV record, each number by [`push_number`], through the text buffer `buf` (reused: no allocation per number).
+/// Writes `row` as one CSV record, each number by [`push_number`], through the text buffer
+/// `buf` (reused: no allocation per number).
 pub(crate) fn write_number_row<W: Write>(
     writer: &mut csv::Writer<W>,
     row: &[f64],
@@ -500,8 +501,10 @@ pub(crate) fn push_number(x: f64, out: &mut String) {
         out.push_str(ryu.format_finite(x));
         return;
     }
+    // In between, |x| in [1e-5, 1e-4) or [1e15, 1e16), ryu writes "0.0000123" or
+    // "1234567890123456.0" where Num writes "1.23e-5" or "1.234567890123456e15": its digits
+    // and exponent, x = digits × 10^k, rewritten.
     let text = ryu.format_finite(a);
-    // In between, ryu writes "123.45", "120.0", "0.00012", "1.2e-7" or "1e16": x = digits × 10^k.
     let (mantissa, exponent) = text.split_once('e').unwrap_or((text, "0"));
     let (int_part, frac_part) = mantissa.split_once('.').unwrap_or((mantissa, ""));
     let digits = int_part.bytes().chain(frac_part.bytes());
@@ -522,31 +525,14 @@ pub(crate) fn push_number(x: f64, out: &mut String) {
     if x < 0.0 {
         out.push('-');
     }
-    if (1e-4..1e15).contains(&a) {
-        let point = len as i32 + k;
-        if k >= 0 {
-            out.push_str(sig);
-            out.extend(std::iter::repeat_n('0', k as usize));
-        } else if point > 0 {
-            let (whole, fraction) = sig.split_at(point as usize);
-            out.push_str(whole);
-            out.push('.');
-            out.push_str(fraction);
-        } else {
-            out.push_str("0.");
-            out.extend(std::iter::repeat_n('0', (-point) as usize));
-            out.push_str(sig);
-        }
-    } else {
-        let (first, rest) = sig.split_at(1);
-        out.push_str(first);
-        if !rest.is_empty() {
-            out.push('.');
-            out.push_str(rest);
-        }
-        // Formatting into a String cannot fail.
-        let _ = write!(out, "e{}", k + len as i32 - 1);
+    let (first, rest) = sig.split_at(1);
+    out.push_str(first);
+    if !rest.is_empty() {
+        out.push('.');
+        out.push_str(rest);
     }
+    // Formatting into a String cannot fail.
+    let _ = write!(out, "e{}", k + len as i32 - 1);
 }
 
 /// Where rows go.
