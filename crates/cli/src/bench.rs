@@ -99,8 +99,8 @@ pub fn run(args: &Args) -> Result<(), String> {
 const RUNS: usize = 3;
 
 /// The closed loop of a scenario: one evaluation and one RK4 step at the initial grasp, and
-/// the scenario's own run (settling and attitude control, its integrator, its record kept in
-/// memory) against the same run with nothing recorded.
+/// the scenario's own run (settling and attitude control, its integrator, its record streamed
+/// as CSV text into a sink) against the same run with nothing recorded.
 fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
     let scenario = Scenario::load(path).map_err(|e| e.to_string())?;
     scenario.check_steps(scenario.duration).map_err(|e| e.to_string())?;

@@ -50,10 +50,16 @@ fn cut(s: &str, max: usize) -> String {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Num(pub f64);
 
+impl Num {
+    /// The magnitudes written positionally; others (zero and non-finite numbers aside) are
+    /// written in scientific notation.
+    pub const POSITIONAL: std::ops::Range<f64> = 1e-4..1e15;
+}
+
 impl fmt::Display for Num {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         let a = self.0.abs();
-        if a == 0.0 || (1e-4..1e15).contains(&a) || !a.is_finite() {
+        if a == 0.0 || Self::POSITIONAL.contains(&a) || !a.is_finite() {
             write!(f, "{}", self.0)
         } else {
             write!(f, "{:e}", self.0)

@@ -454,10 +454,12 @@ pub fn markdown_table() -> String {
     s
 }
 
-/// A number as the CSV writes it: shortest round-trip digits, scientific notation outside
-/// `[1e-4, 1e15)`.
+/// A number as the CSV writes it ([`push_number`]): shortest round-trip digits, scientific
+/// notation outside `[1e-4, 1e15)`.
 pub fn format_number(x: f64) -> String {
-    softgrasp_message::Num(x).to_string()
+    let mut text = String::new();
+    push_number(x, &mut text);
+    text
 }
 
 /// Writes `row` as one CSV record, each number by [`push_number`], through the text buffer
@@ -476,23 +478,34 @@ pub(crate) fn write_number_row<W: Write>(
 }
 
 /// Appends the text of `x` to `out`: the shortest digits that read back as `x` (ryu's),
-/// laid out as [`softgrasp_message::Num`] lays them out, positional for `|x|` in `[1e-4,
-/// 1e15)`, else `d.ddde±k`. That is [`format_number`]'s text, but where `x` lies exactly
-/// halfway between two shortest digit strings (ryu takes the even one, std the upper; the
-/// tests check that these ties are the only difference). Faster than std's formatting, the
-/// largest cost of a streamed record.
+/// laid out as [`softgrasp_message::Num`] lays them out, positional for `|x|` in
+/// [`Num::POSITIONAL`](softgrasp_message::Num::POSITIONAL), else `d.ddde-k` or `d.dddek`.
+/// That is `Num`'s text (std's formatting), but where `x` lies exactly halfway between two
+/// shortest digit strings (ryu takes the even one, std the upper; the tests check that these
+/// ties are the only difference). Faster than std's formatting, the largest cost of a
+/// streamed record.
 pub(crate) fn push_number(x: f64, out: &mut String) {
     use std::fmt::Write as _;
     let a = x.abs();
-    if a == 0.0 || !a.is_finite() {
-        // "0", "-0", "NaN", "inf", "-inf": std's own text.
-        out.push_str(&format_number(x));
+    // std's text for zero and non-finite numbers.
+    if a == 0.0 {
+        out.push_str(if x.is_sign_negative() { "-0" } else { "0" });
+        return;
+    }
+    if !a.is_finite() {
+        out.push_str(if a.is_nan() {
+            "NaN"
+        } else if x < 0.0 {
+            "-inf"
+        } else {
+            "inf"
+        });
         return;
     }
     let mut ryu = ryu::Buffer::new();
     // Where ryu's layout is Num's already: positional but for ryu's ".0" on whole numbers,
     // and scientific outside ryu's positional range [1e-5, 1e16).
-    if (1e-4..1e15).contains(&a) {
+    if softgrasp_message::Num::POSITIONAL.contains(&a) {
         let text = ryu.format_finite(x);
         out.push_str(text.strip_suffix(".0").unwrap_or(text));
         return;
@@ -502,20 +515,19 @@ pub(crate) fn push_number(x: f64, out: &mut String) {
         return;
     }
     // In between, |x| in [1e-5, 1e-4) or [1e15, 1e16), ryu writes "0.0000123" or
-    // "1234567890123456.0" where Num writes "1.23e-5" or "1.234567890123456e15": its digits
-    // and exponent, x = digits × 10^k, rewritten.
+    // "1234567890123456.0" where Num writes "1.23e-5" or "1.234567890123456e15": its digits,
+    // x = digits × 10^k, rewritten.
     let text = ryu.format_finite(a);
-    let (mantissa, exponent) = text.split_once('e').unwrap_or((text, "0"));
-    let (int_part, frac_part) = mantissa.split_once('.').unwrap_or((mantissa, ""));
+    let (int_part, frac_part) = text.split_once('.').unwrap_or((text, ""));
     let digits = int_part.bytes().chain(frac_part.bytes());
-    let mut sig = [0u8; 32];
+    // At most 17 significant digits (ryu's whole text is at most 24 bytes).
+    let mut sig = [0u8; 24];
     let mut len = 0;
     for d in digits.skip_while(|&d| d == b'0') {
         sig[len] = d;
         len += 1;
     }
-    // ryu's exponent is a small integer it wrote itself.
-    let mut k = exponent.parse::<i32>().unwrap_or(0) - frac_part.len() as i32;
+    let mut k = -(frac_part.len() as i32);
     while len > 1 && sig[len - 1] == b'0' {
         len -= 1;
         k += 1;
@@ -805,14 +817,14 @@ impl Record {
 mod tests {
     use super::*;
 
-    /// `push_number` reads back to the same number, and writes what `format_number` (std's
-    /// formatting) writes, the same shortest digits in the same layout, except where two digit
+    /// `push_number` reads back to the same number, and writes what `Num` (std's formatting)
+    /// writes, the same shortest digits in the same layout, except where two digit
     /// strings of that length are equally close (then ryu rounds to even, std up: `1e15 +
     /// 0.25` is `1.0000000000000002e15` here, `…03e15` there). Checked on special values, on
     /// both sides of the layout's thresholds, on powers and short decimals, and on random bit
     /// patterns and random numbers of everyday magnitudes.
     #[test]
-    fn fast_number_text_is_format_number() {
+    fn number_text_is_std_text_but_at_ties() {
         let mut values = vec![
             0.0,
             -0.0,
@@ -833,7 +845,8 @@ mod tests {
             f64::MAX,
             f64::EPSILON,
         ];
-        for threshold in [1e-4, 1e15] {
+        // Num's layout thresholds and ryu's.
+        for threshold in [1e-5, 1e-4, 1e15, 1e16] {
             let (mut below, mut above) = (threshold, threshold);
             for _ in 0..50 {
                 values.extend([below, above]);
@@ -856,7 +869,7 @@ mod tests {
         for x in values.iter().flat_map(|&x| [x, -x]) {
             out.clear();
             push_number(x, &mut out);
-            let expected = format_number(x);
+            let expected = softgrasp_message::Num(x).to_string();
             let back = out.parse::<f64>().map(f64::to_bits);
             assert!(x.is_nan() || back == Ok(x.to_bits()), "{out} does not read back as {x:e}");
             if out != expected {
