@@ -454,7 +454,7 @@ pub fn markdown_table() -> String {
     s
 }
 
-/// A number as the CSV writes it ([`push_number`]): shortest round-trip digits, scientific
+/// A number as the CSV writes it: shortest round-trip digits (ryu's), scientific
 /// notation outside `[1e-4, 1e15)`.
 pub fn format_number(x: f64) -> String {
     let mut text = String::new();
