@@ -15,7 +15,9 @@ use std::time::Instant;
 
 use plotters::style::RGBColor;
 use softgrasp_scenario::Scenario;
-use softgrasp_sim::{AdaptiveSettings, Diagnostics, Integration, Simulator, State, Workspace};
+use softgrasp_sim::{
+    AdaptiveSettings, DEFAULT_JACOBIAN_STEPS, Diagnostics, Integration, Simulator, State, Workspace,
+};
 
 use crate::figures::{self, Curve, Entry, Key, MapFigure};
 
@@ -34,6 +36,11 @@ const RK4_STEPS: [f64; 11] =
     [5e-4, 1e-3, 2e-3, 4e-3, 5e-3, 8e-3, 1e-2, 1.25e-2, 1.6e-2, 2e-2, 2.5e-2];
 /// Dormand-Prince relative tolerances (absolute: 1e-2 of it).
 const DP_RTOL: [f64; 6] = [1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8];
+/// Rosenbrock (ROS34PW2) steps, s, each with the Jacobian of every step and with the
+/// default interval's.
+const ROSENBROCK_STEPS: [f64; 4] = [5e-3, 1e-2, 2e-2, 4e-2];
+/// The settling phase's integrators compared: the scenario's RK4 at 1 ms and Rosenbrock.
+const SETTLE_ROSENBROCK_STEPS: [f64; 3] = [5e-3, 1e-2, 2e-2];
 
 /// One integrator setting's run.
 struct Point {
@@ -106,10 +113,17 @@ pub fn run(root: &Path) -> Result<(), String> {
         settled.duration
     );
     let reference = simulate(&scenario, &start, Integration::Rk4 { step: REFERENCE_STEP }, 1)?;
+    let rosenbrock = |method, jacobian_steps| {
+        ROSENBROCK_STEPS
+            .iter()
+            .map(move |&step| (method, step, Integration::Rosenbrock { step, jacobian_steps }))
+    };
     let settings = RK4_STEPS
         .iter()
         .map(|&h| ("rk4", h, Integration::Rk4 { step: h }))
-        .chain(DP_RTOL.iter().map(|&r| ("dormand_prince", r, dormand_prince(r))));
+        .chain(DP_RTOL.iter().map(|&r| ("dormand_prince", r, dormand_prince(r))))
+        .chain(rosenbrock("rosenbrock_every_step", 1))
+        .chain(rosenbrock("rosenbrock", DEFAULT_JACOBIAN_STEPS));
     let mut points = Vec::new();
     for (method, setting, integration) in settings {
         eprintln!("work-precision: {method} {setting:e}");
@@ -121,6 +135,7 @@ pub fn run(root: &Path) -> Result<(), String> {
     write_csv(&out.join("work_precision.csv"), &reference, &points)?;
     let files = plot(&out, &points, &reference)?;
     println!("{}", markdown(&reference, &points));
+    println!("{}", settling(root, &path)?);
     for file in files {
         println!("{}", file.display());
     }
@@ -187,8 +202,12 @@ fn markdown(reference: &Final, points: &[Point]) -> String {
     );
     for p in points {
         let name = match p.integration {
-            Integration::Rk4 { .. } => "RK4",
-            Integration::DormandPrince(_) => "Dormand-Prince",
+            Integration::Rk4 { .. } => "RK4".to_string(),
+            Integration::DormandPrince(_) => "Dormand-Prince".to_string(),
+            Integration::Rosenbrock { jacobian_steps: 1, .. } => "Rosenbrock, J every step".into(),
+            Integration::Rosenbrock { jacobian_steps, .. } => {
+                format!("Rosenbrock, J every {jacobian_steps} steps")
+            }
         };
         match &p.outcome {
             Ok(f) => {
@@ -206,6 +225,75 @@ fn markdown(reference: &Final, points: &[Point]) -> String {
         }
     }
     s
+}
+
+/// The settling phase under other integrators: `initial.settle.integrator` set in the
+/// scenario's table. Each settled state against a reference settling (RK4 at
+/// [`REFERENCE_STEP`]), with the median wall time of [`REPEAT`] settlings; a Markdown table.
+fn settling(root: &Path, path: &Path) -> Result<String, String> {
+    let text = std::fs::read_to_string(path).map_err(|e| format!("{}: {e}", path.display()))?;
+    let base: toml::Table = text.parse().map_err(|e| format!("{}: {e}", path.display()))?;
+    let with_integrator = |integrator: toml::Table| -> Result<Scenario, String> {
+        let mut table = base.clone();
+        let settle = table
+            .get_mut("initial")
+            .and_then(|t| t.get_mut("settle"))
+            .and_then(|t| t.as_table_mut())
+            .ok_or("the scenario has no [initial.settle]")?;
+        settle.remove("step");
+        settle.insert("integrator".into(), toml::Value::Table(integrator));
+        Scenario::from_table(table, path).map_err(|e| e.to_string())
+    };
+    let integrator = |method: &str, step: f64| {
+        let mut t = toml::Table::new();
+        t.insert("method".into(), method.into());
+        t.insert("step".into(), step.into());
+        t
+    };
+    eprintln!("work-precision: reference settling (RK4, h = {REFERENCE_STEP} s)");
+    let reference =
+        softgrasp_scenario::settle(&with_integrator(integrator("rk4", REFERENCE_STEP))?)
+            .map_err(|e| e.to_string())?
+            .state;
+    let settings = std::iter::once(("RK4", 1e-3, integrator("rk4", 1e-3))).chain(
+        SETTLE_ROSENBROCK_STEPS.iter().map(|&h| ("Rosenbrock", h, integrator("rosenbrock", h))),
+    );
+    let mut s = format!(
+        "settling ({}), against RK4 at h = {REFERENCE_STEP} s:\n\n\
+         | method | step | wall (ms) | max abs. Δq (rad) | max abs. Δv (rad/s, m/s) |\n|---|---|---|---|---|\n",
+        path.strip_prefix(root).unwrap_or(path).display()
+    );
+    for (name, step, table) in settings {
+        eprintln!("work-precision: settling, {name} {step:e}");
+        let scenario = with_integrator(table)?;
+        let mut walls = Vec::with_capacity(REPEAT);
+        let mut state = None;
+        for _ in 0..REPEAT {
+            let clock = Instant::now();
+            let settled = softgrasp_scenario::settle(&scenario);
+            walls.push(clock.elapsed().as_secs_f64());
+            state = Some(settled);
+        }
+        walls.sort_by(f64::total_cmp);
+        match state.ok_or("no run")? {
+            Ok(settled) => {
+                let dq = (&settled.state.q - &reference.q).amax();
+                let dv = (&settled.state.v - &reference.v).amax();
+                s.push_str(&format!(
+                    "| {name} | {step:e} | {:.1} | {dq:.1e} | {dv:.1e} |\n",
+                    1e3 * walls[REPEAT / 2]
+                ));
+            }
+            Err(e) => s.push_str(&format!("| {name} | {step:e} | | fault: {e} | |\n")),
+        }
+    }
+    Ok(s)
+}
+
+/// The legend's range of Rosenbrock steps.
+fn rosenbrock_steps() -> String {
+    let last = ROSENBROCK_STEPS[ROSENBROCK_STEPS.len() - 1];
+    format!("h = {:e} .. {last:e} s", ROSENBROCK_STEPS[0])
 }
 
 /// Error (the larger of the two deviations) against wall time, one curve per method, and the
@@ -226,6 +314,7 @@ fn plot(out: &Path, points: &[Point], reference: &Final) -> Result<Vec<PathBuf>,
         markers: true,
     };
     let (rk4, dp) = (figures::COLORS[0], figures::COLORS[1]);
+    let (ros_fresh, ros) = (figures::COLORS[2], figures::COLORS[3]);
     let walls: Vec<f64> =
         points.iter().filter_map(|p| p.outcome.as_ref().ok()).map(|f| f.wall_s).collect();
     let (lo, hi) = walls.iter().fold((f64::INFINITY, 0.0_f64), |(a, b), &w| (a.min(w), b.max(w)));
@@ -240,7 +329,13 @@ fn plot(out: &Path, points: &[Point], reference: &Final) -> Result<Vec<PathBuf>,
         y_label: "max(|Δ attitude error| rad, |ΔE| J) at t_end".into(),
         cells: Vec::new(),
         points: Vec::new(),
-        curves: vec![curve("rk4", rk4), curve("dormand_prince", dp), tolerance],
+        curves: vec![
+            curve("rk4", rk4),
+            curve("dormand_prince", dp),
+            curve("rosenbrock_every_step", ros_fresh),
+            curve("rosenbrock", ros),
+            tolerance,
+        ],
         legend: vec![
             Entry::new(
                 Key::Marker(rk4),
@@ -252,6 +347,17 @@ fn plot(out: &Path, points: &[Point], reference: &Final) -> Result<Vec<PathBuf>,
                     "Dormand-Prince, rtol = {:e} .. {:e}",
                     DP_RTOL[0],
                     DP_RTOL[DP_RTOL.len() - 1]
+                ),
+            ),
+            Entry::new(
+                Key::Marker(ros_fresh),
+                format!("Rosenbrock, J every step, {}", rosenbrock_steps()),
+            ),
+            Entry::new(
+                Key::Marker(ros),
+                format!(
+                    "Rosenbrock, J every {DEFAULT_JACOBIAN_STEPS} steps, {}",
+                    rosenbrock_steps()
                 ),
             ),
             Entry::new(

@@ -113,10 +113,7 @@ fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
         })
     })?
     .ns;
-    let step = match scenario.integration {
-        Integration::Rk4 { step } => step,
-        Integration::DormandPrince(_) => 1e-3,
-    };
+    let step = scenario.integration.fixed_step().unwrap_or(1e-3);
     let integration = Integration::Rk4 { step };
     let mut sim = Simulator::new(
         system.clone(),
@@ -145,9 +142,11 @@ fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
         // formatting is timed, the disk is not).
         let sink = Box::new(std::io::sink());
         let record = Record::streaming(&scenario.system, &scenario.controller, sink);
-        let outcome = softgrasp_scenario::run(&scenario, scenario.duration, record, |_| {
+        let mut outcome = softgrasp_scenario::run(&scenario, scenario.duration, record, |_| {
             ControlFlow::Continue(())
         });
+        // Until the writer thread has written every row.
+        outcome.record.finish()?;
         runs.push(clock.elapsed().as_secs_f64());
         black_box(outcome.record.len());
         let clock = Instant::now();

@@ -16,7 +16,8 @@ use softgrasp_control::{AttitudeTrajectory, ControlError, PaperController, Paper
 use softgrasp_message::{Num, one_line, quoted};
 use softgrasp_multibody::{FrameId, Model};
 use softgrasp_sim::{
-    AdaptiveSettings, Disturbance, Integration, SensorSettings, SimError, State, System, Workspace,
+    AdaptiveSettings, DEFAULT_JACOBIAN_STEPS, Disturbance, Integration, SensorSettings, SimError,
+    State, System, Workspace,
 };
 use softgrasp_spatial::so3;
 use std::path::{Path, PathBuf};
@@ -42,6 +43,8 @@ pub struct Scenario {
     pub controller: PaperController,
     /// The settling phase's controller: grasp and damping terms only, damping scaled.
     settling_controller: Option<PaperController>,
+    /// The settling phase's integrator (`initial.settle.integrator` or `step`, else the run's).
+    pub(crate) settling_integration: Integration,
     /// At rest at the IK solution: the state before any settling phase.
     pub initial: State,
     pub grasp: GraspSolution,
@@ -121,15 +124,17 @@ impl Scenario {
     /// (up to `initial.settle.max_duration`) or attitude control. Fixed steps, or for the
     /// adaptive method the steps its largest step and the record rate force.
     pub fn steps_needed(&self, duration: f64) -> f64 {
-        let per_second = match self.integration {
-            Integration::Rk4 { step } => 1.0 / step,
+        let per_second = |integration: &Integration| match integration {
             Integration::DormandPrince(s) => (1.0 / s.h_max).max(1.0 / self.record_interval),
+            Integration::Rk4 { step } | Integration::Rosenbrock { step, .. } => 1.0 / step,
         };
-        let settle = self.spec.initial.settle.as_ref().map_or(0.0, |s| {
-            // Settling at its own step, or at the run's.
-            s.max_duration * s.step.map_or(per_second, |h| 1.0 / h)
-        });
-        (duration * per_second).max(settle).ceil()
+        let settle = self
+            .spec
+            .initial
+            .settle
+            .as_ref()
+            .map_or(0.0, |s| s.max_duration * per_second(&self.settling_integration));
+        (duration * per_second(&self.integration)).max(settle).ceil()
     }
 
     /// Refuses a run of `duration` s whose phases need more than [`Scenario::max_steps`] steps
@@ -140,8 +145,10 @@ impl Scenario {
             return Ok(());
         }
         let (step_field, step) = match self.integration {
-            Integration::Rk4 { step } => ("integrator.step", step),
             Integration::DormandPrince(s) => ("integrator.max_step", s.h_max),
+            Integration::Rk4 { step } | Integration::Rosenbrock { step, .. } => {
+                ("integrator.step", step)
+            }
         };
         let settle = self.spec.initial.settle.as_ref().map_or(0.0, |s| s.max_duration);
         let reason = format!(
@@ -319,6 +326,7 @@ impl Builder {
             None => MAX_STEPS,
         };
         let settling_controller = self.settling_controller(&spec, &controller)?;
+        let settling_integration = self.settling_integration(&spec, integration)?;
         let system = self.system(&spec, robot.model, &fingers, robot.gravity)?;
         let (grasp, initial) =
             self.initial_grasp(&spec, &system, &controller, &fingers.targets, (p_WO, R_WO))?;
@@ -335,6 +343,7 @@ impl Builder {
             system,
             controller,
             settling_controller,
+            settling_integration,
             initial,
             grasp,
             integration,
@@ -557,6 +566,26 @@ impl Builder {
         })
     }
 
+    /// `[initial.settle]`'s integrator: its own, the run's method at its `step`, or the run's.
+    fn settling_integration(
+        &self,
+        spec: &ScenarioFile,
+        run: Integration,
+    ) -> Result<Integration, ScenarioError> {
+        let Some(settle) = &spec.initial.settle else { return Ok(run) };
+        match (&settle.integrator, settle.step) {
+            (Some(_), Some(_)) => Err(self.err(
+                "initial.settle.step",
+                "give the settling phase either a step or an integrator, not both",
+            )),
+            (Some(integrator), None) => {
+                self.integrator("initial.settle.integrator", integrator, None)
+            }
+            (None, Some(step)) => Ok(run.at_step(self.positive("initial.settle.step", step)?)),
+            (None, None) => Ok(run),
+        }
+    }
+
     /// `[initial.settle]`: the settling phase's controller, the grasp and damping terms of
     /// `controller` with the damping scaled.
     fn settling_controller(
@@ -567,9 +596,6 @@ impl Builder {
         let Some(settle) = &spec.initial.settle else { return Ok(None) };
         self.positive("initial.settle.max_duration", settle.max_duration)?;
         self.positive("initial.settle.velocity_tolerance", settle.velocity_tolerance)?;
-        if let Some(step) = settle.step {
-            self.positive("initial.settle.step", step)?;
-        }
         let scale = self.positive("initial.settle.damping_scale", settle.damping_scale)?;
         let mut gains = controller.gains().clone();
         let field = match &settle.joint_damping {
@@ -605,29 +631,49 @@ impl Builder {
         let s = &spec.simulation;
         let duration = self.positive("simulation.duration", s.duration)?;
         let record_interval = 1.0 / self.positive("simulation.record_rate", s.record_rate)?;
-        let integration = match s.integrator {
-            IntegratorSpec::Rk4 { step } => {
-                let step = self.positive("simulation.integrator.step", step)?;
-                let ratio = record_interval / step;
-                if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
-                    return Err(self.err(
-                        "simulation.record_rate",
-                        format!("1 / record_rate = {record_interval:e} s must be a whole number of steps of {step:e} s"),
-                    ));
+        let integration =
+            self.integrator("simulation.integrator", &s.integrator, Some(record_interval))?;
+        Ok((integration, duration, record_interval))
+    }
+
+    /// The integrator at `field`; a fixed step must divide `record_interval` if given.
+    fn integrator(
+        &self,
+        field: &str,
+        spec: &IntegratorSpec,
+        record_interval: Option<f64>,
+    ) -> Result<Integration, ScenarioError> {
+        let fixed_step = |step: f64| -> Result<f64, ScenarioError> {
+            let step = self.positive(&format!("{field}.step"), step)?;
+            let Some(record_interval) = record_interval else { return Ok(step) };
+            let ratio = record_interval / step;
+            if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
+                return Err(self.err(
+                    "simulation.record_rate",
+                    format!("1 / record_rate = {record_interval:e} s must be a whole number of steps of {step:e} s"),
+                ));
+            }
+            Ok(step)
+        };
+        Ok(match *spec {
+            IntegratorSpec::Rk4 { step } => Integration::Rk4 { step: fixed_step(step)? },
+            IntegratorSpec::Rosenbrock { step, jacobian_steps } => {
+                let jacobian_steps = jacobian_steps.unwrap_or(DEFAULT_JACOBIAN_STEPS);
+                if jacobian_steps == 0 {
+                    let reason = "must be at least 1 (steps between Jacobians)";
+                    return Err(self.err(format!("{field}.jacobian_steps"), reason));
                 }
-                Integration::Rk4 { step }
+                Integration::Rosenbrock { step: fixed_step(step)?, jacobian_steps }
             }
             IntegratorSpec::DormandPrince { rtol, atol, max_step } => {
                 Integration::DormandPrince(AdaptiveSettings {
-                    rtol: self.positive("simulation.integrator.rtol", rtol)?,
-                    atol: self.non_negative("simulation.integrator.atol", atol)?,
-                    h_max: self
-                        .positive("simulation.integrator.max_step", max_step.unwrap_or(1e-2))?,
+                    rtol: self.positive(&format!("{field}.rtol"), rtol)?,
+                    atol: self.non_negative(&format!("{field}.atol"), atol)?,
+                    h_max: self.positive(&format!("{field}.max_step"), max_step.unwrap_or(1e-2))?,
                     ..AdaptiveSettings::default()
                 })
             }
-        };
-        Ok((integration, duration, record_interval))
+        })
     }
 
     /// The system from the robot and the fingers, with the solver settings.

@@ -268,18 +268,24 @@ pub struct SettleSpec {
     pub joint_damping: Option<Vec<f64>>,
     /// rad/s, m/s.
     pub velocity_tolerance: f64,
-    /// RK4 step of the settling phase, s (default: the run's integrator). Raised damping makes
-    /// settling stiffer than the run, so a step that suits the run can be unstable here
-    /// (docs/performance.md).
+    /// The settling phase's step, s, for the run's method (default: the run's integrator).
+    /// Raised damping makes settling stiffer than the run, so a step that suits the run can be
+    /// unstable here (docs/performance.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub step: Option<f64>,
+    /// The settling phase's own integrator, written as `[simulation].integrator` (instead of
+    /// `step`): e.g. the linearly implicit `rosenbrock`, stable at long steps on the stiffness
+    /// that the raised damping adds.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub integrator: Option<IntegratorSpec>,
 }
 
 fn one() -> f64 {
     1.0
 }
 
-/// The integrator: `{ method = "rk4", step = ... }` or
+/// The integrator: `{ method = "rk4", step = ... }`,
+/// `{ method = "rosenbrock", step = ..., jacobian_steps = ... }` or
 /// `{ method = "dormand_prince", rtol = ..., atol = ... }`.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
@@ -287,6 +293,14 @@ pub enum IntegratorSpec {
     Rk4 {
         /// s.
         step: f64,
+    },
+    Rosenbrock {
+        /// s.
+        step: f64,
+        /// Steps between recomputations of the Jacobian (default
+        /// [`softgrasp_sim::DEFAULT_JACOBIAN_STEPS`]).
+        #[serde(default, skip_serializing_if = "Option::is_none")]
+        jacobian_steps: Option<usize>,
     },
     DormandPrince {
         rtol: f64,

@@ -4,7 +4,7 @@ use std::ops::ControlFlow;
 
 use crate::{Record, Scenario, SlipPolicy};
 use softgrasp_control::Controller;
-use softgrasp_sim::{Diagnostics, Fault, Integration, SimError, Simulator, State};
+use softgrasp_sim::{Diagnostics, Fault, SimError, Simulator, State};
 
 /// The state attitude control starts from.
 #[derive(Debug, Clone)]
@@ -69,14 +69,11 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
     // no attitude term, so it needs no sensor.
     let system = scenario.system.clone().with_disturbances(Vec::new())?.without_sensor();
     let initial = scenario.initial.clone();
-    let integration = spec.step.map_or(scenario.integration, |step| Integration::Rk4 { step });
+    let integration = scenario.settling_integration;
     let mut sim = Simulator::new(system, controller.clone(), integration, initial, 0.0)?
         .with_step_limit(step_limit(scenario));
     // Check about every 10 ms, a whole number of fixed steps.
-    let chunk = match integration {
-        Integration::Rk4 { step } => step * (0.01 / step).ceil(),
-        Integration::DormandPrince(_) => 0.01,
-    };
+    let chunk = integration.fixed_step().map_or(0.01, |step| step * (0.01 / step).ceil());
     // Up to the maximum duration, to rounding of the step grid.
     while sim.t() < spec.max_duration - 1e-9 * chunk {
         let t1 = (sim.t() + chunk).min(spec.max_duration);

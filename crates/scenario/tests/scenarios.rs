@@ -320,8 +320,8 @@ fn settling_ends_at_its_maximum_duration() {
     assert_eq!(settled.state.v.amax(), settled.max_velocity);
 }
 
-/// `initial.settle.step` is the settling phase's RK4 step: settling with it is settling under a
-/// run integrator of that step, to the last bit; it must be a positive number.
+/// `initial.settle.step` is the settling phase's step for the run's method: settling with it is
+/// settling under a run integrator of that step, to the last bit; it must be a positive number.
 #[test]
 fn settling_takes_its_own_step() {
     let text = std::fs::read_to_string(path("paper_converging.toml")).unwrap();
@@ -341,6 +341,42 @@ fn settling_takes_its_own_step() {
     let zero = text.replace(own, "step = 0.0\n");
     let err = Scenario::from_toml(&zero, &file).unwrap_err().to_string();
     assert!(err.contains("initial.settle.step") && err.contains("> 0"), "{err}");
+}
+
+/// `initial.settle.integrator` gives the settling phase its own method: settling with
+/// Rosenbrock at 10 ms is settling under a Rosenbrock run integrator at 10 ms, to the last bit,
+/// and lands near RK4's settled state; a step and an integrator together, and a zero
+/// `jacobian_steps`, are refused naming the field.
+#[test]
+fn settling_takes_its_own_integrator() {
+    let text = std::fs::read_to_string(path("paper_converging.toml")).unwrap();
+    let (own, run) = ("step = 1.0e-3\n", r#"integrator = { method = "rk4", step = 1.0e-2 }"#);
+    assert!(text.contains(own) && text.contains(run), "the shipped file changed");
+    let file = path("paper_converging.toml");
+    let rosenbrock =
+        r#"integrator = { method = "rosenbrock", step = 1.0e-2, jacobian_steps = 25 }"#;
+    let with_own = text.replace(own, &format!("{rosenbrock}\n"));
+    let with_own = Scenario::from_toml(&with_own, &file).unwrap();
+    assert_eq!(with_own.integration, Integration::Rk4 { step: 1e-2 });
+    let same_run = text.replace(own, "").replace(run, rosenbrock);
+    let same_run = Scenario::from_toml(&same_run, &file).unwrap();
+    assert_eq!(same_run.integration, Integration::Rosenbrock { step: 1e-2, jacobian_steps: 25 });
+    let a = softgrasp_scenario::settle(&with_own).unwrap();
+    let b = softgrasp_scenario::settle(&same_run).unwrap();
+    assert_eq!((&a.state.q, &a.state.v, a.duration), (&b.state.q, &b.state.v, b.duration));
+    let rk4 = softgrasp_scenario::settle(&Scenario::from_toml(&text, &file).unwrap()).unwrap();
+    let dq = (&a.state.q - &rk4.state.q).amax();
+    assert!(dq < 1e-3, "settled {dq} rad from RK4's");
+
+    let both = text.replace(own, &format!("{own}{rosenbrock}\n"));
+    let err = Scenario::from_toml(&both, &file).unwrap_err().to_string();
+    assert!(err.contains("initial.settle.step: give the settling phase either"), "{err}");
+    let zero = text.replace(own, &format!("{}\n", rosenbrock.replace("= 25", "= 0")));
+    let err = Scenario::from_toml(&zero, &file).unwrap_err().to_string();
+    assert!(err.contains("initial.settle.integrator.jacobian_steps: must be at least 1"), "{err}");
+    let zero_run = text.replace(run, &rosenbrock.replace("= 25", "= 0"));
+    let err = Scenario::from_toml(&zero_run, &file).unwrap_err().to_string();
+    assert!(err.contains("simulation.integrator.jacobian_steps: must be at least 1"), "{err}");
 }
 
 /// `docs/outputs.md` holds the record's column table exactly as [`markdown_table`] writes it

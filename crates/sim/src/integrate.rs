@@ -84,9 +84,9 @@ pub(crate) struct Stepper<C> {
     /// Stage rates `k_s` in tangent coordinates (up to seven stages).
     k: Vec<DVector<f64>>,
     /// Tangent increment `δ`.
-    delta: DVector<f64>,
+    pub(crate) delta: DVector<f64>,
     /// The retracted stage state.
-    stage: State,
+    pub(crate) stage: State,
 }
 
 impl<C: Controller> Stepper<C> {
@@ -127,7 +127,6 @@ impl<C: Controller> Stepper<C> {
         start_evaluated: bool,
     ) -> Result<f64, SimError> {
         let n = self.system.n_joints();
-        let nv = n + 6;
         for s in 0..tableau.c.len() {
             self.delta.fill(0.0);
             for (j, &a) in tableau.a[s].iter().enumerate() {
@@ -140,11 +139,7 @@ impl<C: Controller> Stepper<C> {
                 let t_s = t + tableau.c[s] * h;
                 evaluate(&self.system, &mut self.ws, &mut self.controller, &self.stage, t_s)?;
             }
-            let theta: Vector3<f64> = self.delta.fixed_rows::<3>(n + 3).into_owned();
-            let k = &mut self.k[s];
-            k.rows_mut(0, n + 3).copy_from(&self.stage.v.rows(0, n + 3));
-            k.fixed_rows_mut::<3>(n + 3).copy_from(&dexp_inv(&theta, &self.stage.omega_WO()));
-            k.rows_mut(n + 6, nv).copy_from(&self.ws.accel);
+            tangent_rate(n, &self.delta, &self.stage, &self.ws.accel, &mut self.k[s]);
         }
         // Error estimate first: it needs the start state.
         let mut err_norm = 0.0;
@@ -180,6 +175,21 @@ impl<C: Controller> Stepper<C> {
         state.R_WO = softgrasp_spatial::so3::project_to_rotation(&state.R_WO);
         Ok(err_norm)
     }
+}
+
+/// The vector field in tangent coordinates, `(q̇, ẋ, dexp⁻¹_θ ω, v̇)`, at the stage
+/// `stage = base ⊕ δ` with accelerations `accel` there, into `out`.
+pub(crate) fn tangent_rate(
+    n: usize,
+    delta: &DVector<f64>,
+    stage: &State,
+    accel: &DVector<f64>,
+    out: &mut DVector<f64>,
+) {
+    let theta: Vector3<f64> = delta.fixed_rows::<3>(n + 3).into_owned();
+    out.rows_mut(0, n + 3).copy_from(&stage.v.rows(0, n + 3));
+    out.fixed_rows_mut::<3>(n + 3).copy_from(&dexp_inv(&theta, &stage.omega_WO()));
+    out.rows_mut(n + 6, n + 6).copy_from(accel);
 }
 
 /// `out = base ⊕ δ`: `q₀ + Δq`, `x₀ + Δx`, `exp(θ) R₀`, `v₀ + Δv`.

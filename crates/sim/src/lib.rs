@@ -14,8 +14,9 @@
 //!   `A v̇ = -Ȧ v - α A v`, by Cholesky of `M` and of the Schur complement `A M⁻¹ Aᵀ` (faer).
 //!   Allocates nothing.
 //! - [`Simulator`]: [`Simulator::step`] and [`Simulator::run_until`] with an observer, by
-//!   fixed-step RK4 or Dormand-Prince 5(4) on the group (`R ← exp(θ) R`, `θ` from
-//!   [`dexp_inv`], stage by stage; [`Integration`]). Allocates nothing per step.
+//!   fixed-step RK4, Dormand-Prince 5(4) or the linearly implicit Rosenbrock-W method
+//!   [`ROS34PW2`] on the group (`R ← exp(θ) R`, `θ` from [`dexp_inv`], stage by stage;
+//!   [`Integration`]). Allocates nothing per step.
 //! - [`diagnostics`]: `E = ½vᵀMv + V_c + P` (`V_c` the controller's potentials), every
 //!   dissipation term, the exact power balance, `Δλ` from eqs. (36)-(38) and from the
 //!   accelerations (the paper's law), `|A v|`, attitude error.
@@ -84,6 +85,7 @@ mod error;
 mod integrate;
 mod kkt;
 pub mod linearize;
+mod rosenbrock;
 mod sensor;
 mod simulator;
 mod state;
@@ -101,6 +103,7 @@ pub use linearize::{
     eigenvalues, find_equilibrium, linearize, linearize_checked, stability,
 };
 pub use nalgebra;
+pub use rosenbrock::{DEFAULT_JACOBIAN_STEPS, ROS34PW2, WTableau};
 pub use sensor::MAX_SAMPLES_IN_FLIGHT;
 pub use simulator::{AdaptiveSettings, Integration, Simulator};
 pub use state::State;

@@ -6,6 +6,7 @@ use std::ops::ControlFlow;
 use softgrasp_control::Controller;
 
 use crate::integrate::{DORMAND_PRINCE, RK4, Stepper};
+use crate::rosenbrock::{Linear, ROS34PW2};
 use crate::{Fault, SimError, State, System, Workspace};
 
 /// How time advances.
@@ -15,6 +16,11 @@ pub enum Integration {
     Rk4 { step: f64 },
     /// Dormand-Prince 5(4) with error control.
     DormandPrince(AdaptiveSettings),
+    /// The linearly implicit ROS34PW2 (a Rosenbrock-W method of order 3, L-stable) with a
+    /// fixed step, s: stable at steps far past RK4's limit on stiff contact modes. Its
+    /// Jacobian comes from forward differences (`2(n+6)` evaluations) every `jacobian_steps`
+    /// steps (at least 1) and is reused in between.
+    Rosenbrock { step: f64, jacobian_steps: usize },
 }
 
 /// Error control of [`Integration::DormandPrince`].
@@ -43,14 +49,33 @@ impl Integration {
     /// The longest step it takes, s.
     pub fn longest_step(&self) -> f64 {
         match self {
-            Self::Rk4 { step } => *step,
+            Self::Rk4 { step } | Self::Rosenbrock { step, .. } => *step,
             Self::DormandPrince(s) => s.h_max,
+        }
+    }
+
+    /// The step of a fixed-step method, `None` for the adaptive one.
+    pub fn fixed_step(&self) -> Option<f64> {
+        match self {
+            Self::Rk4 { step } | Self::Rosenbrock { step, .. } => Some(*step),
+            Self::DormandPrince(_) => None,
+        }
+    }
+
+    /// The same method at a fixed step `step` (the adaptive one becomes RK4).
+    pub fn at_step(&self, step: f64) -> Self {
+        match *self {
+            Self::Rosenbrock { jacobian_steps, .. } => Self::Rosenbrock { step, jacobian_steps },
+            Self::Rk4 { .. } | Self::DormandPrince(_) => Self::Rk4 { step },
         }
     }
 
     fn validate(&self) -> Result<(), SimError> {
         let positive: &[(&'static str, f64)] = match self {
             Self::Rk4 { step } => &[("time step", *step)],
+            Self::Rosenbrock { step, jacobian_steps } => {
+                &[("time step", *step), ("Jacobian interval in steps", *jacobian_steps as f64)]
+            }
             Self::DormandPrince(s) => &[
                 ("rtol", s.rtol),
                 ("h_initial", s.h_initial),
@@ -94,6 +119,8 @@ pub struct Simulator<C> {
     state: State,
     /// The adaptive method's trial state.
     trial: State,
+    /// The Rosenbrock method's Jacobian, factors and stage buffers.
+    linear: Option<Linear>,
     t: f64,
     /// Steps taken since construction.
     steps: usize,
@@ -131,13 +158,16 @@ impl<C: Controller> Simulator<C> {
             return Err(SimError::InvalidParameter { name, value: t, expected });
         }
         let h = match integration {
-            Integration::Rk4 { step } => step,
+            Integration::Rk4 { step } | Integration::Rosenbrock { step, .. } => step,
             Integration::DormandPrince(s) => s.h_initial.min(s.h_max),
         };
+        let linear = matches!(integration, Integration::Rosenbrock { .. })
+            .then(|| Linear::new(2 * system.n_generalized()));
         let mut sim = Self {
             stepper: Stepper::new(system, controller),
             integration,
             trial: state.clone(),
+            linear,
             state,
             t,
             steps: 0,
@@ -234,7 +264,9 @@ impl<C: Controller> Simulator<C> {
     /// One step: of the fixed size, or the next accepted adaptive step (at most up to `t_max`).
     pub fn step(&mut self) -> Result<(), SimError> {
         match self.integration {
-            Integration::Rk4 { step } => self.fixed_step(step, self.t + step),
+            Integration::Rk4 { step } | Integration::Rosenbrock { step, .. } => {
+                self.fixed_step(step, self.t + step)
+            }
             Integration::DormandPrince(s) => self.adaptive_step(&s, f64::INFINITY),
         }
     }
@@ -251,7 +283,7 @@ impl<C: Controller> Simulator<C> {
     ) -> Result<bool, SimError> {
         let t_start = self.t;
         match self.integration {
-            Integration::Rk4 { step } => {
+            Integration::Rk4 { step } | Integration::Rosenbrock { step, .. } => {
                 // Backwards too (an end time before the start), with steps of -h.
                 let h = if t_end >= t_start { step } else { -step };
                 let steps = ((t_end - t_start) / h - 1e-9).ceil().max(0.0) as usize;
@@ -283,13 +315,22 @@ impl<C: Controller> Simulator<C> {
         Ok(true)
     }
 
-    /// One RK4 step of `h` (exactly: not `t_next - t`, which carries the clock's rounding),
-    /// to the time `t_next` on the step grid, then the evaluation there (RK4's first stage of
-    /// the next step, and what an observer records).
+    /// One fixed step of `h` (exactly: not `t_next - t`, which carries the clock's
+    /// rounding), to the time `t_next` on the step grid, then the evaluation there (the first
+    /// stage of the next step, and what an observer records).
     fn fixed_step(&mut self, h: f64, t_next: f64) -> Result<(), SimError> {
         self.check_step_limit()?;
         self.trial.copy_from(&self.state);
-        self.stepper.rk_step(&RK4, &mut self.trial, (self.t, h), (0.0, 1.0), true)?;
+        let step = (self.t, h);
+        match (self.integration, self.linear.as_mut()) {
+            (Integration::Rosenbrock { jacobian_steps, .. }, Some(linear)) => {
+                let refresh = self.steps.is_multiple_of(jacobian_steps);
+                self.stepper.w_step(linear, &ROS34PW2, &mut self.trial, step, refresh)?;
+            }
+            _ => {
+                self.stepper.rk_step(&RK4, &mut self.trial, step, (0.0, 1.0), true)?;
+            }
+        }
         self.stepper.evaluate(&self.trial, t_next)?;
         self.sample_sensor(t_next)?;
         std::mem::swap(&mut self.state, &mut self.trial);

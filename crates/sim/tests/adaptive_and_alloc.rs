@@ -1,4 +1,5 @@
-//! Dormand-Prince against fine RK4, and no heap allocation in `evaluate` or a simulator step.
+//! Dormand-Prince against fine RK4, and no heap allocation in `evaluate` or a simulator step
+//! (RK4, Dormand-Prince, Rosenbrock).
 
 mod common;
 
@@ -28,7 +29,11 @@ fn evaluate_and_steps_do_not_allocate() {
     let mut rng = Rng::new(1);
     let state = random_admissible_state(&mut s, &mut rng, 0.1).unwrap();
     let settings = AdaptiveSettings { rtol: 1e-9, atol: 1e-12, ..Default::default() };
-    for integration in [Integration::Rk4 { step: 1e-4 }, Integration::DormandPrince(settings)] {
+    // The Rosenbrock method recomputes its Jacobian every third step: inside the window.
+    let rosenbrock = Integration::Rosenbrock { step: 1e-4, jacobian_steps: 3 };
+    let methods =
+        [Integration::Rk4 { step: 1e-4 }, Integration::DormandPrince(settings), rosenbrock];
+    for integration in methods {
         let (system, controller) = (s.system.clone(), s.controller.clone());
         let mut sim = Simulator::new(system, controller, integration, state.clone(), 0.0)
             .unwrap()
@@ -87,7 +92,10 @@ fn steps_with_every_extra_input_do_not_allocate() {
         .with_trajectory(AttitudeTrajectory::Waypoints(vec![(0.01, turn)]))
         .unwrap();
     let settings = AdaptiveSettings { rtol: 1e-8, atol: 1e-10, ..Default::default() };
-    for integration in [Integration::Rk4 { step: 1e-4 }, Integration::DormandPrince(settings)] {
+    let rosenbrock = Integration::Rosenbrock { step: 1e-4, jacobian_steps: 3 };
+    let methods =
+        [Integration::Rk4 { step: 1e-4 }, Integration::DormandPrince(settings), rosenbrock];
+    for integration in methods {
         let (system, controller) = (system.clone(), controller.clone());
         let mut sim = Simulator::new(system, controller, integration, state.clone(), 0.0).unwrap();
         let mut diag = Diagnostics::new(sim.system(), sim.controller());
