@@ -206,21 +206,57 @@ mod tests {
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
+    /// A writer that takes `left` bytes, then fails.
+    struct FailingWriter {
+        left: usize,
+    }
+
+    impl Write for FailingWriter {
+        fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+            if self.left == 0 {
+                return Err(std::io::Error::other("no space left on device"));
+            }
+            let n = buf.len().min(self.left);
+            self.left -= n;
+            Ok(n)
+        }
+
+        fn flush(&mut self) -> std::io::Result<()> {
+            Ok(())
+        }
+    }
+
+    /// A streamed record whose output fails stops the run early and reports the error.
+    #[test]
+    fn a_failing_stream_stops_the_run_with_its_error() {
+        let scenario = crate::Scenario::load("../../scenarios/paper_converging.toml").unwrap();
+        let out = Box::new(FailingWriter { left: 200_000 });
+        let record = Record::streaming(&scenario.system, &scenario.controller, out);
+        let mut outcome = crate::run(&scenario, 10.0, record, |_| ControlFlow::Continue(()));
+        let error = outcome.record.finish().unwrap_err();
+        assert!(error.contains("no space left on device"), "{error}");
+        assert!(outcome.record.failed());
+        // 1001 rows if it had gone on to the end.
+        assert!(outcome.fault.is_none() && outcome.record.len() < 1001, "{}", outcome.record.len());
+    }
+
     #[test]
     fn an_in_memory_record_writes_what_a_streamed_one_does() {
-        let scenario = crate::Scenario::load("../../scenarios/paper.toml").unwrap();
+        let scenario = crate::Scenario::load("../../scenarios/paper_converging.toml").unwrap();
         let dir = scratch("csv");
         let path = dir.join("streamed.csv");
         let file = Box::new(File::create(&path).unwrap());
         let streamed = Record::streaming(&scenario.system, &scenario.controller, file);
-        let mut outcome = crate::run(&scenario, 0.05, streamed, |_| ControlFlow::Continue(()));
+        // 151 rows: more than the writer thread's batches in flight, and a partial last one.
+        let duration = 1.5;
+        let mut outcome = crate::run(&scenario, duration, streamed, |_| ControlFlow::Continue(()));
         outcome.record.finish().unwrap();
         drop(outcome);
         let memory = Record::new(&scenario.system, &scenario.controller);
-        let outcome = crate::run(&scenario, 0.05, memory, |_| ControlFlow::Continue(()));
+        let outcome = crate::run(&scenario, duration, memory, |_| ControlFlow::Continue(()));
         let mut written = Vec::new();
         write_timeseries(&outcome.record, &mut written).unwrap();
-        assert_eq!(outcome.record.len(), 6);
+        assert_eq!(outcome.record.len(), 151);
         assert_eq!(String::from_utf8(written).unwrap(), std::fs::read_to_string(&path).unwrap());
         std::fs::remove_dir_all(&dir).unwrap();
     }

@@ -2,6 +2,10 @@
 //! row, the column table of `docs/outputs.md` and the figure code's lookups.
 
 use std::io::Write;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{Receiver, SyncSender, sync_channel};
+use std::thread::JoinHandle;
 
 use nalgebra::Matrix3;
 use softgrasp_control::Controller;
@@ -551,8 +555,116 @@ pub(crate) fn push_number(x: f64, out: &mut String) {
 enum Rows {
     /// Kept in memory, row-major.
     Memory(Vec<f64>),
-    /// Streamed to a CSV writer as they come; the first write error is kept.
-    Csv { writer: Box<csv::Writer<Box<dyn Write>>>, error: Option<String> },
+    /// Streamed as CSV text by a writer thread.
+    Csv(CsvPipe),
+}
+
+/// Rows per batch handed to a streamed record's writer thread.
+const BATCH_ROWS: usize = 32;
+/// Batches in flight between the run and the writer thread (the run waits for an empty one
+/// when the writer falls this far behind).
+const BATCHES: usize = 4;
+
+/// A streamed record's writer thread and the two queues between it and the run: batches of
+/// rows go to it, emptied batches come back (no allocation per row), the text goes out. The
+/// CSV text, the largest cost of recording, is thus written beside the simulation, not in
+/// its way.
+struct CsvPipe {
+    /// The batch being filled, row-major.
+    batch: Vec<f64>,
+    /// Full batches to the writer; `None` once finished.
+    full: Option<SyncSender<Vec<f64>>>,
+    /// Emptied batches back from it.
+    empty: Receiver<Vec<f64>>,
+    /// Set by the writer at its first error.
+    failed: Arc<AtomicBool>,
+    /// The writer thread: its first error, or `Ok` once it has flushed.
+    writer: Option<JoinHandle<Result<(), String>>>,
+}
+
+impl CsvPipe {
+    /// Starts the writer thread on `out`, which writes `header` first.
+    fn start(out: Box<dyn Write + Send>, header: Vec<String>, width: usize) -> Self {
+        let (full_tx, full_rx) = sync_channel::<Vec<f64>>(BATCHES);
+        let (empty_tx, empty_rx) = sync_channel::<Vec<f64>>(BATCHES);
+        for _ in 0..BATCHES - 1 {
+            // Cannot fail: the receiver is alive and the queue has room.
+            let _ = empty_tx.send(Vec::with_capacity(BATCH_ROWS * width));
+        }
+        let failed = Arc::new(AtomicBool::new(false));
+        let flag = Arc::clone(&failed);
+        let writer = std::thread::spawn(move || {
+            let result = write_batches(out, &header, width, &full_rx, &empty_tx);
+            if result.is_err() {
+                flag.store(true, Ordering::Relaxed);
+            }
+            result
+        });
+        Self {
+            batch: Vec::with_capacity(BATCH_ROWS * width),
+            full: Some(full_tx),
+            empty: empty_rx,
+            failed,
+            writer: Some(writer),
+        }
+    }
+
+    /// Appends `row`; hands the batch over when it is full.
+    fn push(&mut self, row: &[f64]) {
+        self.batch.extend_from_slice(row);
+        if self.batch.len() >= BATCH_ROWS * row.len() {
+            self.hand_over();
+        }
+    }
+
+    /// Sends the batch being filled and takes an emptied one (waiting for the writer if all
+    /// are in flight). A writer that has stopped (its error is set) takes nothing more.
+    fn hand_over(&mut self) {
+        let Some(full) = &self.full else { return };
+        let Ok(mut next) = self.empty.recv() else {
+            self.batch.clear();
+            return;
+        };
+        next.clear();
+        let batch = std::mem::replace(&mut self.batch, next);
+        if full.send(batch).is_err() {
+            self.batch.clear();
+        }
+    }
+
+    /// Hands over the last rows and waits for the writer to write and flush them.
+    fn finish(&mut self) -> Result<(), String> {
+        if !self.batch.is_empty() {
+            self.hand_over();
+        }
+        self.full = None;
+        match self.writer.take() {
+            Some(writer) => writer.join().unwrap_or_else(|_| Err("the CSV writer panicked".into())),
+            None => Ok(()),
+        }
+    }
+}
+
+/// The writer thread: the header, then every batch's rows, each batch sent back emptied;
+/// flushes when the run's side hangs up. Stops at the first error.
+fn write_batches(
+    out: Box<dyn Write + Send>,
+    header: &[String],
+    width: usize,
+    full: &Receiver<Vec<f64>>,
+    empty: &SyncSender<Vec<f64>>,
+) -> Result<(), String> {
+    let mut writer = csv::WriterBuilder::new().has_headers(false).from_writer(out);
+    writer.write_record(header).map_err(|e| e.to_string())?;
+    let mut text = String::new();
+    for batch in full {
+        for row in batch.chunks_exact(width.max(1)) {
+            write_number_row(&mut writer, row, &mut text).map_err(|e| e.to_string())?;
+        }
+        // The run's side may have finished already.
+        let _ = empty.send(batch);
+    }
+    writer.flush().map_err(|e| e.to_string())
 }
 
 /// What the summary needs from the rows, kept as they pass.
@@ -598,8 +710,6 @@ pub struct Record {
     n_joints: usize,
     rows: Rows,
     row: Vec<f64>,
-    /// One number's text while a row is streamed (reused: no allocation per number).
-    text: String,
     stats: RowStats,
     /// The energy balance between observed states: `(t, E, dE/dt)` of the last one, and the
     /// largest residual since the last row.
@@ -613,17 +723,17 @@ impl Record {
         Self::with_rows(system, controller, Rows::Memory(Vec::new()))
     }
 
-    /// A record that writes its header now and every row as it comes to `out` as CSV
-    /// (`docs/outputs.md`), keeping nothing but the statistics in memory.
+    /// A record that streams its header and its rows to `out` as CSV (`docs/outputs.md`),
+    /// keeping nothing but the statistics in memory. A writer thread writes the text, in
+    /// batches of rows; [`Record::finish`] waits for it.
     pub fn streaming<C: Controller + ?Sized>(
         system: &System,
         controller: &C,
-        out: Box<dyn Write>,
+        out: Box<dyn Write + Send>,
     ) -> Self {
-        let writer = Box::new(csv::WriterBuilder::new().has_headers(false).from_writer(out));
-        let mut record = Self::with_rows(system, controller, Rows::Csv { writer, error: None });
-        let header = record.header.clone();
-        record.write_csv(&header);
+        let mut record = Self::with_rows(system, controller, Rows::Memory(Vec::new()));
+        let pipe = CsvPipe::start(out, record.header.clone(), record.width());
+        record.rows = Rows::Csv(pipe);
         record
     }
 
@@ -644,7 +754,6 @@ impl Record {
             groups.iter().flat_map(|g| g.names(&joints, system.n_fingers())).collect();
         Self {
             row: Vec::with_capacity(header.len()),
-            text: String::new(),
             header,
             groups,
             n_joints: system.n_joints(),
@@ -682,7 +791,7 @@ impl Record {
     pub fn values(&self) -> Option<&[f64]> {
         match &self.rows {
             Rows::Memory(v) => Some(v),
-            Rows::Csv { .. } => None,
+            Rows::Csv(_) => None,
         }
     }
 
@@ -752,12 +861,7 @@ impl Record {
         self.update_stats(&input);
         match &mut self.rows {
             Rows::Memory(v) => v.extend_from_slice(&self.row),
-            Rows::Csv { writer, error: error @ None } => {
-                if let Err(e) = write_number_row(writer, &self.row, &mut self.text) {
-                    *error = Some(e.to_string());
-                }
-            }
-            Rows::Csv { .. } => {}
+            Rows::Csv(pipe) => pipe.push(&self.row),
         }
     }
 
@@ -788,28 +892,18 @@ impl Record {
         }
     }
 
-    fn write_csv(&mut self, fields: &[String]) {
-        if let Rows::Csv { writer, error: error @ None } = &mut self.rows
-            && let Err(e) = writer.write_record(fields)
-        {
-            *error = Some(e.to_string());
-        }
-    }
-
-    /// Flushes a streamed record; the first write error, if any.
+    /// Waits for a streamed record's writer to write and flush every row; its first write
+    /// error, if any.
     pub fn finish(&mut self) -> Result<(), String> {
         match &mut self.rows {
             Rows::Memory(_) => Ok(()),
-            Rows::Csv { writer, error } => match error.take() {
-                Some(e) => Err(e),
-                None => writer.flush().map_err(|e| e.to_string()),
-            },
+            Rows::Csv(pipe) => pipe.finish(),
         }
     }
 
     /// Whether a streamed record has failed to write (the run should stop).
     pub fn failed(&self) -> bool {
-        matches!(self.rows, Rows::Csv { error: Some(_), .. })
+        matches!(&self.rows, Rows::Csv(pipe) if pipe.failed.load(Ordering::Relaxed))
     }
 }
 
