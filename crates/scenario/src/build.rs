@@ -101,7 +101,7 @@ impl Scenario {
     }
 
     /// The parameters with every default filled in (twist viscosities, terms, drift
-    /// correction, face margin, the IK seed), as JSON.
+    /// correction, face margin, the IK seed, the integrators' settings), as JSON.
     pub fn resolved_spec(&self) -> serde_json::Value {
         let mut spec = self.spec.clone();
         for f in &mut spec.fingers {
@@ -117,6 +117,12 @@ impl Scenario {
         spec.simulation.face_margin.get_or_insert(self.system.face_margin());
         spec.initial.q_guess.get_or_insert_with(|| vec![0.0; self.system.n_joints()]);
         spec.simulation.max_steps.get_or_insert(self.max_steps);
+        fill_integrator_defaults(&mut spec.simulation.integrator, self.integration);
+        if let Some(settle) = &mut spec.initial.settle
+            && let Some(integrator) = &mut settle.integrator
+        {
+            fill_integrator_defaults(integrator, self.settling_integration);
+        }
         serde_json::to_value(&spec).unwrap_or(serde_json::Value::Null)
     }
 
@@ -169,6 +175,23 @@ impl Scenario {
     /// The settling phase, if the scenario has one: its settings and its controller.
     pub fn settling(&self) -> Option<(&SettleSpec, &PaperController)> {
         self.spec.initial.settle.as_ref().zip(self.settling_controller.as_ref())
+    }
+}
+
+/// An integrator's defaults (Rosenbrock's Jacobian interval, Dormand-Prince's largest step)
+/// as built into `built`.
+fn fill_integrator_defaults(spec: &mut IntegratorSpec, built: Integration) {
+    match (spec, built) {
+        (
+            IntegratorSpec::Rosenbrock { jacobian_steps, .. },
+            Integration::Rosenbrock { jacobian_steps: n, .. },
+        ) => {
+            jacobian_steps.get_or_insert(n);
+        }
+        (IntegratorSpec::DormandPrince { max_step, .. }, Integration::DormandPrince(s)) => {
+            max_step.get_or_insert(s.h_max);
+        }
+        _ => {}
     }
 }
 
