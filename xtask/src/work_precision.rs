@@ -3,11 +3,13 @@
 //! (docs/performance.md).
 //!
 //! Settles `scenarios/paper_converging.toml` once, then runs attitude control for
-//! [`DURATION`] from that state with RK4 at several steps and Dormand-Prince at several
-//! tolerances, and compares each run's final attitude error and energy with those of a
-//! reference run (RK4 at [`REFERENCE_STEP`], ten times below the finest step of interest).
-//! Writes `work_precision.csv` and `work_precision.{svg,png}` under `out/work_precision/` and
-//! prints the table as Markdown.
+//! [`DURATION`] from that state with RK4 and Rosenbrock (a Jacobian every step, and every
+//! [`DEFAULT_JACOBIAN_STEPS`]) at several steps and Dormand-Prince at several tolerances, and
+//! compares each run's final attitude error and energy with those of a reference run (RK4 at
+//! [`REFERENCE_STEP`], ten times below the finest step of interest). Then settles under RK4
+//! and Rosenbrock and compares the settled states with a reference settling. Writes
+//! `work_precision.csv` and `work_precision.{svg,png}` under `out/work_precision/` and prints
+//! both tables as Markdown.
 
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -45,7 +47,7 @@ const SETTLE_ROSENBROCK_STEPS: [f64; 3] = [5e-3, 1e-2, 2e-2];
 /// One integrator setting's run.
 struct Point {
     method: &'static str,
-    /// The step (RK4) or the relative tolerance (Dormand-Prince).
+    /// The step (RK4, Rosenbrock) or the relative tolerance (Dormand-Prince).
     setting: f64,
     integration: Integration,
     outcome: Result<Final, String>,

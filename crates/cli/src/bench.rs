@@ -113,7 +113,12 @@ fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
         })
     })?
     .ns;
-    let step = scenario.integration.fixed_step().unwrap_or(1e-3);
+    // RK4 at the scenario's step if it integrates with RK4, else at 1 ms (another method's
+    // step can be past RK4's stability limit).
+    let step = match scenario.integration {
+        Integration::Rk4 { step } => step,
+        _ => 1e-3,
+    };
     let integration = Integration::Rk4 { step };
     let mut sim = Simulator::new(
         system.clone(),

@@ -118,11 +118,12 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     if let Some(bar) = &progress {
         bar.finish_and_clear();
     }
-    let wall = started.elapsed().as_secs_f64();
     outcome
         .record
         .finish()
         .map_err(|e| format!("{}: cannot write: {e}", out.join("timeseries.csv").display()))?;
+    // Until the writer thread has written the last row.
+    let wall = started.elapsed().as_secs_f64();
     let summary = Summary::new(&scenario, &outcome, wall);
     // The run's own warnings (a contact that would slip), after the scenario's.
     for warning in summary.warnings.iter().skip(scenario.warnings.len()) {

@@ -150,18 +150,21 @@ impl Scenario {
         if needed <= self.max_steps as f64 {
             return Ok(());
         }
-        let (step_field, step) = match self.integration {
-            Integration::DormandPrince(s) => ("integrator.max_step", s.h_max),
-            Integration::Rk4 { step } | Integration::Rosenbrock { step, .. } => {
-                ("integrator.step", step)
-            }
+        let longest = |integration: &Integration| match *integration {
+            Integration::DormandPrince(s) => s.h_max,
+            Integration::Rk4 { step } | Integration::Rosenbrock { step, .. } => step,
+        };
+        let step_field = match self.integration {
+            Integration::DormandPrince(_) => "integrator.max_step",
+            _ => "integrator.step",
         };
         let settle = self.spec.initial.settle.as_ref().map_or(0.0, |s| s.max_duration);
         let reason = format!(
-            "{needed:e} integration steps needed (duration {} s, settling up to {} s, {step_field} {} s, record_rate {} /s), more than max_steps = {}; shorten the run, lengthen the step or raise simulation.max_steps (--max-steps)",
+            "{needed:e} integration steps needed (duration {} s, settling up to {} s at steps of {} s, {step_field} {} s, record_rate {} /s), more than max_steps = {}; shorten the run, lengthen the step or raise simulation.max_steps (--max-steps)",
             Num(duration),
             Num(settle),
-            Num(step),
+            Num(longest(&self.settling_integration)),
+            Num(longest(&self.integration)),
             Num(self.spec.simulation.record_rate),
             self.max_steps
         );

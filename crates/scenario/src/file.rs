@@ -268,7 +268,8 @@ pub struct SettleSpec {
     pub joint_damping: Option<Vec<f64>>,
     /// rad/s, m/s.
     pub velocity_tolerance: f64,
-    /// The settling phase's step, s, for the run's method (default: the run's integrator).
+    /// The settling phase's step, s, for the run's method (a Dormand-Prince run settles with
+    /// RK4 at this step; default: the run's integrator).
     /// Raised damping makes settling stiffer than the run, so a step that suits the run can be
     /// unstable here (docs/performance.md).
     #[serde(default, skip_serializing_if = "Option::is_none")]

@@ -235,9 +235,26 @@ mod tests {
         let mut outcome = crate::run(&scenario, 10.0, record, |_| ControlFlow::Continue(()));
         let error = outcome.record.finish().unwrap_err();
         assert!(error.contains("no space left on device"), "{error}");
+        assert_eq!(outcome.record.finish(), Err(error), "the same outcome when asked again");
         assert!(outcome.record.failed());
         // 1001 rows if it had gone on to the end.
         assert!(outcome.fault.is_none() && outcome.record.len() < 1001, "{}", outcome.record.len());
+    }
+
+    /// A streamed record dropped without `finish` still writes its last, partial batch.
+    #[test]
+    fn a_dropped_stream_writes_every_row() {
+        let scenario = crate::Scenario::load("../../scenarios/paper_converging.toml").unwrap();
+        let dir = scratch("drop");
+        let path = dir.join("dropped.csv");
+        let file = Box::new(File::create(&path).unwrap());
+        let streamed = Record::streaming(&scenario.system, &scenario.controller, file);
+        let outcome = crate::run(&scenario, 0.05, streamed, |_| ControlFlow::Continue(()));
+        assert_eq!(outcome.record.len(), 6);
+        drop(outcome);
+        let text = std::fs::read_to_string(&path).unwrap();
+        assert_eq!(text.lines().count(), 7, "the header and six rows");
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

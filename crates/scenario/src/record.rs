@@ -576,14 +576,28 @@ struct CsvPipe {
     full: Option<SyncSender<Vec<f64>>>,
     /// Emptied batches back from it.
     empty: Receiver<Vec<f64>>,
-    /// Set by the writer at its first error.
+    /// Set by the writer at its first error (or if it panics).
     failed: Arc<AtomicBool>,
-    /// The writer thread: its first error, or `Ok` once it has flushed.
+    /// The writer thread, until finished.
     writer: Option<JoinHandle<Result<(), String>>>,
+    /// What finishing gave: the first error, or `Ok` once everything was flushed.
+    outcome: Option<Result<(), String>>,
+}
+
+/// Sets the writer's failure flag if its thread unwinds.
+struct FailOnPanic(Arc<AtomicBool>);
+
+impl Drop for FailOnPanic {
+    fn drop(&mut self) {
+        if std::thread::panicking() {
+            self.0.store(true, Ordering::Relaxed);
+        }
+    }
 }
 
 impl CsvPipe {
-    /// Starts the writer thread on `out`, which writes `header` first.
+    /// Starts the writer thread on `out`, which writes `header` first. A thread that cannot
+    /// start is the record's write error.
     fn start(out: Box<dyn Write + Send>, header: Vec<String>, width: usize) -> Self {
         let (full_tx, full_rx) = sync_channel::<Vec<f64>>(BATCHES);
         let (empty_tx, empty_rx) = sync_channel::<Vec<f64>>(BATCHES);
@@ -592,20 +606,28 @@ impl CsvPipe {
             let _ = empty_tx.send(Vec::with_capacity(BATCH_ROWS * width));
         }
         let failed = Arc::new(AtomicBool::new(false));
-        let flag = Arc::clone(&failed);
-        let writer = std::thread::spawn(move || {
+        let guard = FailOnPanic(Arc::clone(&failed));
+        let spawned = std::thread::Builder::new().name("csv writer".into()).spawn(move || {
             let result = write_batches(out, &header, width, &full_rx, &empty_tx);
             if result.is_err() {
-                flag.store(true, Ordering::Relaxed);
+                guard.0.store(true, Ordering::Relaxed);
             }
             result
         });
+        let (writer, outcome) = match spawned {
+            Ok(writer) => (Some(writer), None),
+            Err(e) => {
+                failed.store(true, Ordering::Relaxed);
+                (None, Some(Err(format!("cannot start the CSV writer thread: {e}"))))
+            }
+        };
         Self {
             batch: Vec::with_capacity(BATCH_ROWS * width),
             full: Some(full_tx),
             empty: empty_rx,
             failed,
-            writer: Some(writer),
+            writer,
+            outcome,
         }
     }
 
@@ -618,30 +640,45 @@ impl CsvPipe {
     }
 
     /// Sends the batch being filled and takes an emptied one (waiting for the writer if all
-    /// are in flight). A writer that has stopped (its error is set) takes nothing more.
+    /// are in flight). A writer that has stopped (its error is set) or finished takes nothing
+    /// more: the rows are dropped.
     fn hand_over(&mut self) {
-        let Some(full) = &self.full else { return };
-        let Ok(mut next) = self.empty.recv() else {
+        let next = match (&self.full, self.writer.is_some()) {
+            (Some(_), true) => self.empty.recv().ok(),
+            _ => None,
+        };
+        let Some(mut next) = next else {
             self.batch.clear();
             return;
         };
         next.clear();
         let batch = std::mem::replace(&mut self.batch, next);
-        if full.send(batch).is_err() {
+        if self.full.as_ref().is_none_or(|full| full.send(batch).is_err()) {
             self.batch.clear();
         }
     }
 
-    /// Hands over the last rows and waits for the writer to write and flush them.
+    /// Hands over the last rows and waits for the writer to write and flush them; the same
+    /// outcome when called again.
     fn finish(&mut self) -> Result<(), String> {
-        if !self.batch.is_empty() {
-            self.hand_over();
+        if let Some(full) = self.full.take()
+            && !self.batch.is_empty()
+        {
+            // The writer has room for it: it holds at most the other batches.
+            let _ = full.send(std::mem::take(&mut self.batch));
         }
-        self.full = None;
-        match self.writer.take() {
-            Some(writer) => writer.join().unwrap_or_else(|_| Err("the CSV writer panicked".into())),
-            None => Ok(()),
+        if let Some(writer) = self.writer.take() {
+            let result = writer.join().unwrap_or_else(|_| Err("the CSV writer panicked".into()));
+            self.outcome = Some(result);
         }
+        self.outcome.clone().unwrap_or(Ok(()))
+    }
+}
+
+impl Drop for CsvPipe {
+    /// A record dropped without [`Record::finish`] still writes every row it took.
+    fn drop(&mut self) {
+        let _ = self.finish();
     }
 }
 
@@ -725,7 +762,8 @@ impl Record {
 
     /// A record that streams its header and its rows to `out` as CSV (`docs/outputs.md`),
     /// keeping nothing but the statistics in memory. A writer thread writes the text, in
-    /// batches of rows; [`Record::finish`] waits for it.
+    /// batches of rows; call [`Record::finish`] to wait for it and learn of a write error
+    /// (dropping the record also waits, and drops the error).
     pub fn streaming<C: Controller + ?Sized>(
         system: &System,
         controller: &C,

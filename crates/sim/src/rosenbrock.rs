@@ -1,11 +1,14 @@
 //! Linearly implicit steps: Rosenbrock-W methods on `Rⁿ × R³ × SO(3) × R^{n+6}`.
 //!
-//! The contact vibration modes of a grasp are stiff (eigenvalues near `-5 ± 170i` 1/s on the
-//! paper's, docs/performance.md): they limit RK4 to about 16 ms while the attitude dynamics
-//! that a run is about move over seconds. A Rosenbrock method solves one linear system per
-//! stage with `W = I - γ h J` instead of evaluating more often; a *W*-method keeps its order
-//! for any matrix `J`, so `J` is a finite-difference Jacobian of the vector field computed now
-//! and then and reused over many steps, and `W` is factored once per `J`.
+//! Raised joint damping makes a grasp stiff: fast real eigenvalues (`-C/H`) that limit RK4 to
+//! short steps while the motion of interest is slow (a settling phase with ten times the
+//! damping needs RK4 at 1 ms; this method settles it at 10 ms, docs/performance.md). A
+//! Rosenbrock method solves one linear system per stage with `W = I - γ h J` instead of
+//! evaluating more often; a *W*-method keeps its order for any matrix `J`, so `J` is a
+//! finite-difference Jacobian of the vector field computed now and then and reused over many
+//! steps, and `W` is factored once per `J`. (On the lightly damped contact vibration, the
+//! eigenvalues near `-5 ± 170i` 1/s of the paper's grasp, it damps the vibration that RK4
+//! follows, and loses to RK4 at the paper run's accuracy.)
 //!
 //! The stage equations (Hairer and Wanner, *Solving ODEs II*, §IV.7, eq. 7.4, without the
 //! `∂f/∂t` term, which a W-method may drop), in the tangent coordinates `δ` at the step's
@@ -147,11 +150,16 @@ impl Linear {
         );
         if (0..dim).any(|i| !(self.lu[(i, i)].is_finite() && self.lu[(i, i)] != 0.0)) {
             self.h_factored = 0.0;
-            let what = "Rosenbrock matrix I - gamma h J (singular)";
+            let what = "a pivot of the Rosenbrock matrix I - gamma h J (zero or infinite)";
             return Err(SimError::fault(t, Fault::NonFinite { what }));
         }
         self.h_factored = h;
         Ok(())
+    }
+
+    /// The next step recomputes `J` (and refactors `W`).
+    pub(crate) fn invalidate(&mut self) {
+        self.h_factored = 0.0;
     }
 
     /// `self.rhs ← W⁻¹ self.rhs`.
@@ -267,7 +275,8 @@ mod tests {
     use super::*;
 
     /// The order conditions up to 3 (Hairer and Wanner, Table IV.7.1, with `β = α + γ`), and
-    /// `Σ b α = 1/2`, `Σ b α_sj α_j = 1/6`, which a W-method needs besides (any `J`).
+    /// `Σ b α = 1/2`, `Σ b α_sj α_j = 1/6`, `Σ b α_sj β_j = Σ b β_sj α_j = 1/6 - γ/2`, which a
+    /// W-method needs besides (any `J`).
     #[test]
     fn ros34pw2_meets_its_order_conditions() {
         let t = ROS34PW2;
@@ -286,6 +295,8 @@ mod tests {
             (dot(&|i| (0..s).map(|j| beta(i, j) * b_row[j]).sum()), 1.0 / 6.0 - g + g * g),
             (dot(&|i| a_row[i]), 0.5),
             (dot(&|i| (0..s).map(|j| alpha(i, j) * a_row[j]).sum()), 1.0 / 6.0),
+            (dot(&|i| (0..s).map(|j| alpha(i, j) * b_row[j]).sum()), 1.0 / 6.0 - g / 2.0),
+            (dot(&|i| (0..s).map(|j| beta(i, j) * a_row[j]).sum()), 1.0 / 6.0 - g / 2.0),
         ];
         for (k, (value, expected)) in conditions.into_iter().enumerate() {
             assert!((value - expected).abs() < 1e-15, "condition {k}: {value} vs {expected}");

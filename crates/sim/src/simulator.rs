@@ -17,9 +17,12 @@ pub enum Integration {
     /// Dormand-Prince 5(4) with error control.
     DormandPrince(AdaptiveSettings),
     /// The linearly implicit ROS34PW2 (a Rosenbrock-W method of order 3, L-stable) with a
-    /// fixed step, s: stable at steps far past RK4's limit on stiff contact modes. Its
-    /// Jacobian comes from forward differences (`2(n+6)` evaluations) every `jacobian_steps`
-    /// steps (at least 1) and is reused in between.
+    /// fixed step, s: stable at steps far past RK4's limit on stiff damping (fast real
+    /// eigenvalues, as a settling phase's raised damping gives); on lightly damped contact
+    /// vibration it damps the vibration and loses to RK4 (docs/performance.md). Its Jacobian
+    /// comes from forward differences (`2(n+6)` evaluations) every `jacobian_steps` steps (at
+    /// least 1), and after [`Simulator::set_state`] or [`Simulator::controller_mut`], and is
+    /// reused in between.
     Rosenbrock { step: f64, jacobian_steps: usize },
 }
 
@@ -221,8 +224,10 @@ impl<C: Controller> Simulator<C> {
         &self.stepper.controller
     }
 
-    /// The controller, to change its settings between steps.
+    /// The controller, to change its settings between steps (the Rosenbrock method then
+    /// recomputes its Jacobian at the next step).
     pub fn controller_mut(&mut self) -> &mut C {
+        self.invalidate_jacobian();
         &mut self.stepper.controller
     }
 
@@ -251,6 +256,7 @@ impl<C: Controller> Simulator<C> {
         }
         self.stepper.ws.start_sensor(t, &state.R_WO, self.integration.longest_step());
         self.stepper.evaluate(state, t)?;
+        self.invalidate_jacobian();
         self.state.copy_from(state);
         self.t = t;
         Ok(())
@@ -322,14 +328,14 @@ impl<C: Controller> Simulator<C> {
         self.check_step_limit()?;
         self.trial.copy_from(&self.state);
         let step = (self.t, h);
-        match (self.integration, self.linear.as_mut()) {
-            (Integration::Rosenbrock { jacobian_steps, .. }, Some(linear)) => {
-                let refresh = self.steps.is_multiple_of(jacobian_steps);
-                self.stepper.w_step(linear, &ROS34PW2, &mut self.trial, step, refresh)?;
-            }
-            _ => {
-                self.stepper.rk_step(&RK4, &mut self.trial, step, (0.0, 1.0), true)?;
-            }
+        if let Integration::Rosenbrock { jacobian_steps, .. } = self.integration {
+            // Made in `new` for this method (the fallback allocates only if it were not).
+            let dim = 2 * self.stepper.system.n_generalized();
+            let linear = self.linear.get_or_insert_with(|| Linear::new(dim));
+            let refresh = self.steps.is_multiple_of(jacobian_steps);
+            self.stepper.w_step(linear, &ROS34PW2, &mut self.trial, step, refresh)?;
+        } else {
+            self.stepper.rk_step(&RK4, &mut self.trial, step, (0.0, 1.0), true)?;
         }
         self.stepper.evaluate(&self.trial, t_next)?;
         self.sample_sensor(t_next)?;
@@ -388,6 +394,13 @@ impl<C: Controller> Simulator<C> {
             self.stepper.evaluate(&self.trial, t_next)?;
         }
         Ok(())
+    }
+
+    /// The Rosenbrock method's Jacobian is recomputed at the next step.
+    fn invalidate_jacobian(&mut self) {
+        if let Some(linear) = &mut self.linear {
+            linear.invalidate();
+        }
     }
 
     fn check_step_limit(&self) -> Result<(), SimError> {
