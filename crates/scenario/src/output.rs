@@ -241,14 +241,21 @@ mod tests {
         assert!(outcome.fault.is_none() && outcome.record.len() < 1001, "{}", outcome.record.len());
     }
 
+    /// paper_converging.toml, a scratch directory `name` and a record streamed to its
+    /// `timeseries.csv`.
+    fn streamed_to_file(name: &str) -> (crate::Scenario, PathBuf, PathBuf, Record) {
+        let scenario = crate::Scenario::load("../../scenarios/paper_converging.toml").unwrap();
+        let dir = scratch(name);
+        let path = dir.join("timeseries.csv");
+        let file = Box::new(File::create(&path).unwrap());
+        let streamed = Record::streaming(&scenario.system, &scenario.controller, file);
+        (scenario, dir, path, streamed)
+    }
+
     /// A streamed record dropped without `finish` still writes its last, partial batch.
     #[test]
     fn a_dropped_stream_writes_every_row() {
-        let scenario = crate::Scenario::load("../../scenarios/paper_converging.toml").unwrap();
-        let dir = scratch("drop");
-        let path = dir.join("dropped.csv");
-        let file = Box::new(File::create(&path).unwrap());
-        let streamed = Record::streaming(&scenario.system, &scenario.controller, file);
+        let (scenario, dir, path, streamed) = streamed_to_file("drop");
         let outcome = crate::run(&scenario, 0.05, streamed, |_| ControlFlow::Continue(()));
         assert_eq!(outcome.record.len(), 6);
         drop(outcome);
@@ -259,11 +266,7 @@ mod tests {
 
     #[test]
     fn an_in_memory_record_writes_what_a_streamed_one_does() {
-        let scenario = crate::Scenario::load("../../scenarios/paper_converging.toml").unwrap();
-        let dir = scratch("csv");
-        let path = dir.join("streamed.csv");
-        let file = Box::new(File::create(&path).unwrap());
-        let streamed = Record::streaming(&scenario.system, &scenario.controller, file);
+        let (scenario, dir, path, streamed) = streamed_to_file("csv");
         // 151 rows: more than the writer thread's batches in flight, and a partial last one.
         let duration = 1.5;
         let mut outcome = crate::run(&scenario, duration, streamed, |_| ControlFlow::Continue(()));

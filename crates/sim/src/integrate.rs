@@ -81,8 +81,9 @@ pub(crate) struct Stepper<C> {
     pub(crate) system: System,
     pub(crate) controller: C,
     pub(crate) ws: Workspace,
-    /// Stage rates `k_s` in tangent coordinates (up to seven stages).
-    k: Vec<DVector<f64>>,
+    /// Stage rates `k_s` in tangent coordinates (up to seven stages); the Rosenbrock method's
+    /// stage increments.
+    pub(crate) k: Vec<DVector<f64>>,
     /// Tangent increment `δ`.
     pub(crate) delta: DVector<f64>,
     /// The retracted stage state.

@@ -78,7 +78,8 @@ pub const DEFAULT_JACOBIAN_STEPS: usize = 25;
 /// (`ε max(1, |y|)`, about the square root of the machine epsilon).
 const DIFFERENCE_STEP: f64 = 1e-7;
 
-/// The W-method's buffers: the Jacobian, `W`'s LU factors and the stage vectors.
+/// The W-method's buffers: the Jacobian, `W`'s LU factors and the stage rates (the stage
+/// increments are the `Stepper`'s `k`).
 pub(crate) struct Linear {
     /// `J ≈ ∂f/∂δ`, `dim × dim`, from the last refresh.
     jacobian: DMatrix<f64>,
@@ -90,14 +91,11 @@ pub(crate) struct Linear {
     h_factored: f64,
     /// faer's scratch for the factorization and the solves.
     scratch: MemBuffer,
-    /// Stage increments `k_s` (up to four stages).
-    k: Vec<DVector<f64>>,
     /// `f` at the step's start, and one stage's `f`.
     f_start: DVector<f64>,
     f_stage: DVector<f64>,
-    /// `Σ γ_sj k_j`, then the stage's right-hand side.
+    /// `Σ γ_sj k_j`.
     coupling: DVector<f64>,
-    rhs: Mat<f64>,
 }
 
 impl Linear {
@@ -122,11 +120,9 @@ impl Linear {
             perm_inv: vec![0; dim],
             h_factored: 0.0,
             scratch: MemBuffer::new(req),
-            k: vec![DVector::zeros(dim); 4],
             f_start: DVector::zeros(dim),
             f_stage: DVector::zeros(dim),
             coupling: DVector::zeros(dim),
-            rhs: Mat::zeros(dim, 1),
         }
     }
 
@@ -162,16 +158,17 @@ impl Linear {
         self.h_factored = 0.0;
     }
 
-    /// `self.rhs ← W⁻¹ self.rhs`.
-    fn solve(&mut self) {
+    /// `x ← W⁻¹ x`.
+    fn solve(&mut self, x: &mut DVector<f64>) {
         let dim = self.lu.nrows();
+        let x = faer::MatMut::from_column_major_slice_mut(x.as_mut_slice(), dim, 1);
         let perm = PermRef::new_checked(&self.perm, &self.perm_inv, dim);
         let stack = MemStack::new(&mut self.scratch);
         faer::linalg::lu::partial_pivoting::solve::solve_in_place(
             self.lu.as_ref(),
             self.lu.as_ref(),
             perm,
-            self.rhs.as_mut(),
+            x,
             Par::Seq,
             stack,
         );
@@ -210,7 +207,7 @@ impl<C: Controller> Stepper<C> {
                 self.delta.fill(0.0);
                 for (j, &a) in tableau.alpha[s].iter().enumerate() {
                     if a != 0.0 {
-                        self.delta.axpy(a, &lin.k[j], 1.0);
+                        self.delta.axpy(a, &self.k[j], 1.0);
                     }
                 }
                 retract(state, &self.delta, &mut self.stage);
@@ -221,21 +218,17 @@ impl<C: Controller> Stepper<C> {
             // W k_s = h f_s + h J Σ γ_sj k_j.
             lin.coupling.fill(0.0);
             for (j, &g) in tableau.gamma_coupling[s].iter().enumerate() {
-                lin.coupling.axpy(g, &lin.k[j], 1.0);
+                lin.coupling.axpy(g, &self.k[j], 1.0);
             }
-            lin.f_stage.gemv(h, &lin.jacobian, &lin.coupling, h);
-            for (i, &r) in lin.f_stage.iter().enumerate() {
-                lin.rhs[(i, 0)] = r;
-            }
-            lin.solve();
-            for (i, k) in lin.k[s].iter_mut().enumerate() {
-                *k = lin.rhs[(i, 0)];
-            }
+            let k = &mut self.k[s];
+            k.copy_from(&lin.f_stage);
+            k.gemv(h, &lin.jacobian, &lin.coupling, h);
+            lin.solve(k);
         }
         // δ(h) = Σ b_s k_s, retracted.
         self.delta.fill(0.0);
         for (j, &b) in tableau.b.iter().enumerate() {
-            self.delta.axpy(b, &lin.k[j], 1.0);
+            self.delta.axpy(b, &self.k[j], 1.0);
         }
         retract(state, &self.delta, &mut self.stage);
         std::mem::swap(state, &mut self.stage);
