@@ -55,8 +55,29 @@ pub fn from_quaternion(q: &UnitQuaternion<f64>) -> Matrix3<f64> {
     *q.to_rotation_matrix().matrix()
 }
 
-/// The nearest rotation to `m` (in the Frobenius sense), for re-projecting a drifted attitude.
+/// The nearest rotation to `m` (in the Frobenius sense: the orthogonal factor of its polar
+/// decomposition), for re-projecting a drifted attitude.
+///
+/// Near a rotation (`det m > 0` and every entry of `mᵀm - 1` within 0.1, as after an
+/// integrator step), by Newton-Schulz steps `X ← X (3 - XᵀX) / 2 = X - X E / 2` with
+/// `E = XᵀX - 1`, which converge quadratically to the polar factor: one step for round-off
+/// drift, at most five from 0.1. Otherwise by nalgebra's iteration from the identity.
 pub fn project_to_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
+    let mut x = *m;
+    if m.determinant() > 0.0 {
+        for _ in 0..6 {
+            let e = x.tr_mul(&x) - Matrix3::identity();
+            let size = e.amax();
+            if size > 0.1 {
+                break;
+            }
+            x -= x * e * 0.5;
+            // The step left an error of about size², below round-off.
+            if size <= 1e-8 {
+                return x;
+            }
+        }
+    }
     *Rotation3::from_matrix_eps(m, 1e-15, 100, Rotation3::identity()).matrix()
 }
 
@@ -163,6 +184,22 @@ mod tests {
             let p = project_to_rotation(&drifted);
             prop_assert!(is_rotation(&p, 1e-12));
             assert_relative_eq!(p, r, epsilon = 1e-5);
+        }
+
+        #[test]
+        fn projection_is_the_polar_factor(phi in vec3(3.0), d in prop::array::uniform9(-0.02..0.02f64), far in 0.5..3.0f64) {
+            // Near a rotation (Newton-Schulz) and far from one (nalgebra's iteration): a
+            // rotation P with Pᵀ m symmetric positive definite, i.e. m = P (Pᵀ m).
+            let r = exp(&phi);
+            for m in [r + Matrix3::from_column_slice(&d), r * far + Matrix3::from_column_slice(&d) * 10.0] {
+                let p = project_to_rotation(&m);
+                prop_assert!(is_rotation(&p, 1e-14));
+                let s = p.tr_mul(&m);
+                assert_relative_eq!(s, s.transpose(), epsilon = 1e-12);
+                prop_assert!(s.symmetric_eigenvalues().min() > 0.0);
+            }
+            // A rotation stays itself.
+            assert_relative_eq!(project_to_rotation(&r), r, epsilon = 1e-15);
         }
     }
 
