@@ -1,5 +1,6 @@
 //! Criterion benches of the dynamics kernels on the project's robots: the same kernels
-//! `softgrasp bench` times, for comparison with Pinocchio (`tools/pin_bench.sh`).
+//! `softgrasp bench` times, for comparison with Pinocchio (`tools/pin_bench.sh`), and the
+//! tree factorization of the mass matrix with one solve.
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use nalgebra::Vector3;
@@ -31,6 +32,17 @@ fn kernels(c: &mut Criterion) {
         });
         group.bench_function("aba", |b| {
             b.iter(|| black_box(mb::aba(&model, &mut data, black_box(&q), &v, &a, &g).unwrap())[0])
+        });
+        // The tree factorization H = Lᵀ L and one solve H x = b (the constrained solve's core).
+        mb::crba(&model, &mut data, &q).unwrap();
+        let mut x = v.clone();
+        group.bench_function("factor_and_solve", |b| {
+            b.iter(|| {
+                mb::factor_mass_matrix(&model, &mut data).unwrap();
+                x.copy_from_slice(&v);
+                mb::mass_matrix_solve(&model, &data, black_box(&mut x)).unwrap();
+                black_box(x[0])
+            })
         });
         group.finish();
     }

@@ -42,6 +42,8 @@ pub(crate) struct TreeFactor {
     offsets: Vec<usize>,
     /// For each entry: its index in the column-major `H` (`row + column · n`).
     h_index: Vec<usize>,
+    /// `1 / L_ii`, so that the solves multiply instead of dividing.
+    inverse_diagonal: Vec<f64>,
 }
 
 impl TreeFactor {
@@ -66,7 +68,13 @@ impl TreeFactor {
             offsets.push(chain.len());
         }
         let h_index = row_columns(&offsets, &chain).map(|(k, c)| k + c * nv).collect();
-        Self { values: vec![0.0; chain.len()], chain, offsets, h_index }
+        Self {
+            values: vec![0.0; chain.len()],
+            chain,
+            offsets,
+            h_index,
+            inverse_diagonal: vec![0.0; nv],
+        }
     }
 
     fn row(&self, i: usize) -> std::ops::Range<usize> {
@@ -95,8 +103,10 @@ pub fn factor_mass_matrix(model: &Model, data: &mut Data) -> Result<(), FactorEr
             return Err(FactorError::NotPositiveDefinite(e));
         }
         let d = pivot.sqrt();
-        row_k.iter_mut().for_each(|x| *x /= d);
+        let inverse = 1.0 / d;
+        row_k.iter_mut().for_each(|x| *x *= inverse);
         row_k[0] = d;
+        f.inverse_diagonal[k] = inverse;
         for p in 1..row_k.len() {
             let a = f.chain[row.start + p];
             let start_a = f.offsets[a];
@@ -137,7 +147,7 @@ pub fn mass_factor_solve_transposed(
             continue;
         }
         let row = f.row(i);
-        let xi = x[i] / f.values[row.start];
+        let xi = x[i] * f.inverse_diagonal[i];
         x[i] = xi;
         for (&c, l) in f.chain[row.clone()].iter().zip(&f.values[row]).skip(1) {
             x[c] -= l * xi;
@@ -158,7 +168,7 @@ pub fn mass_factor_solve(model: &Model, data: &Data, x: &mut [f64]) -> Result<()
             .zip(&f.values[row.clone()])
             .skip(1)
             .fold(x[i], |s, (&c, l)| s - l * x[c]);
-        x[i] = s / f.values[row.start];
+        x[i] = s * f.inverse_diagonal[i];
     }
     Ok(())
 }

@@ -95,7 +95,7 @@ impl Kkt {
         if ratio.is_nan() || ratio < tol {
             return Err(singular(KktBlock::MassMatrix, ratio));
         }
-        let sqrt_m = mass.sqrt();
+        let inv_sqrt_m = 1.0 / mass.sqrt();
         // Y = L⁻ᵀ Aᵀ, column by column, on each finger's support.
         let lt_inv_rotation = self.inertia_factor_inv * R_WO.transpose();
         for (k, mut col) in self.y.column_iter_mut().enumerate() {
@@ -108,14 +108,14 @@ impl Kkt {
             let a_rot = Vector3::new(a[(k, n + 3)], a[(k, n + 4)], a[(k, n + 5)]);
             let rot = lt_inv_rotation * a_rot;
             for i in 0..3 {
-                col[n + i] = a[(k, n + i)] / sqrt_m;
+                col[n + i] = a[(k, n + i)] * inv_sqrt_m;
                 col[n + 3 + i] = rot[i];
             }
         }
         // z = L⁻ᵀ τ̃.
         self.z.copy_from(applied);
         let _ = mb::mass_factor_solve_transposed(model, data, &mut self.z.as_mut_slice()[..n]);
-        self.object_lt_inv(sqrt_m, R_WO);
+        self.object_lt_inv(inv_sqrt_m, R_WO);
         // S = Yᵀ Y on the shared supports, and S λ = Yᵀ z + Ȧ v + α A v.
         let nc = self.y.ncols();
         let mut s = self.schur.take().unwrap_or_else(|| DMatrix::zeros(nc, nc));
@@ -144,7 +144,7 @@ impl Kkt {
         accel.copy_from(&self.z);
         let _ = mb::mass_factor_solve(model, data, &mut accel.as_mut_slice()[..n]);
         for i in 0..3 {
-            accel[n + i] /= sqrt_m;
+            accel[n + i] *= inv_sqrt_m;
         }
         let w = Vector3::new(accel[n + 3], accel[n + 4], accel[n + 5]);
         let w = R_WO * (self.inertia_factor_inv.transpose() * w);
@@ -157,11 +157,12 @@ impl Kkt {
         Ok(())
     }
 
-    /// The object rows of `z ← L⁻ᵀ z`, with `L_I⁻ᵀ = C̄⁻¹ Rᵀ` (`L_I = C̄ᵀ Rᵀ`).
-    fn object_lt_inv(&mut self, sqrt_m: f64, R_WO: &Matrix3<f64>) {
+    /// The object rows of `z ← L⁻ᵀ z`, with `L_m⁻ᵀ = 1/√m` and `L_I⁻ᵀ = C̄⁻¹ Rᵀ`
+    /// (`L_I = C̄ᵀ Rᵀ`).
+    fn object_lt_inv(&mut self, inv_sqrt_m: f64, R_WO: &Matrix3<f64>) {
         let n = self.z.len() - 6;
         for i in 0..3 {
-            self.z[n + i] /= sqrt_m;
+            self.z[n + i] *= inv_sqrt_m;
         }
         let rot = Vector3::new(self.z[n + 3], self.z[n + 4], self.z[n + 5]);
         let rot = self.inertia_factor_inv * R_WO.tr_mul(&rot);
