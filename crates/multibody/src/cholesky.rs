@@ -42,7 +42,8 @@ pub(crate) struct TreeFactor {
     offsets: Vec<usize>,
     /// For each entry: its index in the column-major `H` (`row + column · n`).
     h_index: Vec<usize>,
-    /// `1 / L_ii`, so that the solves multiply instead of dividing.
+    /// `1 / L_ii`, so that the solves multiply instead of dividing; NaN until a factorization
+    /// succeeds (a solve without one gives NaN, as dividing by the zero `L_ii` gave inf/NaN).
     inverse_diagonal: Vec<f64>,
 }
 
@@ -73,7 +74,7 @@ impl TreeFactor {
             chain,
             offsets,
             h_index,
-            inverse_diagonal: vec![0.0; nv],
+            inverse_diagonal: vec![f64::NAN; nv],
         }
     }
 
@@ -99,6 +100,8 @@ pub fn factor_mass_matrix(model: &Model, data: &mut Data) -> Result<(), FactorEr
         let pivot = row_k[0];
         // Zero, negative or NaN: not positive definite.
         if pivot.is_nan() || pivot <= 0.0 {
+            // No half-made factor stays usable.
+            f.inverse_diagonal.fill(f64::NAN);
             let e = NotPositiveDefinite { coordinate: k, pivot };
             return Err(FactorError::NotPositiveDefinite(e));
         }

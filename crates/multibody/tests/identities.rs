@@ -468,4 +468,8 @@ fn tree_factorization_of_the_mass_matrix() {
         mb::factor_mass_matrix(&model, &mut data),
         Err(mb::FactorError::NotPositiveDefinite(mb::NotPositiveDefinite { coordinate: 0, .. }))
     ));
+    // The refused factor solves to NaN, not to numbers from the rows it did finish.
+    let mut x = vec![1.0; model.nv()];
+    mb::mass_matrix_solve(&model, &data, &mut x).unwrap();
+    assert!(x.iter().all(|v| v.is_nan()), "{x:?}");
 }

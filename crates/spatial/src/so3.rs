@@ -55,14 +55,18 @@ pub fn from_quaternion(q: &UnitQuaternion<f64>) -> Matrix3<f64> {
     *q.to_rotation_matrix().matrix()
 }
 
-/// The nearest rotation to `m` (in the Frobenius sense: the orthogonal factor of its polar
-/// decomposition), for re-projecting a drifted attitude.
+/// The nearest rotation to `m` (in the Frobenius sense; for `det m > 0` the orthogonal factor
+/// of its polar decomposition), for re-projecting a drifted attitude. A matrix with a NaN or
+/// infinite entry is returned as it is, so that the state check after the step sees it.
 ///
 /// Near a rotation (`det m > 0` and every entry of `mᵀm - 1` within 0.1, as after an
 /// integrator step), by Newton-Schulz steps `X ← X (3 - XᵀX) / 2 = X - X E / 2` with
 /// `E = XᵀX - 1`, which converge quadratically to the polar factor: one step for round-off
 /// drift, at most five from 0.1. Otherwise by nalgebra's iteration from the identity.
 pub fn project_to_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
+    if !m.iter().all(|v| v.is_finite()) {
+        return *m;
+    }
     let mut x = *m;
     if m.determinant() > 0.0 {
         for _ in 0..6 {
@@ -72,7 +76,7 @@ pub fn project_to_rotation(m: &Matrix3<f64>) -> Matrix3<f64> {
                 break;
             }
             x -= x * e * 0.5;
-            // The step left an error of about size², below round-off.
+            // The step left an error of about 3/4 size², below round-off.
             if size <= 1e-8 {
                 return x;
             }
@@ -201,6 +205,15 @@ mod tests {
             // A rotation stays itself.
             assert_relative_eq!(project_to_rotation(&r), r, epsilon = 1e-15);
         }
+    }
+
+    #[test]
+    fn projection_keeps_non_finite_entries() {
+        let mut m = exp(&Vector3::new(0.3, -0.2, 0.1));
+        m[(1, 2)] = f64::NAN;
+        assert!(project_to_rotation(&m)[(1, 2)].is_nan());
+        m[(1, 2)] = f64::INFINITY;
+        assert_eq!(project_to_rotation(&m)[(1, 2)], f64::INFINITY);
     }
 
     #[test]
