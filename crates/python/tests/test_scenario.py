@@ -257,13 +257,15 @@ def test_the_gil_is_released_during_a_run():
     try:
         time.sleep(0.01)
         before, started = len(ticks), time.monotonic()
-        result = converging.run(duration=5.0)
+        result = converging.run(duration=30.0)
         elapsed, during = time.monotonic() - started, len(ticks) - before
     finally:
         stop.set()
         t.join()
-    assert result.fault is None and elapsed > 0.2, elapsed
-    # At most one tick per ms; a quarter of that is far from zero.
+    # Long enough for tens of ticks (0.18 s on an idle machine on 2026-12-19, where the 5 s
+    # run this test used before took 0.125 s).
+    assert result.fault is None and elapsed > 0.05, elapsed
+    # At most one tick per ms; a quarter of that is far from the one or two a held GIL lets by.
     assert during > 0.25 * elapsed / 0.001, (during, elapsed)
 
 
