@@ -262,8 +262,8 @@ def test_the_gil_is_released_during_a_run():
     finally:
         stop.set()
         t.join()
-    # Long enough for tens of ticks (0.18 s on an idle machine on 2026-12-19, where the 5 s
-    # run this test used before took 0.125 s).
+    # Long enough for tens of ticks (0.25 to 0.31 s, 200 to 255 ticks, on an idle machine on
+    # 2026-12-19, where the 5 s run this test used before took 0.125 s).
     assert result.fault is None and elapsed > 0.05, elapsed
     # At most one tick per ms; a quarter of that is far from the one or two a held GIL lets by.
     assert during > 0.25 * elapsed / 0.001, (during, elapsed)
