@@ -394,8 +394,9 @@ fn run_scenario(table: toml::Table, path: &Path) -> Verdict {
     }
     scenario.max_steps = STEPS_PER_PHASE;
     let record = Record::new(&scenario.system, &scenario.controller);
-    let outcome =
-        softgrasp_scenario::run(&scenario, RUN_DURATION, record, |_| ControlFlow::Continue(()));
+    let outcome = softgrasp_scenario::run(&scenario, RUN_DURATION, record, &|| false, |_| {
+        ControlFlow::Continue(())
+    });
     if let Some((_, e)) = &outcome.fault
         && let Some(finding) = message_finding(&e.to_string())
     {

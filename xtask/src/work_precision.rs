@@ -108,7 +108,7 @@ fn dormand_prince(rtol: f64) -> Integration {
 pub fn run(root: &Path) -> Result<(), String> {
     let path = root.join("scenarios/paper_converging.toml");
     let scenario = Scenario::load(&path).map_err(|e| e.to_string())?;
-    let settled = softgrasp_scenario::settle(&scenario).map_err(|e| e.to_string())?;
+    let settled = softgrasp_scenario::settle(&scenario, &|| false).map_err(|e| e.to_string())?;
     let start = settled.state;
     eprintln!(
         "work-precision: settled for {} s; reference run (RK4, h = {REFERENCE_STEP} s)",
@@ -254,7 +254,7 @@ fn settling(root: &Path, path: &Path) -> Result<String, String> {
     };
     eprintln!("work-precision: reference settling (RK4, h = {REFERENCE_STEP} s)");
     let reference =
-        softgrasp_scenario::settle(&with_integrator(integrator("rk4", REFERENCE_STEP))?)
+        softgrasp_scenario::settle(&with_integrator(integrator("rk4", REFERENCE_STEP))?, &|| false)
             .map_err(|e| e.to_string())?
             .state;
     let settings = std::iter::once(("RK4", 1e-3, integrator("rk4", 1e-3))).chain(
@@ -272,7 +272,7 @@ fn settling(root: &Path, path: &Path) -> Result<String, String> {
         let mut state = None;
         for _ in 0..REPEAT {
             let clock = Instant::now();
-            let settled = softgrasp_scenario::settle(&scenario);
+            let settled = softgrasp_scenario::settle(&scenario, &|| false);
             walls.push(clock.elapsed().as_secs_f64());
             state = Some(settled);
         }

@@ -147,15 +147,17 @@ fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
         // formatting is timed, the disk is not).
         let sink = Box::new(std::io::sink());
         let record = Record::streaming(&scenario.system, &scenario.controller, sink);
-        let mut outcome = softgrasp_scenario::run(&scenario, scenario.duration, record, |_| {
-            ControlFlow::Continue(())
-        });
+        let mut outcome =
+            softgrasp_scenario::run(&scenario, scenario.duration, record, &|| false, |_| {
+                ControlFlow::Continue(())
+            });
         // Until the writer thread has written every row.
         outcome.record.finish()?;
         runs.push(clock.elapsed().as_secs_f64());
         black_box(outcome.record.len());
         let clock = Instant::now();
-        let settled = softgrasp_scenario::settle(&scenario).map_err(|e| e.to_string())?;
+        let settled =
+            softgrasp_scenario::settle(&scenario, &|| false).map_err(|e| e.to_string())?;
         let (system, controller) = (scenario.system.clone(), scenario.controller.clone());
         let mut sim = Simulator::new(system, controller, scenario.integration, settled.state, 0.0)
             .map_err(|e| e.to_string())?;

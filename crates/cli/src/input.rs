@@ -18,7 +18,7 @@ pub fn load_model(path: &Path, strict: bool) -> Result<Model, String> {
     let model =
         Model::from_urdf_file_with(path, &LoadOptions { strict }).map_err(|e| e.to_string())?;
     for warning in &model.warnings {
-        eprintln!("softgrasp: warning: {warning}");
+        crate::report(&format!("warning: {warning}"));
     }
     Ok(model)
 }

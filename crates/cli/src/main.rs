@@ -12,6 +12,12 @@ use clap::{Parser, Subcommand};
 use std::io::Write;
 use std::process::ExitCode;
 
+/// One line on stderr: `softgrasp: ` and `text` as one bounded line, control characters
+/// escaped, wherever its pieces came from (names, paths, values of the input).
+pub(crate) fn report(text: &str) {
+    eprintln!("softgrasp: {}", softgrasp_message::one_line(text));
+}
+
 /// Write one line to stdout; a closed pipe (`| head`) is not an error worth a message.
 pub(crate) fn print_line(text: &str) -> Result<(), String> {
     match writeln!(std::io::stdout().lock(), "{text}") {
@@ -61,7 +67,7 @@ fn main() -> ExitCode {
             let rendered = e.render().to_string();
             let first = rendered.lines().next().unwrap_or_default();
             let message = first.strip_prefix("error: ").unwrap_or(first);
-            eprintln!("softgrasp: {}", softgrasp_message::one_line(message));
+            report(message);
             return ExitCode::from(2);
         }
     };
@@ -83,7 +89,7 @@ fn main() -> ExitCode {
     match result {
         Ok(code) => code,
         Err(message) => {
-            eprintln!("softgrasp: {message}");
+            report(&message);
             ExitCode::from(2)
         }
     }

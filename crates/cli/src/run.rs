@@ -1,7 +1,7 @@
 //! `softgrasp run`: a scenario file in; `timeseries.csv`, `summary.json` and
 //! `scenario.resolved.json` out (`docs/outputs.md`), as one set.
 
-use softgrasp_scenario::{Record, RunDir, Scenario, Summary};
+use softgrasp_scenario::{Record, RunDir, Scenario, Summary, TIMESERIES};
 use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
@@ -36,7 +36,7 @@ pub enum Ended {
     Interrupted { signal: i32 },
 }
 
-/// SIGINT and SIGTERM set a flag each; the run stops at its next row.
+/// SIGINT and SIGTERM set a flag each; the run stops at its next integration step.
 struct Signals {
     interrupt: Arc<AtomicBool>,
     terminate: Arc<AtomicBool>,
@@ -93,7 +93,7 @@ pub fn run(args: &Args) -> Result<Ended, String> {
         None => Path::new("out").join(default_stem(&args.scenario)),
     };
     for warning in &scenario.warnings {
-        eprintln!("softgrasp: warning: {warning}");
+        crate::report(&format!("warning: {warning}"));
     }
     let signals = Signals::register()?;
     let dir = RunDir::create(&out)?;
@@ -103,17 +103,15 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     let record = Record::streaming(
         &scenario.system,
         &scenario.controller,
-        Box::new(dir.create_file("timeseries.csv")?),
+        Box::new(dir.create_file(TIMESERIES)?),
     );
-    let mut outcome = softgrasp_scenario::run(&scenario, duration, record, |t| {
+    // A signal stops the run at the next integration step, settling included.
+    let stop = || signals.received().is_some();
+    let mut outcome = softgrasp_scenario::run(&scenario, duration, record, &stop, |t| {
         if let Some(bar) = &progress {
             bar.set_position((t * 1000.0) as u64);
         }
-        if signals.received().is_some() {
-            ControlFlow::Break(())
-        } else {
-            ControlFlow::Continue(())
-        }
+        ControlFlow::Continue(())
     });
     if let Some(bar) = &progress {
         bar.finish_and_clear();
@@ -121,16 +119,17 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     outcome
         .record
         .finish()
-        .map_err(|e| format!("{}: cannot write: {e}", out.join("timeseries.csv").display()))?;
+        .map_err(|e| format!("{}: cannot write: {e}", out.join(TIMESERIES).display()))?;
     // Until the writer thread has written the last row.
     let wall = started.elapsed().as_secs_f64();
     let summary = Summary::new(&scenario, &outcome, wall);
     // The run's own warnings (a contact that would slip), after the scenario's.
     for warning in summary.warnings.iter().skip(scenario.warnings.len()) {
-        eprintln!("softgrasp: warning: {warning}");
+        crate::report(&format!("warning: {warning}"));
     }
     softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)?;
-    dir.commit()?;
+    // An interrupted set goes beside a previous complete one, not over it.
+    let written = dir.commit(!outcome.interrupted)?;
 
     let signal = signals.received().filter(|_| outcome.interrupted);
     // On a terminal, one closing line; elsewhere only a fault or a signal is worth a line
@@ -144,12 +143,16 @@ pub fn run(args: &Args) -> Result<Ended, String> {
         let error = summary
             .final_attitude_error
             .map_or_else(|| "-".to_string(), |e| format!("{e:.3e} rad"));
+        // The name is the user's text: one bounded line, control characters escaped.
         eprintln!(
-            "{}: IK residual {:.1e} m, {:.3} s simulated in {wall:.2} s, final attitude error {error}{how}; wrote {}",
-            scenario.name,
-            scenario.grasp.residual,
-            summary.simulated_time,
-            out.display()
+            "{}",
+            softgrasp_message::one_line(&format!(
+                "{}: IK residual {:.1e} m, {:.3} s simulated in {wall:.2} s, final attitude error {error}{how}; wrote {}",
+                softgrasp_message::quoted(&scenario.name),
+                scenario.grasp.residual,
+                summary.simulated_time,
+                written.display()
+            ))
         );
     }
     Ok(match (outcome.fault, signal) {

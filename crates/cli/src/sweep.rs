@@ -1,7 +1,7 @@
 //! `softgrasp sweep`: a sweep file in; `sweep.csv` (one row per run) and `sweep.json` out
 //! (`docs/sweeps.md`), as one set.
 
-use softgrasp_scenario::{Outcome, RunDir, Sweep, csv_fields, shard};
+use softgrasp_scenario::{Outcome, RunDir, SWEEP_CSV, SWEEP_JSON, Sweep, csv_fields, shard};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -41,11 +41,7 @@ fn parse_shard(text: &str) -> Result<(usize, usize), String> {
 pub fn run(args: &Args) -> Result<bool, String> {
     let sweep = Sweep::load(&args.spec).map_err(|e| e.to_string())?;
     let (k, n) = args.shard.as_deref().map_or(Ok((1, 1)), parse_shard)?;
-    let jobs = match args.jobs {
-        Some(0) => return Err("--jobs: 0 must be at least 1".into()),
-        Some(j) => j,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let jobs = softgrasp_scenario::jobs(args.jobs).map_err(|e| format!("--{e}"))?;
     let out = args.out.clone().unwrap_or_else(|| {
         let stem =
             args.spec.file_stem().map_or("sweep".into(), |s| s.to_string_lossy().into_owned());
@@ -73,18 +69,15 @@ pub fn run(args: &Args) -> Result<bool, String> {
     let wall = started.elapsed().as_secs_f64();
 
     let mut writer =
-        csv::WriterBuilder::new().has_headers(false).from_writer(dir.create_file("sweep.csv")?);
-    let csv_error =
-        |e: csv::Error| format!("{}: cannot write: {e}", out.join("sweep.csv").display());
+        csv::WriterBuilder::new().has_headers(false).from_writer(dir.create_file(SWEEP_CSV)?);
+    let csv_error = |e: csv::Error| format!("{}: cannot write: {e}", out.join(SWEEP_CSV).display());
     if k == 1 {
         writer.write_record(sweep.header()).map_err(csv_error)?;
     }
     for row in &rows {
         writer.write_record(csv_fields(row)).map_err(csv_error)?;
     }
-    writer
-        .flush()
-        .map_err(|e| format!("{}: cannot write: {e}", out.join("sweep.csv").display()))?;
+    writer.flush().map_err(|e| format!("{}: cannot write: {e}", out.join(SWEEP_CSV).display()))?;
     let mut outcomes: BTreeMap<String, usize> = BTreeMap::new();
     for row in &rows {
         *outcomes.entry(row.outcome.label()).or_default() += 1;
@@ -114,19 +107,21 @@ pub fn run(args: &Args) -> Result<bool, String> {
         "wall_time_s": wall,
     });
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n";
-    dir.write("sweep.json", &text)?;
-    dir.commit()?;
+    dir.write(SWEEP_JSON, &text)?;
+    // An interrupted sweep's rows go beside a previous complete set, not over it.
+    let written = dir.commit(complete)?;
     if std::io::stderr().is_terminal() || !complete {
         let counts: Vec<String> = outcomes.iter().map(|(k, v)| format!("{v} {k}")).collect();
-        eprintln!(
+        let line = format!(
             "{}: {} of {} runs in {wall:.1} s on {jobs} threads ({}){}; wrote {}",
             args.spec.display(),
             rows.len(),
             range.len(),
             counts.join(", "),
             if complete { "" } else { ", interrupted" },
-            out.display()
+            written.display()
         );
+        eprintln!("{}", softgrasp_message::one_line(&line));
     }
     Ok(complete)
 }

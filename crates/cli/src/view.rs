@@ -16,7 +16,7 @@ pub fn run(args: &Args) -> Result<(), String> {
         args.out.clone().unwrap_or_else(|| args.run_dir.join(softgrasp_view::DEFAULT_FILE_NAME));
     let replay = softgrasp_view::write_replay(&args.run_dir, &out).map_err(|e| e.to_string())?;
     for warning in &replay.warnings {
-        eprintln!("softgrasp: warning: {warning}");
+        crate::report(&format!("warning: {warning}"));
     }
     crate::print_line(&format!(
         "wrote {} ({} frames, {:.1} MB)",

@@ -47,12 +47,12 @@ create_exception!(
 
 /// An `InputError` with `message`.
 pub(crate) fn input_error(message: impl std::fmt::Display) -> PyErr {
-    InputError::new_err(message.to_string())
+    InputError::new_err(softgrasp_message::one_line(&message.to_string()))
 }
 
 /// A `ValueError` with `message`.
 pub(crate) fn value_error(message: impl std::fmt::Display) -> PyErr {
-    PyValueError::new_err(message.to_string())
+    PyValueError::new_err(softgrasp_message::one_line(&message.to_string()))
 }
 
 /// Issues each line of `warnings` as a `SoftgraspWarning`.

@@ -8,7 +8,8 @@ use pyo3::prelude::*;
 use pyo3::types::{PyDict, PyList};
 use softgrasp_contact::FingertipKinematics;
 use softgrasp_control::{ControlError, ControlInput, Controller};
-use softgrasp_scenario::{Record, RunDir, RunOutcome, Scenario, Summary};
+use softgrasp_scenario::{Record, RunDir, RunOutcome, Scenario, Summary, TIMESERIES};
+use std::cell::{Cell, RefCell};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
 use std::sync::{Arc, Mutex, PoisonError};
@@ -195,8 +196,8 @@ struct Ran {
 }
 
 /// Runs `scenario` with `controller` for attitude control without the GIL, and writes the
-/// output directory when there is one; Ctrl-C (checked at every recorded row) stops the run
-/// at that row. `raised` is where a Python controller keeps its exception.
+/// output directory when there is one (an interrupted run's beside it, `OUT.interrupted`);
+/// Ctrl-C stops the run within 256 steps, settling included. `raised` is where a Python controller keeps its exception.
 fn execute<C: Controller + Send>(
     py: Python<'_>,
     scenario: &Scenario,
@@ -208,22 +209,32 @@ fn execute<C: Controller + Send>(
     py.detach(|| {
         let record = Record::new(&scenario.system, &controller);
         let started = Instant::now();
-        let mut interrupt = None;
-        let settled = softgrasp_scenario::settle(scenario);
+        // Ctrl-C: Python's handlers run when asked with the GIL, here every 256 steps (of
+        // settling too) and at every recorded row.
+        let interrupt = RefCell::new(None);
+        let steps = Cell::new(0u32);
+        let check = || match Python::attach(|py| py.check_signals()) {
+            Ok(()) => false,
+            Err(e) => {
+                *interrupt.borrow_mut() = Some(e);
+                true
+            }
+        };
+        let stop = || {
+            steps.set(steps.get().wrapping_add(1));
+            interrupt.borrow().is_some() || (steps.get().is_multiple_of(256) && check())
+        };
+        let settled = softgrasp_scenario::settle(scenario, &stop);
         let mut outcome = softgrasp_scenario::run_settled_with(
             scenario,
             settled,
             controller,
             duration,
             record,
-            |_t| match Python::attach(|py| py.check_signals()) {
-                Ok(()) => ControlFlow::Continue(()),
-                Err(e) => {
-                    interrupt = Some(e);
-                    ControlFlow::Break(())
-                }
-            },
+            &stop,
+            |_t| if check() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) },
         );
+        let interrupt = interrupt.into_inner();
         let wall = started.elapsed().as_secs_f64();
         // The controller's exception, not the stand-in fault it left in the simulator.
         let raised = raised.lock().unwrap_or_else(PoisonError::into_inner).take();
@@ -252,10 +263,10 @@ fn write(
     summary: &Summary,
     duration: f64,
 ) -> Result<(), String> {
-    let file = dir.create_file("timeseries.csv")?;
+    let file = dir.create_file(TIMESERIES)?;
     softgrasp_scenario::write_timeseries(&outcome.record, std::io::BufWriter::new(file))?;
     softgrasp_scenario::write_run_files(&dir, scenario, outcome, summary, duration)?;
-    dir.commit()
+    dir.commit(!outcome.interrupted).map(drop)
 }
 
 impl RunResult {

@@ -55,11 +55,7 @@ pub fn sweep(
     if k == 0 || k > n {
         return Err(value_error(format!("shard: ({k}, {n}) is not (k, n) with 1 <= k <= n")));
     }
-    let jobs = match jobs {
-        Some(0) => return Err(value_error("jobs: 0 must be at least 1")),
-        Some(j) => j,
-        None => std::thread::available_parallelism().map_or(1, |n| n.get()),
-    };
+    let jobs = softgrasp_scenario::jobs(jobs).map_err(value_error)?;
     let sweep = py.detach(|| Sweep::load(&spec)).map_err(input_error)?;
     let range = self::shard(k, n, sweep.runs.len());
     let stop = AtomicBool::new(false);

@@ -56,7 +56,7 @@ def test_bad_sweeps(tmp_path):
         softgrasp.sweep(missing)
     assert str(e.value) == cli_error("sweep", missing, "--out", tmp_path / "o")
     spec = small_sweep(tmp_path)
-    with pytest.raises(ValueError, match="jobs: 0 must be at least 1"):
+    with pytest.raises(ValueError, match="jobs: 0 must be from 1 to 256"):
         softgrasp.sweep(spec, jobs=0)
     with pytest.raises(ValueError, match=r"shard: \(4, 3\)"):
         softgrasp.sweep(spec, shard=(4, 3))

@@ -18,7 +18,7 @@ use softgrasp_sim::{
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../scenarios/paper_converging.toml");
     let scenario = Scenario::load(path)?;
-    let settled = settle(&scenario)?;
+    let settled = settle(&scenario, &|| false)?;
     let (system, controller) = (scenario.system.clone(), scenario.controller.clone());
     let mut sim = Simulator::new(
         system.clone(),
@@ -83,7 +83,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The settled start run at K_o = 0.024 with Table II's damping (predicted unstable).
     {
         let c = build_controller(0.024, 1.0)?;
-        let start = settle(&scenario)?.state;
+        let start = settle(&scenario, &|| false)?.state;
         let mut sim = Simulator::new(system.clone(), c, scenario.integration, start, 0.0)?;
         print!("\nrun from the settled start at K_o = 0.024, 1x damping: attitude error");
         for k in 1..=12 {

@@ -657,6 +657,13 @@ impl Builder {
         let s = &spec.simulation;
         let duration = self.positive("simulation.duration", s.duration)?;
         let record_interval = 1.0 / self.positive("simulation.record_rate", s.record_rate)?;
+        if !record_interval.is_finite() {
+            let reason = format!(
+                "{} is too small: 1 / record_rate is not a finite number of seconds",
+                Num(s.record_rate)
+            );
+            return Err(self.err("simulation.record_rate", reason));
+        }
         let integration =
             self.integrator("simulation.integrator", &s.integrator, Some(record_interval))?;
         Ok((integration, duration, record_interval))
@@ -694,7 +701,8 @@ impl Builder {
             IntegratorSpec::DormandPrince { rtol, atol, max_step } => {
                 Integration::DormandPrince(AdaptiveSettings {
                     rtol: self.positive(&format!("{field}.rtol"), rtol)?,
-                    atol: self.non_negative(&format!("{field}.atol"), atol)?,
+                    // 0 would make the error of a zero state component 0/0.
+                    atol: self.positive(&format!("{field}.atol"), atol)?,
                     h_max: self.positive(&format!("{field}.max_step"), max_step.unwrap_or(1e-2))?,
                     ..AdaptiveSettings::default()
                 })

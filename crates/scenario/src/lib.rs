@@ -17,7 +17,7 @@
 //! let scenario = Scenario::load("../../scenarios/paper.toml")?;
 //! assert!(scenario.grasp.residual < IK_TOLERANCE);
 //! let record = Record::new(&scenario.system, &scenario.controller);
-//! let outcome = run(&scenario, 0.02, record, |_t| ControlFlow::Continue(()));
+//! let outcome = run(&scenario, 0.02, record, &|| false, |_t| ControlFlow::Continue(()));
 //! assert_eq!(outcome.record.len(), 3); // t = 0, 0.01, 0.02 at 100 rows per second
 //! assert!(outcome.fault.is_none());
 //! # Ok::<(), softgrasp_scenario::ScenarioError>(())
@@ -43,7 +43,10 @@ pub use error::ScenarioError;
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
 pub use limits::{BOUNDS, MAX_GRAVITY};
-pub use output::{RunDir, pretty_json, write_run_files, write_timeseries};
+pub use output::{
+    INTERRUPTED_SUFFIX, MARKER, REPLAY, RESOLVED, RunDir, RunLock, SUMMARY, SWEEP_CSV, SWEEP_JSON,
+    TIMESERIES, pretty_json, write_run_files, write_timeseries,
+};
 pub use record::{
     ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, COMPENSATION, CONSTRAINT_RESIDUAL,
     ColumnGroup, DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DESIRED_ATTITUDE,
@@ -53,11 +56,11 @@ pub use record::{
     Record, Repeat, RowStats, SENSOR_ERROR, SLIP_MARGIN, SlipEvent, TIME, TWIST_DISSIPATION,
     format_number, markdown_table,
 };
-pub use run::{Phase, RunOutcome, Settled, run, run_settled, run_settled_with, settle};
+pub use run::{Phase, RunOutcome, Settled, Stop, run, run_settled, run_settled_with, settle};
 pub use summary::{
     ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary, resolved,
 };
 pub use sweep::{
-    ClassifySpec, MAX_RUNS, Mode, Outcome, ParameterSpec, SampleSpec, Sweep, SweepFile, SweepRow,
-    csv_fields, shard,
+    ClassifySpec, MAX_JOBS, MAX_RUNS, Mode, Outcome, ParameterSpec, SampleSpec, Sweep, SweepFile,
+    SweepRow, csv_fields, jobs, shard,
 };

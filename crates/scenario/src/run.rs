@@ -16,6 +16,9 @@ pub struct Settled {
     pub max_velocity: f64,
     /// Whether the velocities fell below the tolerance (true without a settling phase).
     pub converged: bool,
+    /// Whether `stop` ended the settling phase early (the run then stops before attitude
+    /// control).
+    pub interrupted: bool,
 }
 
 /// Which part of a run a fault event stopped.
@@ -44,7 +47,7 @@ pub struct RunOutcome {
     pub steps: usize,
     /// The fault event that stopped the run early, and in which phase.
     pub fault: Option<(Phase, SimError)>,
-    /// Whether `progress` stopped the run early.
+    /// Whether `stop` or `progress` stopped the run early.
     pub interrupted: bool,
 }
 
@@ -53,16 +56,25 @@ fn step_limit(scenario: &Scenario) -> usize {
     usize::try_from(scenario.max_steps).unwrap_or(usize::MAX)
 }
 
+/// Asked at every integration step whether to stop (a signal's flag, for instance): `true`
+/// ends the run after the step under way.
+pub type Stop<'a> = &'a dyn Fn() -> bool;
+
+fn until(stop: Stop) -> ControlFlow<()> {
+    if stop() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
+}
+
 /// The settling phase (grasp controller alone, damping scaled) until `‖v‖∞` falls below the
-/// tolerance or the maximum duration passes; without one, the IK state. `Err` holds the fault
-/// event that ended it.
-pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
+/// tolerance or the maximum duration passes, or `stop` says so; without one, the IK state.
+/// `Err` holds the fault event that ended it.
+pub fn settle(scenario: &Scenario, stop: Stop) -> Result<Settled, SimError> {
     let Some((spec, controller)) = scenario.settling() else {
         return Ok(Settled {
             state: scenario.initial.clone(),
             duration: 0.0,
             max_velocity: 0.0,
             converged: true,
+            interrupted: false,
         });
     };
     // Disturbances act on attitude control's clock, not while settling; its controller has
@@ -75,10 +87,11 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
     // Check about every 10 ms, a whole number of fixed steps.
     let chunk = integration.fixed_step().map_or(0.01, |step| step * (0.01 / step).ceil());
     // Up to the maximum duration, to rounding of the step grid.
+    let mut interrupted = false;
     while sim.t() < spec.max_duration - 1e-9 * chunk {
         let t1 = (sim.t() + chunk).min(spec.max_duration);
-        sim.run_until(t1, |_| ControlFlow::Continue(()))?;
-        if sim.state().v.amax() < spec.velocity_tolerance {
+        interrupted = !sim.run_until(t1, |_| until(stop))?;
+        if interrupted || sim.state().v.amax() < spec.velocity_tolerance {
             break;
         }
     }
@@ -88,20 +101,24 @@ pub fn settle(scenario: &Scenario) -> Result<Settled, SimError> {
         duration: sim.t(),
         max_velocity,
         converged: max_velocity < spec.velocity_tolerance,
+        interrupted,
     })
 }
 
 /// The settling phase, then attitude control for `duration` seconds, recorded into `record`
 /// at the scenario's rate (made for the scenario's system and controller, in memory or
-/// streamed). `progress(t)` is called at every recorded time and may stop the run with
+/// streamed). `stop`, asked at every integration step, ends the run after the step under
+/// way, with a row of that state, marked interrupted.
+/// `progress(t)` is called at every recorded time and may stop the run with
 /// `ControlFlow::Break` (it then ends at that row, marked interrupted).
 pub fn run(
     scenario: &Scenario,
     duration: f64,
     record: Record,
+    stop: Stop,
     progress: impl FnMut(f64) -> ControlFlow<()>,
 ) -> RunOutcome {
-    run_settled(scenario, settle(scenario), duration, record, progress)
+    run_settled(scenario, settle(scenario, stop), duration, record, stop, progress)
 }
 
 /// [`run`] from the outcome of a settling phase done before ([`settle`]; a sweep shares one
@@ -111,10 +128,11 @@ pub fn run_settled(
     settled: Result<Settled, SimError>,
     duration: f64,
     record: Record,
+    stop: Stop,
     progress: impl FnMut(f64) -> ControlFlow<()>,
 ) -> RunOutcome {
     let controller = scenario.controller.clone();
-    run_settled_with(scenario, settled, controller, duration, record, progress)
+    run_settled_with(scenario, settled, controller, duration, record, stop, progress)
 }
 
 /// [`run_settled`] with another controller for attitude control (the settling phase is the
@@ -126,9 +144,14 @@ pub fn run_settled_with<C: Controller>(
     controller: C,
     duration: f64,
     mut record: Record,
+    stop: Stop,
     mut progress: impl FnMut(f64) -> ControlFlow<()>,
 ) -> RunOutcome {
     let settled = match settled {
+        // Stopped while settling: no attitude control, no row.
+        Ok(settled) if settled.interrupted => {
+            return RunOutcome { record, settled, steps: 0, fault: None, interrupted: true };
+        }
         Ok(settled) => settled,
         Err(e) => {
             let settled = Settled {
@@ -136,6 +159,7 @@ pub fn run_settled_with<C: Controller>(
                 duration: e.as_fault().map_or(0.0, |(t, _)| t),
                 max_velocity: f64::NAN,
                 converged: false,
+                interrupted: false,
             };
             let fault = Some((Phase::Settling, e));
             return RunOutcome { record, settled, steps: 0, fault, interrupted: false };
@@ -171,7 +195,9 @@ pub fn run_settled_with<C: Controller>(
         if stop_on_slip && slipped.is_none() {
             slipped = record.stats().first_slip;
         }
-        if slipped.is_some() || t >= rows_done as f64 * interval - eps || t >= duration - eps {
+        let stopped = until(stop).is_break();
+        let due = t >= rows_done as f64 * interval - eps || t >= duration - eps;
+        if stopped || slipped.is_some() || due {
             softgrasp_sim::compute_diagnostics(
                 sim.system(),
                 ws,
@@ -185,7 +211,7 @@ pub fn run_settled_with<C: Controller>(
             if slipped.is_some() {
                 return ControlFlow::Break(());
             }
-            if progress(t).is_break() || record.failed() {
+            if stopped || progress(t).is_break() || record.failed() {
                 interrupted = true;
                 return ControlFlow::Break(());
             }

@@ -17,7 +17,7 @@ use serde::{Deserialize, Serialize};
 use softgrasp_message::{Num, one_line, quoted};
 
 use crate::exact::exact_option;
-use crate::{Record, Scenario, ScenarioError, Settled, run_settled, settle};
+use crate::{Record, Scenario, ScenarioError, Settled, Stop, run_settled, settle};
 use softgrasp_sim::SimError;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
@@ -104,6 +104,18 @@ impl Default for ClassifySpec {
 
 /// Largest number of runs a sweep may have.
 pub const MAX_RUNS: usize = 1_000_000;
+/// Most threads a sweep runs on.
+pub const MAX_JOBS: usize = 256;
+
+/// The threads a sweep runs on: `requested`, or the machine's cores; refused unless from 1 to
+/// [`MAX_JOBS`].
+pub fn jobs(requested: Option<usize>) -> Result<usize, String> {
+    match requested {
+        Some(j) if (1..=MAX_JOBS).contains(&j) => Ok(j),
+        Some(j) => Err(format!("jobs: {j} must be from 1 to {MAX_JOBS}")),
+        None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get().min(MAX_JOBS))),
+    }
+}
 
 /// A validated sweep: the base scenario's text and every run's parameter values.
 #[derive(Debug)]
@@ -227,16 +239,20 @@ impl Sweep {
             apply(&mut probe, &p.field, p.mode, 1.0).map_err(|e| invalid(at("field"), e))?;
             axes.push(axis(p, spec.sample.is_some()).map_err(|(f, e)| invalid(at(f), e))?);
         }
+        // Counted before any grid is made.
+        let count = match spec.sample {
+            None => axes.iter().try_fold(1usize, |n, a| n.checked_mul(a.len())),
+            Some(s) => Some(s.count),
+        };
+        if count.is_none_or(|n| n == 0 || n > MAX_RUNS) {
+            let count = count.map_or_else(|| "more than 2^64".into(), |n| n.to_string());
+            let reason = format!("{count} runs (between 1 and {MAX_RUNS} allowed)");
+            return Err(invalid("parameters".into(), reason));
+        }
         let runs = match spec.sample {
             None => grid(&axes),
             Some(s) => sample(&axes, s),
         };
-        if runs.is_empty() || runs.len() > MAX_RUNS {
-            return Err(invalid(
-                "parameters".into(),
-                format!("{} runs (between 1 and {MAX_RUNS} allowed)", runs.len()),
-            ));
-        }
         let duration = match spec.duration {
             Some(d) if d.is_finite() && d > 0.0 => d,
             Some(d) => {
@@ -292,17 +308,26 @@ impl Sweep {
         Scenario::from_table(self.table(index)?, &self.base)
     }
 
-    /// The settling phase of `scenario` (whose file is `table`), done once per key.
-    fn settle_once(&self, scenario: &Scenario, table: toml::Table) -> Result<Settled, SimError> {
-        let cell = {
-            let mut map = self.settled.lock().unwrap_or_else(|e| e.into_inner());
-            Arc::clone(map.entry(settling_key(table)).or_default())
-        };
-        cell.get_or_init(|| settle(scenario)).clone()
+    /// The settling phase of `scenario` (whose file is `table`), done once per key; one that
+    /// `stop` ended is not kept.
+    fn settle_once(
+        &self,
+        scenario: &Scenario,
+        table: toml::Table,
+        stop: Stop,
+    ) -> Result<Settled, SimError> {
+        let key = settling_key(table);
+        let lock = || self.settled.lock().unwrap_or_else(|e| e.into_inner());
+        let cell = Arc::clone(lock().entry(key.clone()).or_default());
+        let settled = cell.get_or_init(|| settle(scenario, stop)).clone();
+        if settled.as_ref().is_ok_and(|s| s.interrupted) {
+            lock().remove(&key);
+        }
+        settled
     }
 
-    /// Run `index`, classified.
-    pub fn run_one(&self, index: usize) -> SweepRow {
+    /// Run `index`, classified; `None` when `stop` ended it before its end.
+    pub fn run_one(&self, index: usize, stop: Stop) -> Option<SweepRow> {
         let values = self.runs[index].clone();
         let nan = f64::NAN;
         let mut row = SweepRow {
@@ -326,14 +351,18 @@ impl Sweep {
             Ok(s) => s,
             Err(e) => {
                 row.outcome = Outcome::Invalid(e.to_string());
-                return row;
+                return Some(row);
             }
         };
         let tol = self.spec.classify.tolerance;
         let record = Record::new(&scenario.system, &scenario.controller);
-        let settled = self.settle_once(&scenario, table);
-        let outcome =
-            run_settled(&scenario, settled, self.duration, record, |_| ControlFlow::Continue(()));
+        let settled = self.settle_once(&scenario, table, stop);
+        let outcome = run_settled(&scenario, settled, self.duration, record, stop, |_| {
+            ControlFlow::Continue(())
+        });
+        if outcome.interrupted {
+            return None;
+        }
         let stats = outcome.record.stats();
         row.initial_error = stats.first_attitude_error.unwrap_or(nan);
         row.final_error = stats.last_attitude_error.unwrap_or(nan);
@@ -360,12 +389,12 @@ impl Sweep {
             None if row.final_error < row.initial_error => Outcome::Slow,
             None => Outcome::Diverged,
         };
-        row
+        Some(row)
     }
 
     /// Runs `range` of the runs on `jobs` threads, calling `progress(done)` as runs finish;
-    /// rows in run order. `stop` ends the sweep early (rows of the runs not started are left
-    /// out).
+    /// rows in run order. `stop` ends the sweep early, the runs under way at their next step
+    /// (the rows of the runs not done are left out).
     pub fn run_range(
         &self,
         range: std::ops::Range<usize>,
@@ -373,8 +402,9 @@ impl Sweep {
         stop: &AtomicBool,
         progress: impl Fn(usize) + Sync,
     ) -> Result<Vec<SweepRow>, String> {
+        let jobs = self::jobs(Some(jobs))?;
         let pool = rayon::ThreadPoolBuilder::new()
-            .num_threads(jobs.max(1))
+            .num_threads(jobs)
             .build()
             .map_err(|e| format!("cannot start {jobs} threads: {e}"))?;
         let done = AtomicUsize::new(0);
@@ -382,10 +412,11 @@ impl Sweep {
             range
                 .into_par_iter()
                 .map(|i| {
-                    if stop.load(Ordering::Relaxed) {
+                    let stopped = || stop.load(Ordering::Relaxed);
+                    if stopped() {
                         return None;
                     }
-                    let row = self.run_one(i);
+                    let row = self.run_one(i, &stopped)?;
                     progress(done.fetch_add(1, Ordering::Relaxed) + 1);
                     Some(row)
                 })
@@ -418,7 +449,9 @@ impl Sweep {
 /// Shard `k` of `n` (from 1) of `runs` runs: a contiguous block, so that the shards' rows in
 /// order are the unsharded rows.
 pub fn shard(k: usize, n: usize, runs: usize) -> std::ops::Range<usize> {
-    (k - 1) * runs / n..k * runs / n
+    // In 128 bits: `k * runs` overflows 64 for a large `k`.
+    let at = |k: usize| (k as u128 * runs as u128 / n as u128) as usize;
+    at(k - 1)..at(k)
 }
 
 /// One row of `sweep.csv`: numbers as the record writes them.
@@ -457,6 +490,12 @@ fn axis(p: &ParameterSpec, sampled: bool) -> Result<Axis, (&'static str, String)
     };
     let steps = match (p.steps, sampled) {
         (Some(0), _) => return Err(("steps", "must be at least 1".into())),
+        (Some(s), _) if s > MAX_RUNS => {
+            return Err((
+                "steps",
+                format!("{s} is more than the {MAX_RUNS} runs a sweep may have"),
+            ));
+        }
         (Some(s), _) => s,
         (None, true) => 1,
         (None, false) if p.values.is_some() => 1,
@@ -486,6 +525,14 @@ fn axis(p: &ParameterSpec, sampled: bool) -> Result<Axis, (&'static str, String)
 }
 
 impl Axis {
+    /// The number of grid values.
+    fn len(&self) -> usize {
+        match self {
+            Self::Values(v) => v.len(),
+            Self::Linear(_, _, n) | Self::Log(_, _, n) => *n,
+        }
+    }
+
     fn grid(&self) -> Vec<f64> {
         // The ends are the range's own numbers (not exp(ln a)).
         let at = |a: f64, b: f64, n: usize, k: usize, log: bool| match k {
@@ -516,9 +563,6 @@ fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
     let mut runs = vec![Vec::new()];
     for axis in axes {
         let values = axis.grid();
-        if runs.len().saturating_mul(values.len()) > MAX_RUNS {
-            return vec![Vec::new(); MAX_RUNS + 1];
-        }
         runs = runs
             .into_iter()
             .flat_map(|r| values.iter().map(move |v| [r.clone(), vec![*v]].concat()))
@@ -529,9 +573,6 @@ fn grid(axes: &[Axis]) -> Vec<Vec<f64>> {
 
 /// `count` runs, each parameter drawn from its range by a ChaCha8 stream seeded with `seed`.
 fn sample(axes: &[Axis], s: SampleSpec) -> Vec<Vec<f64>> {
-    if s.count > MAX_RUNS {
-        return vec![Vec::new(); MAX_RUNS + 1];
-    }
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(s.seed);
     (0..s.count).map(|_| axes.iter().map(|a| a.draw(&mut rng)).collect()).collect()
 }

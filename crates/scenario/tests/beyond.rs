@@ -44,7 +44,7 @@ fn load(name: &str, patch: &str) -> Scenario {
 
 fn go(scenario: &Scenario, duration: f64) -> RunOutcome {
     let record = Record::new(&scenario.system, &scenario.controller);
-    run(scenario, duration, record, |_| ControlFlow::Continue(()))
+    run(scenario, duration, record, &|| false, |_| ControlFlow::Continue(()))
 }
 
 /// The column `name` of an in-memory record.

@@ -68,9 +68,10 @@ fn scaling_scenarios_load_and_run() {
         let (s_min, s_max) = scenario.grasp.jacobian_singular_values;
         assert!(s_min > 1e-2 * s_max, "{}: singular values {s_min} {s_max}", file.display());
         let record = Record::new(&scenario.system, &scenario.controller);
-        let outcome = softgrasp_scenario::run(&scenario, scenario.duration, record, |_| {
-            ControlFlow::Continue(())
-        });
+        let outcome =
+            softgrasp_scenario::run(&scenario, scenario.duration, record, &|| false, |_| {
+                ControlFlow::Continue(())
+            });
         let fault = outcome.fault.as_ref().map(|(_, e)| e.to_string());
         assert!(fault.is_none(), "{}: {fault:?}", file.display());
         // Without settling the error first rises (to 0.32-0.34 rad at 0.2-0.3 s), then falls:
@@ -97,7 +98,8 @@ fn allegro_scenario_settles_and_runs() {
     assert!(moved < 0.05, "the IK moved a joint {moved} rad from the seed");
     // `run` settles first.
     let record = Record::new(&scenario.system, &scenario.controller);
-    let outcome = softgrasp_scenario::run(&scenario, 0.5, record, |_| ControlFlow::Continue(()));
+    let outcome =
+        softgrasp_scenario::run(&scenario, 0.5, record, &|| false, |_| ControlFlow::Continue(()));
     assert!(outcome.fault.is_none(), "{:?}", outcome.fault.map(|(_, e)| e.to_string()));
     let error: Vec<f64> = outcome.record.column("attitude_error").unwrap().collect();
     let (first, last) = (error[0], error[error.len() - 1]);
@@ -231,7 +233,8 @@ fn step_counts_are_bounded() {
     // At the limit the run stops with a StepLimit fault, its record up to there.
     scenario.max_steps = 5;
     let record = Record::new(&scenario.system, &scenario.controller);
-    let outcome = softgrasp_scenario::run(&scenario, 0.05, record, |_| ControlFlow::Continue(()));
+    let outcome =
+        softgrasp_scenario::run(&scenario, 0.05, record, &|| false, |_| ControlFlow::Continue(()));
     let (_, fault) = outcome.fault.expect("stopped at the limit");
     assert_eq!(fault.kind(), "StepLimit");
     assert_eq!(outcome.steps, 5);
@@ -264,7 +267,8 @@ fn a_short_run_records_consistent_rows() {
     // At 0.5 ms (half the file's step) the violent start keeps `|A v|` below 1e-9.
     scenario.integration = Integration::Rk4 { step: 5e-4 };
     let record = Record::new(&scenario.system, &scenario.controller);
-    let outcome = softgrasp_scenario::run(&scenario, 0.05, record, |_| ControlFlow::Continue(()));
+    let outcome =
+        softgrasp_scenario::run(&scenario, 0.05, record, &|| false, |_| ControlFlow::Continue(()));
     assert!(outcome.fault.is_none(), "{:?}", outcome.fault.map(|(_, e)| e));
     let record: &Record = &outcome.record;
     assert_eq!(record.len(), 6);
@@ -313,7 +317,7 @@ fn a_robot_without_joints_is_refused() {
 #[test]
 fn settling_ends_at_its_maximum_duration() {
     let scenario = Scenario::load(path("paper_converging.toml")).unwrap();
-    let settled = softgrasp_scenario::settle(&scenario).unwrap();
+    let settled = softgrasp_scenario::settle(&scenario, &|| false).unwrap();
     let max = scenario.settling().unwrap().0.max_duration;
     assert!((settled.duration - max).abs() < 1e-3, "{}", settled.duration);
     assert!(!settled.converged && settled.max_velocity >= 1e-3);
@@ -332,8 +336,8 @@ fn settling_takes_its_own_step() {
     let same_run = text.replace(own, "").replace(run, &run.replace("1.0e-2", "1.0e-3"));
     let same_run = Scenario::from_toml(&same_run, &file).unwrap();
     assert_eq!(with_own.integration, Integration::Rk4 { step: 1e-2 });
-    let a = softgrasp_scenario::settle(&with_own).unwrap();
-    let b = softgrasp_scenario::settle(&same_run).unwrap();
+    let a = softgrasp_scenario::settle(&with_own, &|| false).unwrap();
+    let b = softgrasp_scenario::settle(&same_run, &|| false).unwrap();
     let end = |s: softgrasp_scenario::Settled| {
         (s.state.q, s.state.p_WO, s.state.R_WO, s.state.v, s.duration)
     };
@@ -361,10 +365,11 @@ fn settling_takes_its_own_integrator() {
     let same_run = text.replace(own, "").replace(run, rosenbrock);
     let same_run = Scenario::from_toml(&same_run, &file).unwrap();
     assert_eq!(same_run.integration, Integration::Rosenbrock { step: 1e-2, jacobian_steps: 25 });
-    let a = softgrasp_scenario::settle(&with_own).unwrap();
-    let b = softgrasp_scenario::settle(&same_run).unwrap();
+    let a = softgrasp_scenario::settle(&with_own, &|| false).unwrap();
+    let b = softgrasp_scenario::settle(&same_run, &|| false).unwrap();
     assert_eq!((&a.state.q, &a.state.v, a.duration), (&b.state.q, &b.state.v, b.duration));
-    let rk4 = softgrasp_scenario::settle(&Scenario::from_toml(&text, &file).unwrap()).unwrap();
+    let rk4 =
+        softgrasp_scenario::settle(&Scenario::from_toml(&text, &file).unwrap(), &|| false).unwrap();
     let dq = (&a.state.q - &rk4.state.q).amax();
     assert!(dq < 1e-3, "settled {dq} rad from RK4's");
 

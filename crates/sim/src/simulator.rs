@@ -91,13 +91,14 @@ impl Integration {
                 return Err(SimError::InvalidParameter { name, value, expected: "finite, > 0" });
             }
         }
+        // atol = 0 would make the error of a zero state component 0/0.
         if let Self::DormandPrince(s) = self
-            && !(s.atol.is_finite() && s.atol >= 0.0 && s.h_min <= s.h_max)
+            && !(s.atol.is_finite() && s.atol > 0.0 && s.h_min <= s.h_max)
         {
             return Err(SimError::InvalidParameter {
                 name: "atol or h_min",
                 value: s.atol,
-                expected: "atol finite and >= 0, h_min <= h_max",
+                expected: "atol finite and > 0, h_min <= h_max",
             });
         }
         Ok(())
@@ -373,6 +374,13 @@ impl<C: Controller> Simulator<C> {
                     // A step shortened to land on t_max does not limit the next one.
                     self.h = (self.h.max(h_try) * grow.clamp(0.2, 5.0)).min(s.h_max);
                     return Ok(());
+                }
+                // No NaN retries: a NaN error norm would make a NaN step, never accepted.
+                Ok(err) if err.is_nan() => {
+                    return Err(SimError::fault(
+                        self.t,
+                        Fault::NonFinite { what: "error estimate" },
+                    ));
                 }
                 Ok(err) => self.h = h_try * (0.9 * err.powf(-0.2)).clamp(0.2, 1.0),
                 // A trial step can overshoot into an invalid state; retry smaller.

@@ -138,7 +138,9 @@ fn curves(label: &str, outcome: &RunOutcome) -> Result<Curves, String> {
 fn attitude_control(scenario: &Scenario, settled: &Settled) -> RunOutcome {
     let record = Record::new(&scenario.system, &scenario.controller);
     let settled = Ok(settled.clone());
-    run_settled(scenario, settled, scenario.duration, record, |_| ControlFlow::Continue(()))
+    run_settled(scenario, settled, scenario.duration, record, &|| false, |_| {
+        ControlFlow::Continue(())
+    })
 }
 
 pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
@@ -165,7 +167,7 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
                 removed.map(|_| ()).ok_or(format!("{GRAVITY}: no gravity_compensation"))
             }
         })?;
-        let outcome = run(&s, s.duration, Record::new(&s.system, &s.controller), |_| {
+        let outcome = run(&s, s.duration, Record::new(&s.system, &s.controller), &|| false, |_| {
             ControlFlow::Continue(())
         });
         let sag = s.initial.p_WO.z - outcome.settled.state.p_WO.z;
@@ -175,7 +177,7 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
     // The sensor: latency at 60 Hz without noise, then noise at 60 Hz without latency; settling
     // does not see the sensor (its attitude term is off), so every run starts from one settle.
     let base = load(root, PAPER, |_| Ok(()))?;
-    let settled = settle(&base).map_err(|e| e.to_string())?;
+    let settled = settle(&base, &|| false).map_err(|e| e.to_string())?;
     let sensor_run = |latency: f64, noise: f64| -> Result<Curves, String> {
         let spec =
             format!("{{ rate = {SENSOR_RATE}, latency = {latency}, noise = {noise}, seed = 1 }}");

@@ -42,7 +42,7 @@ fn controller(base: &PaperController, k_o: f64, scale: f64) -> Result<PaperContr
 /// The equilibrium guess: `base` settled, then run to convergence at a gain and damping where
 /// it converges (`K_o = 0.024`, 10x Table II, as `paper_converging.toml`), for 30 s.
 fn converged_state(base: &Scenario) -> Result<State, String> {
-    let settled = softgrasp_scenario::settle(base).map_err(|e| e.to_string())?;
+    let settled = softgrasp_scenario::settle(base, &|| false).map_err(|e| e.to_string())?;
     let c = controller(&base.controller, 0.024, 10.0).map_err(|e| e.to_string())?;
     let mut sim = Simulator::new(base.system.clone(), c, base.integration, settled.state, 0.0)
         .map_err(|e| e.to_string())?;
