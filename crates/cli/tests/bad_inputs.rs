@@ -94,6 +94,9 @@ const SCENARIOS: &[(&str, &[&str])] = &[
     ("gravity_huge.toml", &["robot.gravity[2]: -1e308 is out of range (|x| ≤ 1e3)"]),
     ("mass_huge.toml", &["object.mass: 1e300 is out of range (|x| ≤ 1e6)"]),
     ("stiffness_huge.toml", &["fingers[1].stiffness: 1e300 is out of range"]),
+    // Numbers that once passed and then hung or faulted.
+    ("atol_zero.toml", &["simulation.integrator.atol", "0 must be a finite number > 0"]),
+    ("record_rate_tiny.toml", &["simulation.record_rate", "1e-320 is too small"]),
     // Physically invalid.
     ("inertia_triangle.toml", &["object.inertia", "triangle inequality"]),
     ("fingers_overlap.toml", &["fingers[1]", "'tip2'", "'tip1'", "overlaps"]),
@@ -272,7 +275,10 @@ fn concurrent_runs_into_one_directory_leave_one_complete_set() {
             Some(0) => finished.push(expected_rows),
             Some(2) => {
                 assert_eq!(err.lines().count(), 1, "{err}");
-                assert!(err.contains("another softgrasp run is writing this directory"), "{err}");
+                assert!(
+                    err.contains("another softgrasp process is writing this directory"),
+                    "{err}"
+                );
             }
             code => panic!("exit {code:?}: {err}"),
         }
@@ -302,6 +308,7 @@ fn a_full_disk_leaves_the_previous_set() {
     }
     let out = dir.join("run");
     std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join(".softgrasp-output"), "").unwrap();
     std::fs::write(out.join("summary.json"), "previous").unwrap();
     let paper = repo("scenarios/paper_converging.toml");
     // 30 s at 100 rows per second: megabytes of record, many times the disk.
@@ -314,7 +321,7 @@ fn a_full_disk_leaves_the_previous_set() {
     assert_eq!(result.status.code(), Some(2), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
     assert!(err.contains("timeseries.csv") && err.contains("No space left"), "{err}");
-    assert_eq!((previous.as_str(), files), ("previous", 1), "the previous set changed");
+    assert_eq!((previous.as_str(), files), ("previous", 2), "the previous set changed");
     assert!(left.is_empty(), "{left:?}");
     assert!(unmounted);
     std::fs::remove_dir_all(&dir).unwrap();

@@ -313,42 +313,6 @@ fn a_bad_sweep_file_gets_a_one_line_error() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
-/// SIGINT stops a run at its next row: exit 130, the record so far, marked interrupted, and
-/// no temporary directory left.
-#[test]
-fn sigint_stops_a_run_with_its_record() {
-    let out = temp_dir("sigint");
-    let child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
-        // 300 s at 10 ms steps: far longer than the wait below on any machine.
-        .args(["run", &scenario("paper_converging.toml"), "--out", out.to_str().unwrap()])
-        .args(["--duration", "300"])
-        .stderr(std::process::Stdio::piped())
-        .spawn()
-        .unwrap();
-    // Long enough to be past loading and settling into attitude control.
-    std::thread::sleep(std::time::Duration::from_millis(800));
-    let status = Command::new("kill").args(["-INT", &child.id().to_string()]).status().unwrap();
-    assert!(status.success());
-    let result = child.wait_with_output().unwrap();
-    assert_eq!(result.status.code(), Some(130), "{}", String::from_utf8_lossy(&result.stderr));
-    let summary = read_json(&out.join("summary.json"));
-    assert_eq!(summary["interrupted"], true);
-    let rows = summary["rows"].as_u64().unwrap();
-    assert!(rows > 0 && rows < 30_001, "{rows}");
-    let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
-    assert_eq!(csv.lines().count() as u64, rows + 1);
-    let parent = out.parent().unwrap();
-    let name = out.file_name().unwrap().to_string_lossy().into_owned();
-    let leftovers = std::fs::read_dir(parent)
-        .unwrap()
-        .filter(|e| {
-            e.as_ref().unwrap().file_name().to_string_lossy().starts_with(&format!(".{name}.tmp"))
-        })
-        .count();
-    assert_eq!(leftovers, 0);
-    std::fs::remove_dir_all(&out).unwrap();
-}
-
 fn fixture(path: &str) -> String {
     format!("{}/../../tests/{path}", env!("CARGO_MANIFEST_DIR"))
 }

@@ -5,7 +5,6 @@ use numpy::{
     PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods,
 };
 use pyo3::prelude::*;
-use pyo3::types::PyDict;
 
 use crate::value_error;
 
@@ -33,7 +32,8 @@ fn shape_text(shape: &[usize]) -> String {
     }
 }
 
-/// Any array-like as a float64 NumPy array (no copy for one already).
+/// Any array-like of real numbers as a float64 NumPy array (no copy for one already).
+/// Complex, object and string arrays are refused, not truncated or guessed at.
 fn as_float_array<'py>(
     obj: &Bound<'py, PyAny>,
     name: &str,
@@ -41,13 +41,19 @@ fn as_float_array<'py>(
     if let Ok(a) = obj.cast::<PyArrayDyn<f64>>() {
         return Ok(a.clone());
     }
-    let py = obj.py();
-    let np = py.import("numpy")?;
-    let kwargs = PyDict::new(py);
-    kwargs.set_item("dtype", "float64")?;
-    let converted = np
-        .call_method("asarray", (obj,), Some(&kwargs))
-        .map_err(|e| value_error(format!("{name}: not an array of numbers ({e})")))?;
+    let not_numbers = |e: PyErr| value_error(format!("{name}: not an array of numbers ({e})"));
+    let np = obj.py().import("numpy")?;
+    let array = np.call_method1("asarray", (obj,)).map_err(not_numbers)?;
+    // Booleans, integers and floats: the kinds that convert to float64 exactly or by rounding.
+    let dtype = array.getattr("dtype")?;
+    let kind: String = dtype.getattr("kind")?.extract()?;
+    if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
+        let dtype = dtype.str()?.to_string_lossy().into_owned();
+        return Err(value_error(format!(
+            "{name}: an array of dtype {dtype} is not an array of real numbers"
+        )));
+    }
+    let converted = array.call_method1("astype", ("float64",)).map_err(not_numbers)?;
     converted
         .cast_into::<PyArrayDyn<f64>>()
         .map_err(|_| value_error(format!("{name}: not an array of numbers")))

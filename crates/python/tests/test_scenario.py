@@ -228,6 +228,43 @@ def test_ctrl_c_stops_a_run_and_keeps_the_record():
     assert result.columns["t"][-1] < 3000.0
 
 
+def test_ctrl_c_stops_a_long_settling_phase_and_keeps_the_complete_set(tmp_path):
+    # Settling for up to 1000 s (minutes of work); Ctrl-C after 1 s stops it within seconds.
+    text = (ROOT / "scenarios" / "paper_converging.toml").read_text()
+    long = text.replace("max_duration = 5.0", "max_duration = 1000.0")
+    long = long.replace("velocity_tolerance = 1.0e-3", "velocity_tolerance = 1.0e-12")
+    long = long.replace("../robots/", (ROOT / "robots").as_posix() + "/")
+    assert long != text
+    path = tmp_path / "long_settling.toml"
+    path.write_text(long)
+    scenario = softgrasp.Scenario.load(path)
+    out = tmp_path / "out"
+    # A complete set first, from the shipped file (its settling is short).
+    softgrasp.Scenario.load(ROOT / "scenarios" / "paper_converging.toml").run(duration=0.02, out=out)
+    complete = (out / "summary.json").read_text()
+    started = time.monotonic()
+    timer = interrupt_after(1.0)
+    try:
+        with pytest.raises(KeyboardInterrupt) as e:
+            scenario.run(duration=1.0, out=out)
+    finally:
+        timer.cancel()
+    assert time.monotonic() - started < 6.0
+    assert e.value.result.interrupted and len(e.value.result) == 0
+    assert (out / "summary.json").read_text() == complete
+    partial = json.loads((tmp_path / "out.interrupted" / "summary.json").read_text())
+    assert partial["interrupted"] and partial["rows"] == 0
+
+
+def test_a_folder_of_the_users_is_not_an_output(paper, tmp_path):
+    thesis = tmp_path / "thesis"
+    thesis.mkdir()
+    (thesis / "chapter1.tex").write_text("text")
+    with pytest.raises(softgrasp.InputError, match="holds 'chapter1.tex', which softgrasp did not write"):
+        paper.run(duration=0.02, out=thesis)
+    assert [p.name for p in thesis.iterdir()] == ["chapter1.tex"]
+
+
 def test_ctrl_c_in_a_python_controller(paper):
     class Interrupted(HoldGrasp):
         def torques(self, t, q, qd, fingertips, R_measured):
