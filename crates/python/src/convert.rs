@@ -49,9 +49,7 @@ fn as_float_array<'py>(
     let kind: String = dtype.getattr("kind")?.extract()?;
     if !matches!(kind.as_str(), "b" | "i" | "u" | "f") {
         let dtype = dtype.str()?.to_string_lossy().into_owned();
-        return Err(value_error(format!(
-            "{name}: an array of dtype {dtype} is not an array of real numbers"
-        )));
+        return Err(value_error(format!("{name}: not an array of real numbers (dtype {dtype})")));
     }
     let converted = array.call_method1("astype", ("float64",)).map_err(not_numbers)?;
     converted

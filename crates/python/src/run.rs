@@ -2,12 +2,13 @@
 //! in Python), and the result.
 
 use nalgebra::Matrix3;
-use numpy::{PyArray1, PyArray2};
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
-use pyo3::types::{PyDict, PyList};
+use pyo3::types::{PyDict, PyList, PySlice};
 use softgrasp_contact::FingertipKinematics;
 use softgrasp_control::{ControlError, ControlInput, Controller};
+use softgrasp_message::Num;
 use softgrasp_scenario::{Record, RunDir, RunOutcome, Scenario, Summary, TIMESERIES};
 use std::cell::{Cell, RefCell};
 use std::ops::ControlFlow;
@@ -15,7 +16,7 @@ use std::path::PathBuf;
 use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
-use crate::convert::{array1, array2, json_to_py, matrix3, matrix3_arg, matrix3x, vector};
+use crate::convert::{array1, json_to_py, matrix3, matrix3_arg, matrix3x, vector};
 use crate::{FaultError, input_error, value_error, warn_all};
 
 /// A scenario file, validated, with its initial grasp solved.
@@ -27,7 +28,8 @@ pub struct PyScenario {
 /// What a run produced.
 ///
 /// `columns` maps every column of `timeseries.csv` (docs/outputs.md) to a float64 array, in
-/// the file's order; `values` is the same table as one (rows x columns) array; `summary` is
+/// the file's order; `values` is the same table as one (rows x columns) array, and the
+/// columns are views of it (the record is held once); `summary` is
 /// `summary.json` as a dict, `fault` its `fault` entry (`None`, or a dict with `time`, `kind`,
 /// `finger`, `phase` and `message`).
 #[pyclass(frozen, module = "softgrasp")]
@@ -247,7 +249,7 @@ fn execute<C: Controller + Send>(
             dir.and_then(|dir| write(dir, scenario, &outcome, &summary, duration).err());
         Ran {
             header: outcome.record.header().to_vec(),
-            values: outcome.record.values().unwrap_or(&[]).to_vec(),
+            values: outcome.record.take_values(),
             summary,
             raised: raised.or(interrupt),
             write_error,
@@ -270,15 +272,18 @@ fn write(
 }
 
 impl RunResult {
-    fn new(py: Python<'_>, ran: &Ran) -> PyResult<Self> {
-        let (width, values) = (ran.header.len(), &ran.values);
+    /// The result of `ran`, its record moved into one NumPy array, the columns views of it
+    /// (no copy of the record is made).
+    fn new(py: Python<'_>, ran: &mut Ran) -> PyResult<Self> {
+        let width = ran.header.len();
+        let values = std::mem::take(&mut ran.values);
         let rows = values.len().checked_div(width).unwrap_or(0);
+        let table = PyArray1::from_vec(py, values).reshape([rows, width])?;
         let columns = PyDict::new(py);
+        let all_rows = PySlice::full(py);
         for (c, name) in ran.header.iter().enumerate() {
-            let column: Vec<f64> = values.iter().skip(c).step_by(width).copied().collect();
-            columns.set_item(name, array1(py, &column))?;
+            columns.set_item(name, table.get_item((&all_rows, c))?)?;
         }
-        let table = array2(py, rows, width, |i, j| values[i * width + j]);
         let json =
             serde_json::to_value(&ran.summary).map_err(|e| value_error(format!("JSON: {e}")))?;
         let summary = json_to_py(py, &json)?;
@@ -292,6 +297,26 @@ impl RunResult {
             rows,
         })
     }
+}
+
+/// Most numbers a run's result holds in memory: 2^27, 1 GiB of float64 (the record grows to
+/// it during the run, then becomes the result's one array).
+pub const MAX_RESULT_VALUES: usize = 1 << 27;
+
+/// Refuses a run whose record (its rows at the scenario's rate, every column) would hold more
+/// than [`MAX_RESULT_VALUES`] numbers, before the run.
+fn check_result_size(scenario: &Scenario, duration: f64) -> PyResult<()> {
+    let width = Record::new(&scenario.system, &scenario.controller).width();
+    let rows = (duration / scenario.record_interval).ceil() + 1.0;
+    let values = rows * width as f64;
+    if values <= MAX_RESULT_VALUES as f64 {
+        return Ok(());
+    }
+    let (rate, d) = (Num(1.0 / scenario.record_interval), Num(duration));
+    Err(input_error(format!(
+        "duration: {d} s at record_rate {rate} /s is {} rows of {width} columns, more than the {MAX_RESULT_VALUES} numbers a result holds in memory; lower simulation.record_rate or the duration, or run it with softgrasp run, which streams timeseries.csv",
+        Num(rows)
+    )))
 }
 
 /// `e` with `result` as its `.result` attribute.
@@ -385,15 +410,16 @@ impl PyScenario {
         let duration = match duration {
             Some(d) if d.is_finite() && d > 0.0 => d,
             Some(d) => {
-                let d = softgrasp_message::Num(d);
+                let d = Num(d);
                 return Err(value_error(format!("duration: {d} must be a finite number > 0")));
             }
             None => scenario.duration,
         };
         scenario.check_steps(duration).map_err(input_error)?;
+        check_result_size(scenario, duration)?;
         let dir = out.as_deref().map(RunDir::create).transpose().map_err(input_error)?;
         let raised: Raised = Arc::default();
-        let ran = match controller {
+        let mut ran = match controller {
             None => execute(py, scenario, scenario.controller.clone(), duration, &raised, dir),
             Some(object) => {
                 let bound = object.bind(py);
@@ -409,7 +435,7 @@ impl PyScenario {
                 execute(py, scenario, c, duration, &raised, dir)
             }
         };
-        let result = Py::new(py, RunResult::new(py, &ran)?)?;
+        let result = Py::new(py, RunResult::new(py, &mut ran)?)?;
         if let Some(e) = ran.raised {
             return Err(with_result(py, e, &result));
         }

@@ -116,7 +116,11 @@ def test_lists_are_converted_and_arrays_are_float64():
         (lambda m: m.aba(np.zeros(7), np.zeros(7), np.zeros(1)), "tau: expected shape (7,), got (1,)"),
         (lambda m: m.nonlinear_effects(np.zeros(7), np.zeros(7), gravity=[0, 0]), "gravity: expected shape (3,), got (2,)"),
         (lambda m: m.mass_matrix([0, 0, 0, float("nan"), 0, 0, 0]), "q[3] = NaN is not finite"),
-        (lambda m: m.mass_matrix(["a"] * 7), "q: not an array of numbers"),
+        (lambda m: m.mass_matrix(["a"] * 7), "q: not an array of real numbers (dtype <U1)"),
+        # Complex and object input is refused, not truncated with a warning.
+        (lambda m: m.mass_matrix(np.full(7, 0.1 + 2j)), "q: not an array of real numbers (dtype complex128)"),
+        (lambda m: m.mass_matrix([0.1j] * 7), "q: not an array of real numbers (dtype complex128)"),
+        (lambda m: m.mass_matrix(np.array([0.1] * 7, dtype=object)), "q: not an array of real numbers (dtype object)"),
     ],
 )
 def test_bad_arguments_raise_value_error_naming_the_argument(call, message):

@@ -256,6 +256,28 @@ def test_ctrl_c_stops_a_long_settling_phase_and_keeps_the_complete_set(tmp_path)
     assert partial["interrupted"] and partial["rows"] == 0
 
 
+def test_a_result_too_large_for_memory_is_refused_before_the_run(tmp_path):
+    # 1e4 s at 1000 rows per second: 1e7 rows of every column, over the 2^27 numbers a result
+    # may hold (the run itself would be 1e7 steps, within max_steps).
+    text = PAPER.read_text().replace("record_rate = 100.0", "record_rate = 1000.0")
+    text = text.replace("../robots/", (ROOT / "robots").as_posix() + "/")
+    path = tmp_path / "dense.toml"
+    path.write_text(text)
+    dense = softgrasp.Scenario.load(path)
+    started = time.monotonic()
+    message = r"duration: 10000 s at record_rate 1000 /s is 10000001 rows of \d+ columns, more than the 134217728 numbers"
+    with pytest.raises(softgrasp.InputError, match=message):
+        dense.run(duration=1e4)
+    assert time.monotonic() - started < 5.0
+
+
+def test_the_columns_are_views_of_the_values(paper):
+    result = paper.run(duration=0.05)
+    t = result.columns["t"]
+    assert t.base is not None and np.shares_memory(t, result.values)
+    np.testing.assert_array_equal(t, result.values[:, 0])
+
+
 def test_a_folder_of_the_users_is_not_an_output(paper, tmp_path):
     thesis = tmp_path / "thesis"
     thesis.mkdir()

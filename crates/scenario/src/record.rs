@@ -833,6 +833,15 @@ impl Record {
         }
     }
 
+    /// The rows of an in-memory record, moved out (the record keeps none); empty for a
+    /// streamed one.
+    pub fn take_values(&mut self) -> Vec<f64> {
+        match &mut self.rows {
+            Rows::Memory(v) => std::mem::take(v),
+            Rows::Csv(_) => Vec::new(),
+        }
+    }
+
     /// Row `k` of an in-memory record.
     pub fn row(&self, k: usize) -> Option<&[f64]> {
         self.values()?.get(k * self.width()..(k + 1) * self.width())
