@@ -1,20 +1,27 @@
-//! `cargo xtask fuzz [--cases N] [--seed S]`: structured fuzzing of the input paths, not run in
-//! CI. proptest draws edits of the shipped inputs: a number of a scenario or a URDF set to an
-//! edge value (NaN, ±inf, ±1e300, 0, a power of ten, any f64), scaled, retyped or its array
-//! lengthened or shortened, a key or a line removed or repeated, a URDF cut short. Each case
-//! goes through the library entry points (the URDF loader and the dynamics kernels; the
-//! scenario builder and a short run, settling included, capped at [`STEPS_PER_PHASE`] steps
-//! per phase) on its own thread, under `catch_unwind` and a time cap of [`CASE_TIMEOUT`].
+//! `cargo xtask fuzz [--cases N] [--seed S] [--jobs J] [--family F]`: structured fuzzing of
+//! the input paths, not run in CI. proptest draws edits of the shipped inputs: a number set to
+//! an edge value (NaN, ±inf, ±1e300, 0, a power of ten, any f64), scaled, retyped or its array
+//! lengthened or shortened, a key or a line removed or repeated, a file cut short. The input
+//! families:
+//! - `scenario`: the shipped scenarios, through the scenario builder and a short run,
+//!   settling included, capped at [`STEPS_PER_PHASE`] steps per phase;
+//! - `urdf`: the shipped robots, through the URDF loader and the dynamics kernels;
+//! - `sweep`: the shipped sweep files, through the sweep loader and a capped run of its first
+//!   scenario;
+//! - `view`: run directories (`scenario.resolved.json`, `summary.json`, `timeseries.csv` of a
+//!   short run of each shipped scenario, edited as text), through the replay builder.
 //!
+//! Each case runs on a worker thread under `catch_unwind` and a time cap of [`CASE_TIMEOUT`].
 //! Findings: a panic, a hang, an error message that is not one bounded line, or a
 //! non-finite result from a model the loader accepted. Each is written to
-//! `out/fuzz/finding-K.{toml,urdf}` with its description in `out/fuzz/findings.txt`.
+//! `out/fuzz/finding-K.*` (a directory for a run directory) with its description in
+//! `out/fuzz/findings.txt`; one that is a bug becomes a case of `tests/bad_inputs/`.
 
 use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use softgrasp_multibody::{self as mb, Data, Model};
-use softgrasp_scenario::{Record, Scenario};
+use softgrasp_scenario::{RESOLVED, Record, RunDir, SUMMARY, Scenario, Summary, Sweep, TIMESERIES};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -46,6 +53,17 @@ enum Edit {
     Repeat(usize),
     /// A URDF is cut after `k` bytes.
     Cut(usize),
+}
+
+impl Edit {
+    /// The index that picks what the edit changes.
+    fn index(&self) -> usize {
+        match *self {
+            Edit::Set(k, _) | Edit::Scale(k, _) | Edit::Lengthen(k, _) => k,
+            Edit::Retype(k) | Edit::Shorten(k) | Edit::Remove(k) | Edit::Repeat(k) => k,
+            Edit::Cut(k) => k,
+        }
+    }
 }
 
 fn edge_value() -> impl Strategy<Value = f64> {
@@ -90,60 +108,143 @@ fn case() -> impl Strategy<Value = (usize, Vec<Edit>)> {
     (any::<usize>(), prop::collection::vec(edit(), 1..4))
 }
 
-/// A shipped input to mutate.
-enum Base {
-    Scenario { path: PathBuf, table: toml::Table },
-    Urdf { text: String },
-}
-
-/// An input after its edits, ready to run (and to save as a finding).
+/// An input to mutate, and after its edits, to run (and to save as a finding).
 #[derive(Clone)]
 enum Input {
-    Scenario { path: PathBuf, table: toml::Table },
-    Urdf { text: String },
+    Scenario {
+        path: PathBuf,
+        table: toml::Table,
+    },
+    Urdf {
+        text: String,
+    },
+    /// A sweep file whose `base` is absolute (the case is written elsewhere).
+    Sweep {
+        table: toml::Table,
+    },
+    /// A run directory's files, by name.
+    RunDir {
+        files: Vec<(&'static str, String)>,
+    },
 }
 
 impl Input {
-    fn text(&self) -> String {
+    fn family(&self) -> &'static str {
         match self {
-            Input::Scenario { table, .. } => toml::to_string(table).unwrap_or_default(),
-            Input::Urdf { text } => text.clone(),
+            Input::Scenario { .. } => "scenario",
+            Input::Urdf { .. } => "urdf",
+            Input::Sweep { .. } => "sweep",
+            Input::RunDir { .. } => "view",
         }
     }
 
-    fn extension(&self) -> &'static str {
-        match self {
-            Input::Scenario { .. } => "toml",
-            Input::Urdf { .. } => "urdf",
-        }
+    /// Writes the input as `path` (plus an extension; a directory for a run directory).
+    fn save(&self, path: &Path) -> Result<PathBuf, String> {
+        let fail = |p: &Path, e: std::io::Error| format!("{}: {e}", p.display());
+        let toml = |t: &toml::Table| toml::to_string(t).unwrap_or_default();
+        let (file, text) = match self {
+            Input::Scenario { table, .. } => (path.with_extension("toml"), toml(table)),
+            Input::Sweep { table } => (path.with_extension("sweep.toml"), toml(table)),
+            Input::Urdf { text } => (path.with_extension("urdf"), text.clone()),
+            Input::RunDir { files } => {
+                std::fs::create_dir_all(path).map_err(|e| fail(path, e))?;
+                for (name, text) in files {
+                    let file = path.join(name);
+                    std::fs::write(&file, text).map_err(|e| fail(&file, e))?;
+                }
+                return Ok(path.to_path_buf());
+            }
+        };
+        std::fs::write(&file, text).map_err(|e| fail(&file, e))?;
+        Ok(file)
     }
 }
 
-/// The top-level scenarios and the robots they use.
-fn corpus(root: &Path) -> Result<Vec<Base>, String> {
-    let mut bases = Vec::new();
-    for dir in ["scenarios", "robots"] {
-        let mut paths: Vec<PathBuf> = std::fs::read_dir(root.join(dir))
-            .map_err(|e| format!("{dir}: {e}"))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.is_file())
-            .collect();
-        paths.sort();
-        for path in paths {
-            let text =
-                std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-            match path.extension().and_then(|x| x.to_str()) {
-                Some("toml") => {
-                    let table =
-                        toml::from_str(&text).map_err(|e| format!("{}: {e}", path.display()))?;
-                    bases.push(Base::Scenario { path, table });
-                }
-                Some("urdf") => bases.push(Base::Urdf { text }),
-                _ => {}
-            }
+/// The families' names, for `--family`.
+const FAMILIES: [&str; 4] = ["scenario", "urdf", "sweep", "view"];
+
+/// The inputs of `dir` (not its subdirectories) with extension `ext`, sorted, with their text.
+fn files(dir: &Path, ext: &str) -> Result<Vec<(PathBuf, String)>, String> {
+    let mut paths: Vec<PathBuf> = std::fs::read_dir(dir)
+        .map_err(|e| format!("{}: {e}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.is_file() && p.extension().is_some_and(|x| x == ext))
+        .collect();
+    paths.sort();
+    paths
+        .into_iter()
+        .map(|p| {
+            std::fs::read_to_string(&p)
+                .map(|t| (p.clone(), t))
+                .map_err(|e| format!("{}: {e}", p.display()))
+        })
+        .collect()
+}
+
+fn parse_toml(path: &Path, text: &str) -> Result<toml::Table, String> {
+    toml::from_str(text).map_err(|e| format!("{}: {e}", path.display()))
+}
+
+/// The top-level scenarios, the robots, the sweep files and a run directory of each top-level
+/// scenario (0.05 s of it, written under `work`), of the families in `only` (all without).
+fn corpus(root: &Path, work: &Path, only: Option<&str>) -> Result<Vec<Input>, String> {
+    let wanted = |family: &str| only.is_none_or(|f| f == family);
+    let mut inputs = Vec::new();
+    let scenarios = files(&root.join("scenarios"), "toml")?;
+    if wanted("scenario") {
+        for (path, text) in &scenarios {
+            inputs.push(Input::Scenario { table: parse_toml(path, text)?, path: path.clone() });
         }
     }
-    Ok(bases)
+    if wanted("urdf") {
+        for (_, text) in files(&root.join("robots"), "urdf")? {
+            inputs.push(Input::Urdf { text });
+        }
+    }
+    if wanted("sweep") {
+        for (path, text) in files(&root.join("scenarios/sweeps"), "toml")? {
+            let mut table = parse_toml(&path, &text)?;
+            if let Some(toml::Value::String(base)) = table.get("base") {
+                let dir = path.parent().unwrap_or(Path::new("."));
+                let base = dir.join(base).display().to_string();
+                table.insert("base".into(), toml::Value::String(base));
+            }
+            inputs.push(Input::Sweep { table });
+        }
+    }
+    if wanted("view") {
+        for (path, _) in &scenarios {
+            inputs.push(Input::RunDir { files: run_dir_files(path, work)? });
+        }
+    }
+    Ok(inputs)
+}
+
+/// The files of a 0.05 s run of the scenario at `path`, written into `work` and read back.
+fn run_dir_files(path: &Path, work: &Path) -> Result<Vec<(&'static str, String)>, String> {
+    let scenario = Scenario::load(path).map_err(|e| e.to_string())?;
+    let stem = path.file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned());
+    let target = work.join(stem);
+    let dir = RunDir::create(&target)?;
+    let file = dir.create_file(TIMESERIES)?;
+    let record = Record::streaming(&scenario.system, &scenario.controller, Box::new(file));
+    let duration = 0.05;
+    let mut outcome = softgrasp_scenario::run(&scenario, duration, record, &|| false, |_| {
+        ControlFlow::Continue(())
+    });
+    outcome.record.finish()?;
+    let summary = Summary::new(&scenario, &outcome, 0.0);
+    softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)?;
+    dir.commit(true)?;
+    [RESOLVED, SUMMARY, TIMESERIES]
+        .into_iter()
+        .map(|name| {
+            let file = target.join(name);
+            std::fs::read_to_string(&file)
+                .map(|t| (name, t))
+                .map_err(|e| format!("{}: {e}", file.display()))
+        })
+        .collect()
 }
 
 /// Applies `f` to the `k`-th (modulo their count) value that `pick` selects, depth first.
@@ -253,7 +354,7 @@ fn edit_table(table: &mut toml::Table, edit: &Edit) {
 }
 
 /// Byte ranges of the numbers inside a URDF's attribute values.
-fn urdf_numbers(text: &str) -> Vec<std::ops::Range<usize>> {
+fn attribute_numbers(text: &str) -> Vec<std::ops::Range<usize>> {
     let mut ranges = Vec::new();
     let bytes = text.as_bytes();
     let mut i = 0;
@@ -280,8 +381,29 @@ fn urdf_numbers(text: &str) -> Vec<std::ops::Range<usize>> {
     ranges
 }
 
-fn edit_urdf(text: &mut String, edit: &Edit) {
-    let numbers = urdf_numbers(text);
+/// Byte ranges of the numbers of a JSON or CSV text: tokens between separators that parse.
+fn delimited_numbers(text: &str) -> Vec<std::ops::Range<usize>> {
+    let separator = |c: char| c.is_ascii_whitespace() || ",:[]{}\"".contains(c);
+    let mut ranges = Vec::new();
+    let mut start = None;
+    for (i, c) in text.char_indices().chain([(text.len(), ',')]) {
+        match (separator(c), start) {
+            (true, Some(s)) => {
+                if text[s..i].parse::<f64>().is_ok() {
+                    ranges.push(s..i);
+                }
+                start = None;
+            }
+            (false, None) => start = Some(i),
+            _ => {}
+        }
+    }
+    ranges
+}
+
+/// `edit` applied to a text whose numbers are at `numbers(text)`.
+fn edit_text(text: &mut String, edit: &Edit, numbers: fn(&str) -> Vec<std::ops::Range<usize>>) {
+    let numbers = numbers(text);
     let number = |k: usize| numbers.get(k % numbers.len().max(1)).cloned();
     let lines: Vec<&str> = text.lines().collect();
     let line = |k: usize| k % lines.len().max(1);
@@ -349,9 +471,7 @@ fn message_finding(message: &str) -> Option<String> {
 fn run_urdf(text: &str) -> Verdict {
     let model = match Model::from_urdf_str(text, "fuzz.urdf") {
         Ok(m) => m,
-        Err(e) => {
-            return message_finding(&e.to_string()).map_or(Verdict::Refused, Verdict::Finding);
-        }
+        Err(e) => return refused(&e.to_string()),
     };
     let mut data = Data::new(&model);
     let (nq, nv) = (model.nq(), model.nv());
@@ -382,15 +502,47 @@ fn run_urdf(text: &str) -> Verdict {
     Verdict::Accepted
 }
 
+/// Refused, or a finding if the message is not one bounded line.
+fn refused(message: &str) -> Verdict {
+    message_finding(message).map_or(Verdict::Refused, Verdict::Finding)
+}
+
 fn run_scenario(table: toml::Table, path: &Path) -> Verdict {
-    let mut scenario = match Scenario::from_table(table, path) {
-        Ok(s) => s,
-        Err(e) => {
-            return message_finding(&e.to_string()).map_or(Verdict::Refused, Verdict::Finding);
+    match Scenario::from_table(table, path) {
+        Ok(scenario) => run_built(scenario),
+        Err(e) => refused(&e.to_string()),
+    }
+}
+
+/// A sweep file written as `work/sweep.toml`: loaded, and its first run built and run.
+fn run_sweep(table: &toml::Table, work: &Path) -> Verdict {
+    let path = work.join("sweep.toml");
+    if let Err(e) = std::fs::write(&path, toml::to_string(table).unwrap_or_default()) {
+        return Verdict::Finding(format!("cannot write the case: {e}"));
+    }
+    match Sweep::load(&path).and_then(|sweep| sweep.scenario(0)) {
+        Ok(scenario) => run_built(scenario),
+        Err(e) => refused(&e.to_string()),
+    }
+}
+
+/// A run directory written into `work`: its replay built in memory.
+fn run_view(files: &[(&'static str, String)], work: &Path) -> Verdict {
+    for (name, text) in files {
+        if let Err(e) = std::fs::write(work.join(name), text) {
+            return Verdict::Finding(format!("cannot write the case: {e}"));
         }
-    };
+    }
+    match softgrasp_view::build_replay(work) {
+        Ok(_) => Verdict::Accepted,
+        Err(e) => refused(&e.to_string()),
+    }
+}
+
+/// A scenario the builder accepted: its steps checked, then a short capped run.
+fn run_built(mut scenario: Scenario) -> Verdict {
     if let Err(e) = scenario.check_steps(scenario.duration) {
-        return message_finding(&e.to_string()).map_or(Verdict::Refused, Verdict::Finding);
+        return refused(&e.to_string());
     }
     scenario.max_steps = STEPS_PER_PHASE;
     let record = Record::new(&scenario.system, &scenario.controller);
@@ -405,14 +557,16 @@ fn run_scenario(table: toml::Table, path: &Path) -> Verdict {
     Verdict::Accepted
 }
 
-/// Runs `input` on its own thread: the verdict, a panic's message, or `None` after the time cap
-/// (the thread is left behind).
-fn run_case(input: Input) -> Option<Verdict> {
+/// Runs `input` on its own thread, with `work` an empty directory of its own: the verdict, a
+/// panic's message, or `None` after the time cap (the thread is left behind).
+fn run_case(input: Input, work: PathBuf) -> Option<Verdict> {
     let (send, receive) = mpsc::channel();
     std::thread::spawn(move || {
         let verdict = std::panic::catch_unwind(move || match input {
             Input::Scenario { path, table } => run_scenario(table, &path),
             Input::Urdf { text } => run_urdf(&text),
+            Input::Sweep { table } => run_sweep(&table, &work),
+            Input::RunDir { files } => run_view(&files, &work),
         });
         let verdict = verdict.unwrap_or_else(|panic| {
             let message = panic
@@ -427,36 +581,74 @@ fn run_case(input: Input) -> Option<Verdict> {
     receive.recv_timeout(CASE_TIMEOUT).ok()
 }
 
+/// `input` after `edits`.
+fn edited(input: &Input, edits: &[Edit]) -> Input {
+    let mut input = input.clone();
+    match &mut input {
+        Input::Scenario { table, .. } | Input::Sweep { table } => {
+            edits.iter().for_each(|e| edit_table(table, e));
+        }
+        Input::Urdf { text } => edits.iter().for_each(|e| edit_text(text, e, attribute_numbers)),
+        // Each edit on one of the files, picked by the edit's index.
+        Input::RunDir { files } => {
+            for e in edits {
+                let file = e.index().rotate_right(8) % files.len();
+                edit_text(&mut files[file].1, e, delimited_numbers);
+            }
+        }
+    }
+    input
+}
+
 pub struct Options {
     pub cases: u64,
     pub seed: u64,
+    /// Cases run at a time.
+    pub jobs: usize,
+    /// One family only (`scenario`, `urdf`, `sweep`, `view`).
+    pub family: Option<String>,
 }
 
-/// Parses `[--cases N] [--seed S]`.
+/// Parses `[--cases N] [--seed S] [--jobs J] [--family F]`.
 pub fn options(args: &[&str]) -> Result<Options, String> {
-    let mut o = Options { cases: 10_000, seed: 1 };
+    let mut o = Options { cases: 10_000, seed: 1, jobs: 1, family: None };
     let mut it = args.iter();
     while let Some(flag) = it.next() {
         let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
-        let n =
-            value.parse::<u64>().map_err(|_| format!("{flag}: '{value}' is not a whole number"))?;
+        let number =
+            || value.parse::<u64>().map_err(|_| format!("{flag}: '{value}' is not a whole number"));
         match *flag {
-            "--cases" => o.cases = n,
-            "--seed" => o.seed = n,
+            "--cases" => o.cases = number()?,
+            "--seed" => o.seed = number()?,
+            "--jobs" => o.jobs = number()?.clamp(1, 64) as usize,
+            "--family" if FAMILIES.contains(value) => o.family = Some(value.to_string()),
+            "--family" => return Err(format!("--family: '{value}' is not one of {FAMILIES:?}")),
             _ => return Err(format!("unknown option {flag}")),
         }
     }
     Ok(o)
 }
 
-/// Runs the fuzzer; prints executions, their rate and the findings, written under `out/fuzz/`.
+/// Counts of one family's cases.
+#[derive(Default)]
+struct Counts {
+    accepted: u64,
+    refused: u64,
+    findings: u64,
+}
+
+/// Runs the fuzzer on `options.jobs` workers; prints the cases, their rate per family and the
+/// findings, written under `out/fuzz/`.
 pub fn run(root: &Path, options: &Options) -> Result<(), String> {
-    let bases = corpus(root)?;
-    if bases.is_empty() {
-        return Err("no scenarios or robots to mutate".into());
-    }
     let out = root.join("out/fuzz");
-    std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
+    let work = out.join("work");
+    // Only the fuzzer writes here; a previous session's cases go.
+    let _ = std::fs::remove_dir_all(&work);
+    std::fs::create_dir_all(&work).map_err(|e| format!("{}: {e}", work.display()))?;
+    let bases = corpus(root, &work.join("corpus"), options.family.as_deref())?;
+    if bases.is_empty() {
+        return Err("no inputs to mutate".into());
+    }
     // Panics are findings, reported once each: not printed as they happen.
     std::panic::set_hook(Box::new(|_| {}));
     let mut seed = [0u8; 32];
@@ -464,45 +656,55 @@ pub fn run(root: &Path, options: &Options) -> Result<(), String> {
     let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &seed);
     let mut runner = TestRunner::new_with_rng(Config::default(), rng);
     let strategy = case();
-    let (mut refused, mut accepted, mut findings) = (0u64, 0u64, Vec::new());
+    let mut counts: std::collections::BTreeMap<&str, Counts> = Default::default();
+    let mut findings = Vec::new();
     let start = Instant::now();
     let mut last_report = Instant::now();
-    for n in 0..options.cases {
-        let (which, edits) =
-            strategy.new_tree(&mut runner).map_err(|e| format!("{e:?}"))?.current();
-        let input = match &bases[which % bases.len()] {
-            Base::Scenario { path, table } => {
-                let mut table = table.clone();
-                edits.iter().for_each(|e| edit_table(&mut table, e));
-                Input::Scenario { path: path.clone(), table }
-            }
-            Base::Urdf { text } => {
-                let mut text = text.clone();
-                edits.iter().for_each(|e| edit_urdf(&mut text, e));
-                Input::Urdf { text }
-            }
-        };
-        let verdict = run_case(input.clone()).unwrap_or_else(|| {
-            Verdict::Finding(format!("hang: no verdict after {CASE_TIMEOUT:?}"))
-        });
+    let (verdicts, results) = mpsc::channel();
+    let mut in_flight = 0usize;
+    let mut next = 0u64;
+    let mut hangs = 0;
+    while next < options.cases || in_flight > 0 {
+        // Keep every worker busy.
+        while in_flight < options.jobs && next < options.cases && hangs < 3 {
+            let (which, edits) =
+                strategy.new_tree(&mut runner).map_err(|e| format!("{e:?}"))?.current();
+            let input = edited(&bases[which % bases.len()], &edits);
+            let case_dir = work.join(next.to_string());
+            std::fs::create_dir_all(&case_dir)
+                .map_err(|e| format!("{}: {e}", case_dir.display()))?;
+            let send = verdicts.clone();
+            let n = next;
+            std::thread::spawn(move || {
+                let verdict = run_case(input.clone(), case_dir.clone()).unwrap_or_else(|| {
+                    Verdict::Finding(format!("hang: no verdict after {CASE_TIMEOUT:?}"))
+                });
+                let _ = std::fs::remove_dir_all(&case_dir);
+                let _ = send.send((n, input, edits, verdict));
+            });
+            in_flight += 1;
+            next += 1;
+        }
+        if in_flight == 0 {
+            break;
+        }
+        let (n, input, edits, verdict) = results.recv().map_err(|e| e.to_string())?;
+        in_flight -= 1;
+        let family = counts.entry(input.family()).or_default();
         match verdict {
-            Verdict::Refused => refused += 1,
-            Verdict::Accepted => accepted += 1,
+            Verdict::Refused => family.refused += 1,
+            Verdict::Accepted => family.accepted += 1,
             Verdict::Finding(what) => {
-                let file = out.join(format!("finding-{}.{}", findings.len(), input.extension()));
-                std::fs::write(&file, input.text())
-                    .map_err(|e| format!("{}: {e}", file.display()))?;
+                family.findings += 1;
+                hangs += usize::from(what.starts_with("hang:"));
+                let file = input.save(&out.join(format!("finding-{}", findings.len())))?;
                 eprintln!("fuzz: case {n}: {what} ({})", file.display());
                 findings.push(format!("{}: case {n}, edits {edits:?}: {what}", file.display()));
-                if findings.iter().filter(|f| f.contains("hang:")).count() >= 3 {
-                    eprintln!("fuzz: three hangs, stopping");
-                    break;
-                }
             }
         }
         if last_report.elapsed() > Duration::from_secs(30) {
             last_report = Instant::now();
-            let done = n + 1;
+            let done: u64 = counts.values().map(|c| c.accepted + c.refused + c.findings).sum();
             eprintln!(
                 "fuzz: {done} cases, {:.0}/s, {} findings",
                 done as f64 / start.elapsed().as_secs_f64(),
@@ -510,16 +712,30 @@ pub fn run(root: &Path, options: &Options) -> Result<(), String> {
             );
         }
     }
+    if hangs >= 3 {
+        eprintln!("fuzz: three hangs, stopped");
+    }
     let _ = std::panic::take_hook();
-    let executed = refused + accepted + findings.len() as u64;
     let seconds = start.elapsed().as_secs_f64();
+    let executed: u64 = counts.values().map(|c| c.accepted + c.refused + c.findings).sum();
+    let per_family: String = counts
+        .iter()
+        .map(|(f, c)| {
+            format!(
+                "  {f}: {} accepted, {} refused, {} findings\n",
+                c.accepted, c.refused, c.findings
+            )
+        })
+        .collect();
     let report = format!(
-        "{executed} cases in {seconds:.1} s ({:.0}/s), seed {}: {accepted} accepted, {refused} refused, {} findings\n{}",
+        "{executed} cases in {seconds:.1} s ({:.0}/s on {} workers), seed {}, {} findings\n{per_family}{}",
         executed as f64 / seconds.max(1e-9),
+        options.jobs,
         options.seed,
         findings.len(),
         findings.iter().map(|f| format!("{f}\n")).collect::<String>()
     );
+    let _ = std::fs::remove_dir_all(&work);
     let summary = out.join("findings.txt");
     std::fs::write(&summary, &report).map_err(|e| format!("{}: {e}", summary.display()))?;
     print!("{report}");

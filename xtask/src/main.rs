@@ -21,7 +21,8 @@
 //!   hands, with the fitted exponent ([`scaling`]).
 //! - `work-precision`: final-state error against wall time of RK4 at several steps and
 //!   Dormand-Prince at several tolerances on the converging paper run ([`work_precision`]).
-//! - `fuzz [--cases N] [--seed S]`: structured fuzzing of the shipped scenarios and robots
+//! - `fuzz [--cases N] [--seed S] [--jobs J] [--family F]`: structured fuzzing of the shipped
+//!   scenarios, robots, sweep files and run directories
 //!   through the library entry points ([`fuzz`]); not in CI.
 
 mod figures;
@@ -41,7 +42,7 @@ const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-be
                      cargo xtask spectral-abscissa CSV [OUT_DIR] | \
                      cargo xtask reproduce [--check | --bless] | \
                      cargo xtask robots [--check] | cargo xtask scaling | \
-                     cargo xtask work-precision | cargo xtask fuzz [--cases N] [--seed S]";
+                     cargo xtask work-precision | cargo xtask fuzz [--cases N] [--seed S] [--jobs J] [--family F]";
 
 fn root() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
