@@ -176,14 +176,15 @@ fn run_writes_the_three_files() {
     assert_eq!(resolved["joint_names"].as_array().unwrap().len(), 18);
     assert!(resolved["grasp_ik"]["residual_m"].as_f64().unwrap() < 1e-9);
     assert_eq!(resolved["parameters"]["fingers"][0]["twist_viscosity"], 1e-3);
-    // No temporary file is left behind.
-    assert!(
-        std::fs::read_dir(&out).unwrap().all(|e| !e
-            .unwrap()
-            .file_name()
-            .to_string_lossy()
-            .starts_with('.'))
-    );
+    // The three files and the marker of a softgrasp output, no temporary file.
+    let mut names: Vec<String> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    let expected =
+        [".softgrasp-output", "scenario.resolved.json", "summary.json", "timeseries.csv"];
+    assert_eq!(names, expected);
     std::fs::remove_dir_all(&out).unwrap();
 }
 
