@@ -5,7 +5,9 @@
 //! `SOFTGRASP_REQUIRE_BROWSER=1` (CI), which makes a missing browser a failure.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 fn softgrasp(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_softgrasp")).args(args).output().expect("binary runs")
@@ -28,9 +30,8 @@ fn artifacts() -> PathBuf {
     dir
 }
 
-/// `softgrasp run SCENARIO --duration D` into `dir/run`, then `softgrasp view` of it.
-fn run_and_view(dir: &Path, scenario_file: &str, duration: &str, exit: i32) -> PathBuf {
-    let run = dir.join("run");
+/// `softgrasp run SCENARIO --duration D` into `run`.
+fn run_into(run: &Path, scenario_file: &str, duration: &str, exit: i32) {
     let out = softgrasp(&[
         "run",
         &scenario(scenario_file),
@@ -40,11 +41,69 @@ fn run_and_view(dir: &Path, scenario_file: &str, duration: &str, exit: i32) -> P
         duration,
     ]);
     assert_eq!(out.status.code(), Some(exit), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// `softgrasp run SCENARIO --duration D` into `dir/run`, then `softgrasp view` of it.
+fn run_and_view(dir: &Path, scenario_file: &str, duration: &str, exit: i32) -> PathBuf {
+    let run = dir.join("run");
+    run_into(&run, scenario_file, duration, exit);
     let view = softgrasp(&["view", run.to_str().unwrap()]);
     assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
     let html = run.join("replay.html");
     assert!(String::from_utf8_lossy(&view.stdout).contains("replay.html"));
     html
+}
+
+/// The files of a run directory.
+const RUN_FILES: [&str; 3] = ["scenario.resolved.json", "summary.json", "timeseries.csv"];
+
+/// A copy in `dir/run` of one 0.1 s run of `paper_converging.toml`, made once per test binary
+/// (a run takes long in the dev profile), for a test to change.
+fn short_run(dir: &Path) -> PathBuf {
+    static RUN: OnceLock<PathBuf> = OnceLock::new();
+    let source = RUN.get_or_init(|| {
+        let run = fresh_dir("short").join("run");
+        run_into(&run, "paper_converging.toml", "0.1", 0);
+        run
+    });
+    let run = dir.join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    for file in RUN_FILES {
+        std::fs::copy(source.join(file), run.join(file)).unwrap();
+    }
+    run
+}
+
+/// `softgrasp view RUN --out OUT`, a failure if it takes more than a minute (as a blocked read
+/// would).
+fn view(run: &Path, out: &Path) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
+        .args(["view", run.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("binary runs");
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("softgrasp view {} --out {} hangs", run.display(), out.display());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// The one line of a refused `softgrasp view`, whose exit code must be 2.
+fn refused(out: &Output) -> String {
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8(out.stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    err
+}
+
+fn mkfifo(path: &Path) {
+    assert!(Command::new("mkfifo").arg(path).status().unwrap().success());
 }
 
 fn browser() -> Option<PathBuf> {
@@ -309,4 +368,41 @@ fn visual_geometry_is_drawn_and_a_missing_mesh_is_a_warning() {
     let mesh = data["parts"].as_array().unwrap().iter().find(|p| p["shape"]["kind"] == "mesh");
     assert_eq!(mesh.unwrap()["shape"]["positions"].as_array().unwrap().len(), 9);
     assert_eq!(data["warnings"].as_array().unwrap().len(), 1);
+}
+
+#[test]
+fn run_files_that_are_not_regular_or_too_large_are_refused_at_once() {
+    let dir = fresh_dir("inputs");
+    let run = short_run(&dir);
+    let out = dir.join("replay.html");
+    let csv = run.join("timeseries.csv");
+    let record = std::fs::read(&csv).unwrap();
+    let header = &record[..record.iter().position(|&b| b == b'\n').unwrap() + 1];
+    let refusal = |make: &dyn Fn(&Path), file: &str| -> String {
+        let path = run.join(file);
+        let kept = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        make(&path);
+        let err = refused(&view(&run, &out));
+        std::fs::remove_file(&path).unwrap();
+        std::fs::write(&path, kept).unwrap();
+        assert!(!out.exists());
+        let prefix = format!("softgrasp: {}: ", path.display());
+        err.trim_end().strip_prefix(&prefix).unwrap_or_else(|| panic!("{err}")).to_string()
+    };
+    let zero = |p: &Path| std::os::unix::fs::symlink("/dev/zero", p).unwrap();
+    assert_eq!(refusal(&mkfifo, "timeseries.csv"), "is not a regular file");
+    assert_eq!(refusal(&zero, "timeseries.csv"), "is not a regular file");
+    assert_eq!(refusal(&mkfifo, "summary.json"), "not a regular file");
+    assert_eq!(refusal(&zero, "scenario.resolved.json"), "not a regular file");
+    let huge = |p: &Path| std::fs::File::create(p).unwrap().set_len(2 << 30 | 1).unwrap();
+    assert_eq!(refusal(&huge, "timeseries.csv"), "is larger than 2147483648 bytes");
+    let long_line = |p: &Path| {
+        let mut text = header.to_vec();
+        text.resize(header.len() + (2 << 20), b'1');
+        std::fs::write(p, text).unwrap();
+    };
+    assert_eq!(refusal(&long_line, "timeseries.csv"), "line 2: a record longer than 1048576 bytes");
+    // Put back, the run views again.
+    assert!(view(&run, &out).status.success());
 }

@@ -1,10 +1,11 @@
 //! A run directory read back: its resolved scenario, the robot model, its summary and the
 //! record's rows the replay needs, decimated as they are read.
 
-use crate::{MAX_FRAMES_PER_SECOND, ViewError};
+use crate::files::{Bounded, open_regular, read_bounded};
+use crate::{MAX_FRAMES_PER_SECOND, MAX_RECORD_BYTES, MAX_RECORD_LINE_BYTES, ViewError};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
-use softgrasp_multibody::Model;
+use softgrasp_multibody::{MAX_URDF_BYTES, Model};
 use softgrasp_scenario::{
     ATTITUDE, ATTITUDE_ERROR, COLUMNS, ColumnGroup, DESIRED_ATTITUDE, ENERGY, FORCE,
     JOINT_POSITION, PENETRATION, ScenarioFile, Summary, TIME, read_input,
@@ -35,6 +36,8 @@ pub struct Run {
     pub name: String,
     pub spec: ScenarioFile,
     pub urdf: PathBuf,
+    /// The URDF's text, read once: the model and the visual geometry come from it.
+    pub urdf_text: String,
     pub model: Model,
     pub summary: Summary,
     pub samples: Vec<Sample>,
@@ -61,7 +64,11 @@ impl Run {
             .as_str()
             .map(PathBuf::from)
             .ok_or_else(|| field_err("urdf", "missing or not a string"))?;
-        let model = Model::from_urdf_file(&urdf)
+        let urdf_text = open_regular(&urdf, MAX_URDF_BYTES)
+            .and_then(|(file, _)| read_bounded(file, MAX_URDF_BYTES))
+            .and_then(|bytes| String::from_utf8(bytes).map_err(|_| "is not UTF-8".to_string()))
+            .map_err(|e| field_err("urdf", &format!("{}: {e}", urdf.display())))?;
+        let model = Model::from_urdf_str(&urdf_text, &urdf.display().to_string())
             .map_err(|e| field_err("urdf", &format!("cannot load the robot: {e}")))?;
         let names: Vec<&str> = model.joint_names().collect();
         let recorded: Option<Vec<&str>> =
@@ -83,7 +90,7 @@ impl Run {
             .map_err(|e| ViewError::new(&summary_path, format!("not a run summary: {e}")))?;
 
         let samples = read_samples(&dir.join(TIMESERIES), &names, spec.fingers.len())?;
-        Ok(Run { name, spec, urdf, model, summary, samples })
+        Ok(Run { name, spec, urdf, urdf_text, model, summary, samples })
     }
 }
 
@@ -119,10 +126,12 @@ fn matrix(v: &[f64]) -> Matrix3<f64> {
 /// first and last rows always among them.
 fn read_samples(path: &Path, joints: &[&str], fingers: usize) -> Result<Vec<Sample>, ViewError> {
     let err = |reason: String| ViewError::new(path, reason);
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_path(path)
-        .map_err(|e| err(e.to_string()))?;
+    let (file, _) = open_regular(path, MAX_RECORD_BYTES).map_err(err)?;
+    let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(Bounded::new(
+        file,
+        MAX_RECORD_BYTES,
+        MAX_RECORD_LINE_BYTES,
+    ));
     let header = reader.headers().map_err(|e| err(e.to_string()))?.clone();
     let columns = Columns { index: header.iter().enumerate().map(|(i, n)| (n, i)).collect() };
     let position = COLUMNS

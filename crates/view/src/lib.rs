@@ -7,6 +7,7 @@
 //! keeps at most [`MAX_FRAMES_PER_SECOND`] frames per simulated second and embeds them,
 //! rounded, with three.js into one page. [`write_replay`] also writes it, atomically.
 
+mod files;
 mod frames;
 mod input;
 mod page;
@@ -19,6 +20,11 @@ use std::path::Path;
 
 /// At most this many replay frames per simulated second.
 pub const MAX_FRAMES_PER_SECOND: f64 = 60.0;
+/// Largest `timeseries.csv` read (2 GiB). The rows are read streaming, so this bounds time,
+/// not memory.
+pub const MAX_RECORD_BYTES: u64 = 2 << 30;
+/// Longest record (row) of `timeseries.csv` read, bytes (1 MiB).
+pub const MAX_RECORD_LINE_BYTES: u64 = 1 << 20;
 /// The replay's file name in its run directory when no other is given.
 pub const DEFAULT_FILE_NAME: &str = "replay.html";
 

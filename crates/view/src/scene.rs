@@ -109,7 +109,7 @@ impl Scene {
         let rod_radius =
             0.3 * fingertips.iter().map(|f| f.radius).fold(f64::INFINITY, f64::min).min(0.05);
         let mut warnings = Vec::new();
-        let parts = robot_parts(&run.model, &run.urdf, rod_radius, &mut warnings);
+        let parts = robot_parts(run, rod_radius, &mut warnings);
         Ok(Scene { parts, fingertips, object, warnings })
     }
 }
@@ -128,17 +128,12 @@ fn urdf_pose(p: &urdf_rs::Pose) -> Transform {
 
 /// Every link's visual geometry; links without any drawn as a skeleton: a rod from the link's
 /// origin to each child joint, a ball at each moving joint.
-fn robot_parts(
-    model: &Model,
-    urdf: &Path,
-    rod_radius: f64,
-    warnings: &mut Vec<String>,
-) -> Vec<Part> {
+fn robot_parts(run: &Run, rod_radius: f64, warnings: &mut Vec<String>) -> Vec<Part> {
+    let (model, urdf) = (&run.model, &run.urdf);
     let file = urdf.display().to_string();
-    // The model loaded this file already; its visual elements are read here only.
-    let read = std::fs::read_to_string(urdf).map_err(|e| e.to_string()).and_then(|text| {
-        urdf_rs::read_from_string(&text).map_err(|e| softgrasp_message::one_line(&e.to_string()))
-    });
+    // The model was loaded from this text already; its visual elements are read here only.
+    let read = urdf_rs::read_from_string(&run.urdf_text)
+        .map_err(|e| softgrasp_message::one_line(&e.to_string()));
     let robot = match read {
         Ok(robot) => robot,
         Err(e) => {
