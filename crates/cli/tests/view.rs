@@ -102,6 +102,13 @@ fn refused(out: &Output) -> String {
     err
 }
 
+/// The JSON file at `path`, changed by `edit`.
+fn edit_json(path: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let mut value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    edit(&mut value);
+    std::fs::write(path, value.to_string()).unwrap();
+}
+
 fn mkfifo(path: &Path) {
     assert!(Command::new("mkfifo").arg(path).status().unwrap().success());
 }
@@ -405,4 +412,47 @@ fn run_files_that_are_not_regular_or_too_large_are_refused_at_once() {
     assert_eq!(refusal(&long_line, "timeseries.csv"), "line 2: a record longer than 1048576 bytes");
     // Put back, the run views again.
     assert!(view(&run, &out).status.success());
+}
+
+/// The replay times of the page at `out`.
+fn frame_times(out: &Path) -> Vec<f64> {
+    let data = replay_data(&std::fs::read_to_string(out).unwrap());
+    data["frames"]["t"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn a_long_run_is_replayed_in_at_most_max_frames_spread_over_it() {
+    use softgrasp_view::MAX_FRAMES;
+    let dir = fresh_dir("frames");
+    let run = short_run(&dir);
+    // 200 s of rows 20 ms apart, each the first row at another time: 10,001 rows.
+    let csv = run.join("timeseries.csv");
+    let record = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = record.lines();
+    let header = lines.next().unwrap();
+    let row = lines.next().unwrap().split_once(',').unwrap().1;
+    let mut text = format!("{header}\n");
+    for k in 0..=10_000 {
+        text.push_str(&format!("{},{row}\n", k as f64 * 0.02));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let summary = run.join("summary.json");
+    edit_json(&summary, |s| s["simulated_time"] = 200.0.into());
+    let out = dir.join("replay.html");
+    let view_out = view(&run, &out);
+    assert!(view_out.status.success(), "{}", String::from_utf8_lossy(&view_out.stderr));
+    let t = frame_times(&out);
+    assert!(String::from_utf8(view_out.stdout).unwrap().contains(&format!("({} frames", t.len())));
+    // Evenly: 200 s / (MAX_FRAMES - 1) apart at least, so every other row, 40 ms apart.
+    assert_eq!(t.len(), 5001);
+    assert_eq!((t[0], t[t.len() - 1]), (0.0, 200.0));
+    let spacing = 200.0 / (MAX_FRAMES - 1) as f64;
+    assert!(t.windows(2).all(|w| w[1] - w[0] >= spacing), "{t:?}");
+
+    // A summary that says less than the record holds: still at most MAX_FRAMES frames.
+    edit_json(&summary, |s| s["simulated_time"] = 1.0.into());
+    assert!(view(&run, &out).status.success());
+    let t = frame_times(&out);
+    assert!(t.len() <= MAX_FRAMES && t.len() > MAX_FRAMES / 2, "{} frames", t.len());
+    assert_eq!((t[0], t[t.len() - 1]), (0.0, 200.0));
 }

@@ -2,7 +2,9 @@
 //! record's rows the replay needs, decimated as they are read.
 
 use crate::files::{Bounded, open_regular, read_bounded};
-use crate::{MAX_FRAMES_PER_SECOND, MAX_RECORD_BYTES, MAX_RECORD_LINE_BYTES, ViewError};
+use crate::{
+    MAX_FRAMES, MAX_FRAMES_PER_SECOND, MAX_RECORD_BYTES, MAX_RECORD_LINE_BYTES, ViewError,
+};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 use softgrasp_multibody::{MAX_URDF_BYTES, Model};
@@ -89,7 +91,9 @@ impl Run {
         let summary: Summary = serde_json::from_value(read_json(&summary_path)?)
             .map_err(|e| ViewError::new(&summary_path, format!("not a run summary: {e}")))?;
 
-        let samples = read_samples(&dir.join(TIMESERIES), &names, spec.fingers.len())?;
+        let timeseries = dir.join(TIMESERIES);
+        let samples =
+            read_samples(&timeseries, &names, spec.fingers.len(), summary.simulated_time)?;
         Ok(Run { name, spec, urdf, urdf_text, model, summary, samples })
     }
 }
@@ -122,9 +126,15 @@ fn matrix(v: &[f64]) -> Matrix3<f64> {
     Matrix3::from_row_slice(v)
 }
 
-/// The rows of `timeseries.csv`, at most [`MAX_FRAMES_PER_SECOND`] per simulated second, its
-/// first and last rows always among them.
-fn read_samples(path: &Path, joints: &[&str], fingers: usize) -> Result<Vec<Sample>, ViewError> {
+/// The rows of `timeseries.csv` at most [`MAX_FRAMES_PER_SECOND`] per simulated second and
+/// at most [`MAX_FRAMES`] in all, evenly spaced over the run's `duration` (from its summary),
+/// its first and last rows always among them.
+fn read_samples(
+    path: &Path,
+    joints: &[&str],
+    fingers: usize,
+    duration: f64,
+) -> Result<Vec<Sample>, ViewError> {
     let err = |reason: String| ViewError::new(path, reason);
     let (file, _) = open_regular(path, MAX_RECORD_BYTES).map_err(err)?;
     let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(Bounded::new(
@@ -145,7 +155,7 @@ fn read_samples(path: &Path, joints: &[&str], fingers: usize) -> Result<Vec<Samp
     let rd_cols = columns.optional(&DESIRED_ATTITUDE, joints, fingers);
     let err_cols = columns.optional(&ATTITUDE_ERROR, joints, fingers);
 
-    let spacing = 1.0 / MAX_FRAMES_PER_SECOND;
+    let mut spacing = 1.0 / MAX_FRAMES_PER_SECOND;
     let mut samples: Vec<Sample> = Vec::new();
     let mut last: Option<Sample> = None;
     let mut record = csv::StringRecord::new();
@@ -184,13 +194,29 @@ fn read_samples(path: &Path, joints: &[&str], fingers: usize) -> Result<Vec<Samp
             delta_r: values(&dr_cols)?,
             energy: value(e_cols[0])?,
         };
-        let due = samples.last().is_none_or(|kept| t >= kept.t + spacing * (1.0 - 1e-9));
-        if due {
-            samples.push(sample);
-            last = None;
-        } else {
+        let due = match samples.last() {
+            Some(kept) => t >= kept.t + spacing * (1.0 - 1e-9),
+            None => {
+                // MAX_FRAMES - 1 gaps from the first row to the last.
+                spacing = spacing.max((duration - t) / (MAX_FRAMES - 1) as f64);
+                true
+            }
+        };
+        if !due {
             last = Some(sample);
+            continue;
         }
+        // A record longer than its summary says: every other frame dropped, the spacing doubled.
+        if samples.len() == MAX_FRAMES {
+            let mut i = 0;
+            samples.retain(|_| {
+                i += 1;
+                i % 2 == 1
+            });
+            spacing *= 2.0;
+        }
+        samples.push(sample);
+        last = None;
     }
     // The last row always: in place of the last kept one when that is closer than the spacing.
     if let Some(final_row) = last {

@@ -4,8 +4,8 @@
 //! `timeseries.csv` (joint angles, object pose, forces, attitude error, `E`) and
 //! `summary.json` (the fault event), rebuilds the robot with the project's URDF loader, places
 //! every body by [`softgrasp_multibody::forward_kinematics`] at the recorded joint angles,
-//! keeps at most [`MAX_FRAMES_PER_SECOND`] frames per simulated second and embeds them,
-//! rounded, with three.js into one page. [`write_replay`] also writes it, atomically.
+//! keeps at most [`MAX_FRAMES_PER_SECOND`] frames per simulated second and [`MAX_FRAMES`] in
+//! all and embeds them, rounded, with three.js into one page. [`write_replay`] also writes it, atomically.
 
 mod files;
 mod frames;
@@ -20,6 +20,9 @@ use std::path::Path;
 
 /// At most this many replay frames per simulated second.
 pub const MAX_FRAMES_PER_SECOND: f64 = 60.0;
+/// At most this many replay frames in all (about 1.3 kB of page each for the paper's hand, so
+/// about 8 MB): a run longer than 100 s is shown at `duration / (MAX_FRAMES - 1)` apart.
+pub const MAX_FRAMES: usize = 6000;
 /// Largest `timeseries.csv` read (2 GiB). The rows are read streaming, so this bounds time,
 /// not memory.
 pub const MAX_RECORD_BYTES: u64 = 2 << 30;
