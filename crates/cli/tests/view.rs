@@ -109,6 +109,31 @@ fn edit_json(path: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
     std::fs::write(path, value.to_string()).unwrap();
 }
 
+/// The paper's robot with `<visual>` geometry (half a metre along the link's `z`) added to
+/// links, one `(link, geometry)` per visual.
+fn urdf_with_visuals(visuals: &[(&str, &str)]) -> String {
+    let mut urdf = std::fs::read_to_string(format!(
+        "{}/../../robots/paper_hand_arm.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    for (link, geometry) in visuals {
+        let open = format!("<link name=\"{link}\">");
+        assert!(urdf.contains(&open), "{link}");
+        let visual = format!(
+            "{open}<visual><origin xyz=\"0 0 0.5\"/><geometry>{geometry}</geometry></visual>"
+        );
+        urdf = urdf.replace(&open, &visual);
+    }
+    urdf
+}
+
+/// `urdf` written to `path` and made the robot of `run`.
+fn set_urdf(run: &Path, path: &Path, urdf: &str) {
+    std::fs::write(path, urdf).unwrap();
+    edit_json(&run.join("scenario.resolved.json"), |r| r["urdf"] = path.to_str().unwrap().into());
+}
+
 fn mkfifo(path: &Path) {
     assert!(Command::new("mkfifo").arg(path).status().unwrap().success());
 }
@@ -302,8 +327,9 @@ fn one_triangle_stl() -> Vec<u8> {
 #[test]
 fn visual_geometry_is_drawn_and_a_missing_mesh_is_a_warning() {
     let dir = fresh_dir("visuals");
-    let run = dir.join("run");
-    let html = run_and_view(&dir, "paper_converging.toml", "0.1", 0);
+    let run = short_run(&dir);
+    let html = dir.join("plain.html");
+    assert!(view(&run, &html).status.success());
     let plain = replay_data(&std::fs::read_to_string(&html).unwrap());
     // The robot has no <visual>: a skeleton, all of it on bodies; frames at most 60 per second.
     assert!(plain["parts"].as_array().unwrap().iter().all(|p| p["skeleton"] == true));
@@ -314,53 +340,21 @@ fn visual_geometry_is_drawn_and_a_missing_mesh_is_a_warning() {
     assert_eq!(bodies, 7 * 18);
 
     // The same robot with visuals: a box, a cylinder, a sphere, a mesh present, one missing.
-    let urdf = std::fs::read_to_string(format!(
-        "{}/../../robots/paper_hand_arm.urdf",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let visual = |geometry: &str| {
-        format!("<visual><origin xyz=\"0 0 0.5\"/><geometry>{geometry}</geometry></visual>")
-    };
-    let urdf = urdf
-        .replace(
-            "<link name=\"arm_link1\">",
-            &format!("<link name=\"arm_link1\">{}", visual("<box size=\"0.1 0.2 1.3\"/>")),
-        )
-        .replace(
-            "<link name=\"arm_link2\">",
-            &format!(
-                "<link name=\"arm_link2\">{}",
-                visual("<cylinder radius=\"0.05\" length=\"1\"/>")
-            ),
-        )
-        .replace(
-            "<link name=\"f1_link1\">",
-            &format!("<link name=\"f1_link1\">{}", visual("<sphere radius=\"0.03\"/>")),
-        )
-        .replace(
-            "<link name=\"f2_link1\">",
-            &format!("<link name=\"f2_link1\">{}", visual("<mesh filename=\"tri.stl\"/>")),
-        )
-        .replace(
-            "<link name=\"f3_link1\">",
-            &format!("<link name=\"f3_link1\">{}", visual("<mesh filename=\"gone.stl\"/>")),
-        );
-    std::fs::write(dir.join("visual.urdf"), urdf).unwrap();
+    let urdf = urdf_with_visuals(&[
+        ("arm_link1", "<box size=\"0.1 0.2 1.3\"/>"),
+        ("arm_link2", "<cylinder radius=\"0.05\" length=\"1\"/>"),
+        ("f1_link1", "<sphere radius=\"0.03\"/>"),
+        ("f2_link1", "<mesh filename=\"tri.stl\" scale=\"1 2 -1\"/>"),
+        ("f3_link1", "<mesh filename=\"gone.stl\"/>"),
+    ]);
+    set_urdf(&run, &dir.join("visual.urdf"), &urdf);
     std::fs::write(dir.join("tri.stl"), one_triangle_stl()).unwrap();
-    let resolved_path = run.join("scenario.resolved.json");
-    let mut resolved: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&resolved_path).unwrap()).unwrap();
-    resolved["urdf"] = dir.join("visual.urdf").to_str().unwrap().into();
-    std::fs::write(&resolved_path, resolved.to_string()).unwrap();
     let out = dir.join("visual.html");
-    let view = softgrasp(&["view", run.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let view = view(&run, &out);
     assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
-    let warning = String::from_utf8(view.stderr).unwrap();
-    assert_eq!(warning.lines().count(), 1, "{warning}");
-    assert!(
-        warning.contains("f3_link1") && warning.contains("gone.stl") && warning.contains("missing")
-    );
+    let warning =
+        "visual.urdf: link 'f3_link1': mesh 'gone.stl' is missing; drawn as the link's frame axes";
+    assert_eq!(String::from_utf8(view.stderr).unwrap(), format!("softgrasp: warning: {warning}\n"));
     let data = replay_data(&std::fs::read_to_string(&out).unwrap());
     let kind_of = |link: &str| -> Vec<String> {
         let parts = data["parts"].as_array().unwrap();
@@ -373,8 +367,149 @@ fn visual_geometry_is_drawn_and_a_missing_mesh_is_a_warning() {
     assert_eq!(kind_of("f2_link1"), ["mesh"]);
     assert_eq!(kind_of("f3_link1"), ["axes"]);
     let mesh = data["parts"].as_array().unwrap().iter().find(|p| p["shape"]["kind"] == "mesh");
-    assert_eq!(mesh.unwrap()["shape"]["positions"].as_array().unwrap().len(), 9);
-    assert_eq!(data["warnings"].as_array().unwrap().len(), 1);
+    assert_eq!(
+        mesh.unwrap()["shape"],
+        serde_json::json!({"kind": "mesh", "mesh": 0, "scale": [1.0, 2.0, -1.0]})
+    );
+    assert_eq!(data["meshes"], serde_json::json!([[0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.1, 0.0]]));
+    assert_eq!(data["warnings"], serde_json::json!([warning]));
+    // The shared, scaled mesh draws without errors.
+    if let Some(browser) = browser() {
+        page_status(&browser, &out, 0.0, &dir.join("profile"));
+    }
+}
+
+/// The page must not name where it was made: no absolute path of the test's directories.
+fn assert_no_local_path(html: &str, dir: &Path) {
+    for path in
+        [dir.to_path_buf(), dir.canonicalize().unwrap(), PathBuf::from(env!("CARGO_TARGET_TMPDIR"))]
+    {
+        assert!(!html.contains(path.to_str().unwrap()), "{} in the page", path.display());
+    }
+}
+
+#[test]
+fn meshes_outside_the_urdf_directory_are_not_read_and_no_local_path_is_embedded() {
+    let dir = fresh_dir("confined");
+    let run = short_run(&dir);
+    let robot = dir.join("robot");
+    std::fs::create_dir_all(robot.join("dir.stl")).unwrap();
+    std::fs::write(dir.join("secret.stl"), one_triangle_stl()).unwrap();
+    std::os::unix::fs::symlink("../secret.stl", robot.join("out.stl")).unwrap();
+    std::os::unix::fs::symlink("../gone.stl", robot.join("gone_out.stl")).unwrap();
+    mkfifo(&robot.join("fifo.stl"));
+    let secret = dir.join("secret.stl");
+    let secret = secret.to_str().unwrap();
+    let mesh = |name: &str| format!("<mesh filename=\"{name}\"/>");
+    let urdf = urdf_with_visuals(&[
+        ("arm_link1", &mesh(secret)),
+        ("arm_link2", &mesh(&format!("file://{secret}"))),
+        ("arm_link3", &mesh("../secret.stl")),
+        ("f1_link1", &mesh("package://robot/../../secret.stl")),
+        ("f1_link2", &mesh("out.stl")),
+        ("f1_link3", &mesh("gone_out.stl")),
+        ("f2_link1", &mesh("fifo.stl")),
+        ("f2_link2", &mesh("dir.stl")),
+    ]);
+    set_urdf(&run, &robot.join("robot.urdf"), &urdf);
+    let out = dir.join("replay.html");
+    let view = view(&run, &out);
+    assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
+    let absolute = "is an absolute path (meshes are read only from inside the URDF's directory)";
+    let outside = "lies outside the URDF's directory";
+    let expected = [
+        ("arm_link1", "'…/secret.stl'", absolute),
+        ("arm_link2", "'…/secret.stl'", absolute),
+        ("arm_link3", "'../secret.stl'", outside),
+        (
+            "f1_link1",
+            "'package://robot/../../secret.stl'",
+            "lies outside the URDF's directory and its parent (where package:// paths are looked for)",
+        ),
+        // Whether the file a link points to exists or not, the same answer.
+        ("f1_link2", "'out.stl'", outside),
+        ("f1_link3", "'gone_out.stl'", outside),
+        ("f2_link1", "'fifo.stl'", "is not a regular file"),
+        ("f2_link2", "'dir.stl'", "is not a regular file"),
+    ]
+    .map(|(link, name, why)| {
+        format!("robot.urdf: link '{link}': mesh {name} {why}; drawn as the link's frame axes")
+    });
+    let stderr = String::from_utf8(view.stderr).unwrap();
+    let warnings: Vec<&str> =
+        stderr.lines().map(|l| l.strip_prefix("softgrasp: warning: ").unwrap()).collect();
+    assert_eq!(warnings, expected);
+    let html = std::fs::read_to_string(&out).unwrap();
+    assert_no_local_path(&html, &dir);
+    let data = replay_data(&html);
+    assert_eq!(data["warnings"], serde_json::json!(expected));
+    assert_eq!(data["meshes"], serde_json::json!([]));
+    assert_eq!(data["urdf"], "robot.urdf");
+    let drawn = data["parts"].as_array().unwrap().iter().filter(|p| p["skeleton"] == false);
+    assert!(drawn.clone().count() == 8 && drawn.into_iter().all(|p| p["shape"]["kind"] == "axes"));
+}
+
+/// A binary STL of `bytes` bytes (rounded down to whole triangles), all its corners at the
+/// origin; a sparse file, quick to write.
+fn sparse_stl(path: &Path, bytes: u64) {
+    let triangles = (bytes - 84) / 50;
+    let mut header = vec![0u8; 80];
+    header.extend((triangles as u32).to_le_bytes());
+    std::fs::write(path, header).unwrap();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .unwrap()
+        .set_len(84 + 50 * triangles)
+        .unwrap();
+}
+
+#[derive(serde::Deserialize)]
+struct Meshes {
+    /// Their triangles, skipped.
+    meshes: Vec<serde::de::IgnoredAny>,
+    parts: Vec<serde_json::Value>,
+    warnings: Vec<String>,
+}
+
+#[test]
+fn a_mesh_drawn_many_times_is_read_and_embedded_once_and_meshes_past_the_budget_are_axes() {
+    let dir = fresh_dir("budget");
+    let run = short_run(&dir);
+    // Two 30 MiB meshes fit the 64 MiB budget, a third does not.
+    for name in ["a.stl", "b.stl", "c.stl"] {
+        sparse_stl(&dir.join(name), 30 << 20);
+    }
+    let a = "<mesh filename=\"a.stl\"/>";
+    let mut visuals = vec![("f1_link1", a); 16];
+    visuals.extend([
+        ("f2_link1", "<mesh filename=\"b.stl\"/>"),
+        ("f3_link1", "<mesh filename=\"c.stl\"/>"),
+    ]);
+    set_urdf(&run, &dir.join("robot.urdf"), &urdf_with_visuals(&visuals));
+    let out = dir.join("replay.html");
+    let view = view(&run, &out);
+    assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
+    let warning = format!(
+        "robot.urdf: link 'f3_link1': mesh 'c.stl' would pass the replay's budget of {} bytes of mesh files; drawn as the link's frame axes",
+        softgrasp_view::MAX_MESH_TOTAL_BYTES
+    );
+    assert_eq!(String::from_utf8(view.stderr).unwrap(), format!("softgrasp: warning: {warning}\n"));
+    let html = std::fs::read_to_string(&out).unwrap();
+    let start = html.find("id=\"replay-data\">").unwrap() + 17;
+    let end = html[start..].find("</script>").unwrap() + start;
+    let page: Meshes = serde_json::from_str(&html[start..end]).unwrap();
+    assert_eq!(page.meshes.len(), 2);
+    assert_eq!(page.warnings, [warning]);
+    let mesh_of = |link: &str| -> Vec<serde_json::Value> {
+        let own = page.parts.iter().filter(|p| p["link"] == link && p["skeleton"] == false);
+        own.map(|p| p["shape"]["mesh"].clone()).collect()
+    };
+    assert_eq!(mesh_of("f1_link1"), vec![serde_json::json!(0); 16]);
+    assert_eq!(mesh_of("f2_link1"), [1]);
+    assert_eq!(mesh_of("f3_link1"), [serde_json::Value::Null]);
+    // Each 30 MiB mesh is 5.7 million zeros (`0.0,`), about 23 MB of the page: two, not 17.
+    assert!(html.len() < 50_000_000, "{} bytes", html.len());
 }
 
 #[test]

@@ -50,14 +50,20 @@ function geometryOf(shape) {
     case 'cylinder': return zUp(new THREE.CylinderGeometry(shape.radius, shape.radius, shape.length, 24));
     case 'capsule': return zUp(new THREE.CapsuleGeometry(shape.radius, shape.length, 8, 16));
     case 'sphere': return new THREE.SphereGeometry(shape.radius, 24, 16);
-    case 'mesh': {
-      const g = new THREE.BufferGeometry();
-      g.setAttribute('position', new THREE.Float32BufferAttribute(shape.positions, 3));
-      g.computeVertexNormals();
-      return g;
-    }
+    case 'mesh': return meshGeometry(shape.mesh);
     default: return null;
   }
+}
+// Each mesh file's geometry, built once and shared by the parts that draw it (scaled per part).
+const meshGeometries = new Map();
+function meshGeometry(index) {
+  if (!meshGeometries.has(index)) {
+    const g = new THREE.BufferGeometry();
+    g.setAttribute('position', new THREE.Float32BufferAttribute(data.meshes[index], 3));
+    g.computeVertexNormals();
+    meshGeometries.set(index, g);
+  }
+  return meshGeometries.get(index);
 }
 const skeletonMaterial = new THREE.MeshStandardMaterial({ color: 0x7d8ea3, metalness: 0.2, roughness: 0.6 });
 for (const part of data.parts) {
@@ -73,6 +79,7 @@ for (const part of data.parts) {
     object = new THREE.Mesh(geometryOf(part.shape), material);
   }
   setPose(object, part.pose);
+  if (part.shape.kind === 'mesh') object.scale.set(...part.shape.scale);
   bodyGroup(part.body).add(object);
 }
 

@@ -96,6 +96,11 @@ impl Run {
             read_samples(&timeseries, &names, spec.fingers.len(), summary.simulated_time)?;
         Ok(Run { name, spec, urdf, urdf_text, model, summary, samples })
     }
+
+    /// The URDF as the page names it: its file name, no directory.
+    pub fn urdf_name(&self) -> String {
+        self.urdf.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
+    }
 }
 
 /// The column indices of a group, or why they are not all there.

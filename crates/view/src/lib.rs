@@ -5,11 +5,16 @@
 //! `summary.json` (the fault event), rebuilds the robot with the project's URDF loader, places
 //! every body by [`softgrasp_multibody::forward_kinematics`] at the recorded joint angles,
 //! keeps at most [`MAX_FRAMES_PER_SECOND`] frames per simulated second and [`MAX_FRAMES`] in
-//! all and embeds them, rounded, with three.js into one page. [`write_replay`] also writes it, atomically.
+//! all and embeds them, rounded, with three.js into one page. [`write_replay`] also writes
+//! it, atomically.
+//!
+//! The page is meant to be shared: meshes are read only from inside the URDF's directory and
+//! nothing in the page names a path of the machine it was made on.
 
 mod files;
 mod frames;
 mod input;
+mod mesh;
 mod page;
 mod round;
 mod scene;
@@ -28,6 +33,11 @@ pub const MAX_FRAMES: usize = 6000;
 pub const MAX_RECORD_BYTES: u64 = 2 << 30;
 /// Longest record (row) of `timeseries.csv` read, bytes (1 MiB).
 pub const MAX_RECORD_LINE_BYTES: u64 = 1 << 20;
+/// Largest mesh file read, bytes (32 MiB).
+pub const MAX_MESH_BYTES: u64 = 32 << 20;
+/// Mesh files read per replay, all together, bytes (64 MiB, about 1.3 million triangles of
+/// binary STL); a mesh past it is drawn as axes. A file drawn by several parts counts once.
+pub const MAX_MESH_TOTAL_BYTES: u64 = 64 << 20;
 /// The replay's file name in its run directory when no other is given.
 pub const DEFAULT_FILE_NAME: &str = "replay.html";
 
@@ -59,8 +69,8 @@ pub struct Replay {
     pub html: String,
     /// Frames embedded (the record's rows, decimated).
     pub frames: usize,
-    /// What is drawn as a stand-in (a missing or unsupported mesh: the link's frame axes), one
-    /// line each, naming the URDF and the link.
+    /// What is drawn as a stand-in (a mesh missing, refused or unsupported: the link's frame
+    /// axes), one line each, naming the URDF by its file name, the link and the mesh.
     pub warnings: Vec<String>,
 }
 

@@ -4,8 +4,9 @@
 use crate::frames::Frames;
 use crate::input::Run;
 use crate::round;
-use crate::scene::Scene;
-use serde_json::json;
+use crate::scene::{Fingertip, Part, Scene};
+use serde::Serialize;
+use softgrasp_scenario::FaultSummary;
 
 const TEMPLATE: &str = include_str!("../assets/replay.html");
 const STYLE: &str = include_str!("../assets/replay.css");
@@ -50,24 +51,47 @@ fn fill(template: &str, values: &[(&str, &str)]) -> Result<String, String> {
     Ok(out)
 }
 
+/// The page's data, as its script reads it (`replay-data`).
+#[derive(Serialize)]
+struct Data<'r> {
+    name: &'r str,
+    /// The URDF's file name.
+    urdf: String,
+    fault: &'r Option<FaultSummary>,
+    interrupted: bool,
+    parts: &'r [Part],
+    meshes: &'r [Vec<f64>],
+    fingertips: &'r [Fingertip],
+    object: Object,
+    frames: &'r Frames,
+    warnings: &'r [String],
+}
+
+#[derive(Serialize)]
+struct Object {
+    /// Each face's corners.
+    faces: Vec<Vec<[f64; 3]>>,
+}
+
 pub fn render(run: &Run, scene: &Scene, frames: &Frames) -> Result<String, String> {
-    let object = &scene.object;
-    let faces: Vec<Vec<[f64; 3]>> = object
+    let faces = scene
+        .object
         .faces()
         .iter()
         .map(|f| f.polygon().corners_O().iter().map(round::point).collect())
         .collect();
-    let data = json!({
-        "name": run.name,
-        "urdf": run.urdf.file_name().map(|n| n.to_string_lossy().into_owned()),
-        "fault": run.summary.fault,
-        "interrupted": run.summary.interrupted,
-        "parts": scene.parts,
-        "fingertips": scene.fingertips,
-        "object": { "faces": faces },
-        "frames": frames,
-        "warnings": scene.warnings,
-    });
+    let data = Data {
+        name: &run.name,
+        urdf: run.urdf_name(),
+        fault: &run.summary.fault,
+        interrupted: run.summary.interrupted,
+        parts: &scene.parts,
+        meshes: &scene.meshes,
+        fingertips: &scene.fingertips,
+        object: Object { faces },
+        frames,
+        warnings: &scene.warnings,
+    };
     let data = serde_json::to_string(&data).map_err(|e| e.to_string())?.replace('<', "\\u003c");
     fill(
         TEMPLATE,
