@@ -6,7 +6,8 @@ use std::path::PathBuf;
 pub struct Args {
     /// A directory written by `softgrasp run`.
     run_dir: PathBuf,
-    /// The HTML file to write (default `RUN_DIR/replay.html`).
+    /// The HTML file to write (default `RUN_DIR/replay.html`); an existing file is replaced
+    /// only if it is a replay.
     #[arg(long)]
     out: Option<PathBuf>,
 }

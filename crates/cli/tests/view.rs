@@ -591,3 +591,50 @@ fn a_long_run_is_replayed_in_at_most_max_frames_spread_over_it() {
     assert!(t.len() <= MAX_FRAMES && t.len() > MAX_FRAMES / 2, "{} frames", t.len());
     assert_eq!((t[0], t[t.len() - 1]), (0.0, 200.0));
 }
+
+#[test]
+fn the_replay_never_replaces_the_run_or_a_file_that_is_not_a_replay() {
+    let dir = fresh_dir("out");
+    let run = short_run(&dir);
+    let unchanged = |path: &Path, before: &[u8]| assert_eq!(std::fs::read(path).unwrap(), before);
+    for file in RUN_FILES {
+        let path = run.join(file);
+        let before = std::fs::read(&path).unwrap();
+        for out in [path.clone(), run.join("..").join("run").join(file)] {
+            let err = refused(&view(&run, &out));
+            assert!(err.ends_with(": is one of the run's own files: not overwritten\n"), "{err}");
+            unchanged(&path, &before);
+        }
+    }
+    let err = refused(&view(&run, &dir));
+    assert_eq!(err, format!("softgrasp: {}: is a directory\n", dir.display()));
+    let notes = dir.join("notes.html");
+    std::fs::write(&notes, "<html>mine</html>").unwrap();
+    let link = dir.join("link.html");
+    std::os::unix::fs::symlink(run.join("timeseries.csv"), &link).unwrap();
+    for out in [&notes, &link] {
+        let err = refused(&view(&run, out));
+        let reason = "exists and is not a replay softgrasp view wrote: not overwritten";
+        assert_eq!(err, format!("softgrasp: {}: {reason}\n", out.display()));
+    }
+    unchanged(&notes, b"<html>mine</html>");
+    assert_eq!(std::fs::read_link(&link).unwrap(), run.join("timeseries.csv"));
+    // A replay is replaced by the next one; no temporary file is left.
+    let out = dir.join("replay.html");
+    assert!(view(&run, &out).status.success());
+    let html = std::fs::read_to_string(&out).unwrap();
+    assert!(html.contains(softgrasp_view::GENERATOR));
+    assert!(view(&run, &out).status.success());
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["link.html", "notes.html", "replay.html", "run"]);
+    let mut in_run: Vec<String> = std::fs::read_dir(&run)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    in_run.sort();
+    assert_eq!(in_run, RUN_FILES);
+}

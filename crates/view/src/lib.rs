@@ -15,13 +15,15 @@ mod files;
 mod frames;
 mod input;
 mod mesh;
+mod out;
 mod page;
 mod round;
 mod scene;
 
 use std::fmt;
-use std::io::Write;
 use std::path::Path;
+
+pub use out::GENERATOR;
 
 /// At most this many replay frames per simulated second.
 pub const MAX_FRAMES_PER_SECOND: f64 = 60.0;
@@ -86,25 +88,12 @@ pub fn build_replay(run_dir: &Path) -> Result<Replay, ViewError> {
 }
 
 /// [`build_replay`], written to `out` through a temporary file beside it (renamed into place
-/// only when complete; on an error nothing is written).
+/// only when complete; on an error nothing is written). `out` may not be one of the run's
+/// own files, a directory, or an existing file other than a replay (one with
+/// [`GENERATOR`] in its head).
 pub fn write_replay(run_dir: &Path, out: &Path) -> Result<Replay, ViewError> {
+    let (dir, name) = out::check(run_dir, out)?;
     let replay = build_replay(run_dir)?;
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| ViewError::new(out, "not a file name"))?;
-    let dir = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let written = std::fs::File::create_new(&tmp)
-        .and_then(|mut f| f.write_all(replay.html.as_bytes()).and_then(|()| f.sync_all()))
-        .and_then(|()| std::fs::rename(&tmp, out));
-    if let Err(e) = written {
-        // Best effort: the temporary file may not exist.
-        let _ = std::fs::remove_file(&tmp);
-        return Err(ViewError::new(out, format!("cannot write: {e}")));
-    }
+    out::write(&dir, &name, out, &replay.html)?;
     Ok(replay)
 }
