@@ -5,7 +5,9 @@
 //! `SOFTGRASP_REQUIRE_BROWSER=1` (CI), which makes a missing browser a failure.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::{Command, Output, Stdio};
+use std::sync::OnceLock;
+use std::time::{Duration, Instant};
 
 fn softgrasp(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_softgrasp")).args(args).output().expect("binary runs")
@@ -28,9 +30,8 @@ fn artifacts() -> PathBuf {
     dir
 }
 
-/// `softgrasp run SCENARIO --duration D` into `dir/run`, then `softgrasp view` of it.
-fn run_and_view(dir: &Path, scenario_file: &str, duration: &str, exit: i32) -> PathBuf {
-    let run = dir.join("run");
+/// `softgrasp run SCENARIO --duration D` into `run`.
+fn run_into(run: &Path, scenario_file: &str, duration: &str, exit: i32) {
     let out = softgrasp(&[
         "run",
         &scenario(scenario_file),
@@ -40,11 +41,101 @@ fn run_and_view(dir: &Path, scenario_file: &str, duration: &str, exit: i32) -> P
         duration,
     ]);
     assert_eq!(out.status.code(), Some(exit), "{}", String::from_utf8_lossy(&out.stderr));
+}
+
+/// `softgrasp run SCENARIO --duration D` into `dir/run`, then `softgrasp view` of it.
+fn run_and_view(dir: &Path, scenario_file: &str, duration: &str, exit: i32) -> PathBuf {
+    let run = dir.join("run");
+    run_into(&run, scenario_file, duration, exit);
     let view = softgrasp(&["view", run.to_str().unwrap()]);
     assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
     let html = run.join("replay.html");
     assert!(String::from_utf8_lossy(&view.stdout).contains("replay.html"));
     html
+}
+
+/// The files of a run directory.
+const RUN_FILES: [&str; 3] = ["scenario.resolved.json", "summary.json", "timeseries.csv"];
+
+/// A copy in `dir/run` of one 0.1 s run of `paper_converging.toml`, made once per test binary
+/// (a run takes long in the dev profile), for a test to change.
+fn short_run(dir: &Path) -> PathBuf {
+    static RUN: OnceLock<PathBuf> = OnceLock::new();
+    let source = RUN.get_or_init(|| {
+        let run = fresh_dir("short").join("run");
+        run_into(&run, "paper_converging.toml", "0.1", 0);
+        run
+    });
+    let run = dir.join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    for file in RUN_FILES {
+        std::fs::copy(source.join(file), run.join(file)).unwrap();
+    }
+    run
+}
+
+/// `softgrasp view RUN --out OUT`, a failure if it takes more than a minute (as a blocked read
+/// would).
+fn view(run: &Path, out: &Path) -> Output {
+    let mut child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
+        .args(["view", run.to_str().unwrap(), "--out", out.to_str().unwrap()])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .expect("binary runs");
+    let start = Instant::now();
+    while child.try_wait().unwrap().is_none() {
+        if start.elapsed() > Duration::from_secs(60) {
+            child.kill().unwrap();
+            panic!("softgrasp view {} --out {} hangs", run.display(), out.display());
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    child.wait_with_output().unwrap()
+}
+
+/// The one line of a refused `softgrasp view`, whose exit code must be 2.
+fn refused(out: &Output) -> String {
+    assert_eq!(out.status.code(), Some(2), "{}", String::from_utf8_lossy(&out.stderr));
+    let err = String::from_utf8(out.stderr.clone()).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    err
+}
+
+/// The JSON file at `path`, changed by `edit`.
+fn edit_json(path: &Path, edit: impl FnOnce(&mut serde_json::Value)) {
+    let mut value = serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+    edit(&mut value);
+    std::fs::write(path, value.to_string()).unwrap();
+}
+
+/// The paper's robot with `<visual>` geometry (half a metre along the link's `z`) added to
+/// links, one `(link, geometry)` per visual.
+fn urdf_with_visuals(visuals: &[(&str, &str)]) -> String {
+    let mut urdf = std::fs::read_to_string(format!(
+        "{}/../../robots/paper_hand_arm.urdf",
+        env!("CARGO_MANIFEST_DIR")
+    ))
+    .unwrap();
+    for (link, geometry) in visuals {
+        let open = format!("<link name=\"{link}\">");
+        assert!(urdf.contains(&open), "{link}");
+        let visual = format!(
+            "{open}<visual><origin xyz=\"0 0 0.5\"/><geometry>{geometry}</geometry></visual>"
+        );
+        urdf = urdf.replace(&open, &visual);
+    }
+    urdf
+}
+
+/// `urdf` written to `path` and made the robot of `run`.
+fn set_urdf(run: &Path, path: &Path, urdf: &str) {
+    std::fs::write(path, urdf).unwrap();
+    edit_json(&run.join("scenario.resolved.json"), |r| r["urdf"] = path.to_str().unwrap().into());
+}
+
+fn mkfifo(path: &Path) {
+    assert!(Command::new("mkfifo").arg(path).status().unwrap().success());
 }
 
 fn browser() -> Option<PathBuf> {
@@ -236,8 +327,9 @@ fn one_triangle_stl() -> Vec<u8> {
 #[test]
 fn visual_geometry_is_drawn_and_a_missing_mesh_is_a_warning() {
     let dir = fresh_dir("visuals");
-    let run = dir.join("run");
-    let html = run_and_view(&dir, "paper_converging.toml", "0.1", 0);
+    let run = short_run(&dir);
+    let html = dir.join("plain.html");
+    assert!(view(&run, &html).status.success());
     let plain = replay_data(&std::fs::read_to_string(&html).unwrap());
     // The robot has no <visual>: a skeleton, all of it on bodies; frames at most 60 per second.
     assert!(plain["parts"].as_array().unwrap().iter().all(|p| p["skeleton"] == true));
@@ -248,53 +340,21 @@ fn visual_geometry_is_drawn_and_a_missing_mesh_is_a_warning() {
     assert_eq!(bodies, 7 * 18);
 
     // The same robot with visuals: a box, a cylinder, a sphere, a mesh present, one missing.
-    let urdf = std::fs::read_to_string(format!(
-        "{}/../../robots/paper_hand_arm.urdf",
-        env!("CARGO_MANIFEST_DIR")
-    ))
-    .unwrap();
-    let visual = |geometry: &str| {
-        format!("<visual><origin xyz=\"0 0 0.5\"/><geometry>{geometry}</geometry></visual>")
-    };
-    let urdf = urdf
-        .replace(
-            "<link name=\"arm_link1\">",
-            &format!("<link name=\"arm_link1\">{}", visual("<box size=\"0.1 0.2 1.3\"/>")),
-        )
-        .replace(
-            "<link name=\"arm_link2\">",
-            &format!(
-                "<link name=\"arm_link2\">{}",
-                visual("<cylinder radius=\"0.05\" length=\"1\"/>")
-            ),
-        )
-        .replace(
-            "<link name=\"f1_link1\">",
-            &format!("<link name=\"f1_link1\">{}", visual("<sphere radius=\"0.03\"/>")),
-        )
-        .replace(
-            "<link name=\"f2_link1\">",
-            &format!("<link name=\"f2_link1\">{}", visual("<mesh filename=\"tri.stl\"/>")),
-        )
-        .replace(
-            "<link name=\"f3_link1\">",
-            &format!("<link name=\"f3_link1\">{}", visual("<mesh filename=\"gone.stl\"/>")),
-        );
-    std::fs::write(dir.join("visual.urdf"), urdf).unwrap();
+    let urdf = urdf_with_visuals(&[
+        ("arm_link1", "<box size=\"0.1 0.2 1.3\"/>"),
+        ("arm_link2", "<cylinder radius=\"0.05\" length=\"1\"/>"),
+        ("f1_link1", "<sphere radius=\"0.03\"/>"),
+        ("f2_link1", "<mesh filename=\"tri.stl\" scale=\"1 2 -1\"/>"),
+        ("f3_link1", "<mesh filename=\"gone.stl\"/>"),
+    ]);
+    set_urdf(&run, &dir.join("visual.urdf"), &urdf);
     std::fs::write(dir.join("tri.stl"), one_triangle_stl()).unwrap();
-    let resolved_path = run.join("scenario.resolved.json");
-    let mut resolved: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(&resolved_path).unwrap()).unwrap();
-    resolved["urdf"] = dir.join("visual.urdf").to_str().unwrap().into();
-    std::fs::write(&resolved_path, resolved.to_string()).unwrap();
     let out = dir.join("visual.html");
-    let view = softgrasp(&["view", run.to_str().unwrap(), "--out", out.to_str().unwrap()]);
+    let view = view(&run, &out);
     assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
-    let warning = String::from_utf8(view.stderr).unwrap();
-    assert_eq!(warning.lines().count(), 1, "{warning}");
-    assert!(
-        warning.contains("f3_link1") && warning.contains("gone.stl") && warning.contains("missing")
-    );
+    let warning =
+        "visual.urdf: link 'f3_link1': mesh 'gone.stl' is missing; drawn as the link's frame axes";
+    assert_eq!(String::from_utf8(view.stderr).unwrap(), format!("softgrasp: warning: {warning}\n"));
     let data = replay_data(&std::fs::read_to_string(&out).unwrap());
     let kind_of = |link: &str| -> Vec<String> {
         let parts = data["parts"].as_array().unwrap();
@@ -307,6 +367,274 @@ fn visual_geometry_is_drawn_and_a_missing_mesh_is_a_warning() {
     assert_eq!(kind_of("f2_link1"), ["mesh"]);
     assert_eq!(kind_of("f3_link1"), ["axes"]);
     let mesh = data["parts"].as_array().unwrap().iter().find(|p| p["shape"]["kind"] == "mesh");
-    assert_eq!(mesh.unwrap()["shape"]["positions"].as_array().unwrap().len(), 9);
-    assert_eq!(data["warnings"].as_array().unwrap().len(), 1);
+    assert_eq!(
+        mesh.unwrap()["shape"],
+        serde_json::json!({"kind": "mesh", "mesh": 0, "scale": [1.0, 2.0, -1.0]})
+    );
+    assert_eq!(data["meshes"], serde_json::json!([[0.0, 0.0, 0.0, 0.1, 0.0, 0.0, 0.0, 0.1, 0.0]]));
+    assert_eq!(data["warnings"], serde_json::json!([warning]));
+    // The shared, scaled mesh draws without errors.
+    if let Some(browser) = browser() {
+        page_status(&browser, &out, 0.0, &dir.join("profile"));
+    }
+}
+
+/// The page must not name where it was made: no absolute path of the test's directories.
+fn assert_no_local_path(html: &str, dir: &Path) {
+    for path in
+        [dir.to_path_buf(), dir.canonicalize().unwrap(), PathBuf::from(env!("CARGO_TARGET_TMPDIR"))]
+    {
+        assert!(!html.contains(path.to_str().unwrap()), "{} in the page", path.display());
+    }
+}
+
+#[test]
+fn meshes_outside_the_urdf_directory_are_not_read_and_no_local_path_is_embedded() {
+    let dir = fresh_dir("confined");
+    let run = short_run(&dir);
+    let robot = dir.join("robot");
+    std::fs::create_dir_all(robot.join("dir.stl")).unwrap();
+    std::fs::write(dir.join("secret.stl"), one_triangle_stl()).unwrap();
+    std::os::unix::fs::symlink("../secret.stl", robot.join("out.stl")).unwrap();
+    std::os::unix::fs::symlink("../gone.stl", robot.join("gone_out.stl")).unwrap();
+    mkfifo(&robot.join("fifo.stl"));
+    let secret = dir.join("secret.stl");
+    let secret = secret.to_str().unwrap();
+    let mesh = |name: &str| format!("<mesh filename=\"{name}\"/>");
+    let urdf = urdf_with_visuals(&[
+        ("arm_link1", &mesh(secret)),
+        ("arm_link2", &mesh(&format!("file://{secret}"))),
+        ("arm_link3", &mesh("../secret.stl")),
+        ("f1_link1", &mesh("package://robot/../../secret.stl")),
+        ("f1_link2", &mesh("out.stl")),
+        ("f1_link3", &mesh("gone_out.stl")),
+        ("f2_link1", &mesh("fifo.stl")),
+        ("f2_link2", &mesh("dir.stl")),
+    ]);
+    set_urdf(&run, &robot.join("robot.urdf"), &urdf);
+    let out = dir.join("replay.html");
+    let view = view(&run, &out);
+    assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
+    let absolute = "is an absolute path (meshes are read only from inside the URDF's directory)";
+    let outside = "lies outside the URDF's directory";
+    let expected = [
+        ("arm_link1", "'…/secret.stl'", absolute),
+        ("arm_link2", "'…/secret.stl'", absolute),
+        ("arm_link3", "'../secret.stl'", outside),
+        (
+            "f1_link1",
+            "'package://robot/../../secret.stl'",
+            "lies outside the URDF's directory and its parent (where package:// paths are looked for)",
+        ),
+        // Whether the file a link points to exists or not, the same answer.
+        ("f1_link2", "'out.stl'", outside),
+        ("f1_link3", "'gone_out.stl'", outside),
+        ("f2_link1", "'fifo.stl'", "is not a regular file"),
+        ("f2_link2", "'dir.stl'", "is not a regular file"),
+    ]
+    .map(|(link, name, why)| {
+        format!("robot.urdf: link '{link}': mesh {name} {why}; drawn as the link's frame axes")
+    });
+    let stderr = String::from_utf8(view.stderr).unwrap();
+    let warnings: Vec<&str> =
+        stderr.lines().map(|l| l.strip_prefix("softgrasp: warning: ").unwrap()).collect();
+    assert_eq!(warnings, expected);
+    let html = std::fs::read_to_string(&out).unwrap();
+    assert_no_local_path(&html, &dir);
+    let data = replay_data(&html);
+    assert_eq!(data["warnings"], serde_json::json!(expected));
+    assert_eq!(data["meshes"], serde_json::json!([]));
+    assert_eq!(data["urdf"], "robot.urdf");
+    let drawn = data["parts"].as_array().unwrap().iter().filter(|p| p["skeleton"] == false);
+    assert!(drawn.clone().count() == 8 && drawn.into_iter().all(|p| p["shape"]["kind"] == "axes"));
+}
+
+/// A binary STL of `bytes` bytes (rounded down to whole triangles), all its corners at the
+/// origin; a sparse file, quick to write.
+fn sparse_stl(path: &Path, bytes: u64) {
+    let triangles = (bytes - 84) / 50;
+    let mut header = vec![0u8; 80];
+    header.extend((triangles as u32).to_le_bytes());
+    std::fs::write(path, header).unwrap();
+    std::fs::OpenOptions::new()
+        .write(true)
+        .open(path)
+        .unwrap()
+        .set_len(84 + 50 * triangles)
+        .unwrap();
+}
+
+#[derive(serde::Deserialize)]
+struct Meshes {
+    /// Their triangles, skipped.
+    meshes: Vec<serde::de::IgnoredAny>,
+    parts: Vec<serde_json::Value>,
+    warnings: Vec<String>,
+}
+
+#[test]
+fn a_mesh_drawn_many_times_is_read_and_embedded_once_and_meshes_past_the_budget_are_axes() {
+    let dir = fresh_dir("budget");
+    let run = short_run(&dir);
+    // Two 30 MiB meshes fit the 64 MiB budget, a third does not.
+    for name in ["a.stl", "b.stl", "c.stl"] {
+        sparse_stl(&dir.join(name), 30 << 20);
+    }
+    let a = "<mesh filename=\"a.stl\"/>";
+    let mut visuals = vec![("f1_link1", a); 16];
+    visuals.extend([
+        ("f2_link1", "<mesh filename=\"b.stl\"/>"),
+        ("f3_link1", "<mesh filename=\"c.stl\"/>"),
+    ]);
+    set_urdf(&run, &dir.join("robot.urdf"), &urdf_with_visuals(&visuals));
+    let out = dir.join("replay.html");
+    let view = view(&run, &out);
+    assert!(view.status.success(), "{}", String::from_utf8_lossy(&view.stderr));
+    let warning = format!(
+        "robot.urdf: link 'f3_link1': mesh 'c.stl' would pass the replay's budget of {} bytes of mesh files; drawn as the link's frame axes",
+        softgrasp_view::MAX_MESH_TOTAL_BYTES
+    );
+    assert_eq!(String::from_utf8(view.stderr).unwrap(), format!("softgrasp: warning: {warning}\n"));
+    let html = std::fs::read_to_string(&out).unwrap();
+    let start = html.find("id=\"replay-data\">").unwrap() + 17;
+    let end = html[start..].find("</script>").unwrap() + start;
+    let page: Meshes = serde_json::from_str(&html[start..end]).unwrap();
+    assert_eq!(page.meshes.len(), 2);
+    assert_eq!(page.warnings, [warning]);
+    let mesh_of = |link: &str| -> Vec<serde_json::Value> {
+        let own = page.parts.iter().filter(|p| p["link"] == link && p["skeleton"] == false);
+        own.map(|p| p["shape"]["mesh"].clone()).collect()
+    };
+    assert_eq!(mesh_of("f1_link1"), vec![serde_json::json!(0); 16]);
+    assert_eq!(mesh_of("f2_link1"), [1]);
+    assert_eq!(mesh_of("f3_link1"), [serde_json::Value::Null]);
+    // Each 30 MiB mesh is 5.7 million zeros (`0.0,`), about 23 MB of the page: two, not 17.
+    assert!(html.len() < 50_000_000, "{} bytes", html.len());
+}
+
+#[test]
+fn run_files_that_are_not_regular_or_too_large_are_refused_at_once() {
+    let dir = fresh_dir("inputs");
+    let run = short_run(&dir);
+    let out = dir.join("replay.html");
+    let csv = run.join("timeseries.csv");
+    let record = std::fs::read(&csv).unwrap();
+    let header = &record[..record.iter().position(|&b| b == b'\n').unwrap() + 1];
+    let refusal = |make: &dyn Fn(&Path), file: &str| -> String {
+        let path = run.join(file);
+        let kept = std::fs::read(&path).unwrap();
+        std::fs::remove_file(&path).unwrap();
+        make(&path);
+        let err = refused(&view(&run, &out));
+        std::fs::remove_file(&path).unwrap();
+        std::fs::write(&path, kept).unwrap();
+        assert!(!out.exists());
+        let prefix = format!("softgrasp: {}: ", path.display());
+        err.trim_end().strip_prefix(&prefix).unwrap_or_else(|| panic!("{err}")).to_string()
+    };
+    let zero = |p: &Path| std::os::unix::fs::symlink("/dev/zero", p).unwrap();
+    assert_eq!(refusal(&mkfifo, "timeseries.csv"), "is not a regular file");
+    assert_eq!(refusal(&zero, "timeseries.csv"), "is not a regular file");
+    assert_eq!(refusal(&mkfifo, "summary.json"), "not a regular file");
+    assert_eq!(refusal(&zero, "scenario.resolved.json"), "not a regular file");
+    let huge = |p: &Path| std::fs::File::create(p).unwrap().set_len(2 << 30 | 1).unwrap();
+    assert_eq!(refusal(&huge, "timeseries.csv"), "is larger than 2147483648 bytes");
+    let long_line = |p: &Path| {
+        let mut text = header.to_vec();
+        text.resize(header.len() + (2 << 20), b'1');
+        std::fs::write(p, text).unwrap();
+    };
+    assert_eq!(refusal(&long_line, "timeseries.csv"), "line 2: a record longer than 1048576 bytes");
+    // Put back, the run views again.
+    assert!(view(&run, &out).status.success());
+}
+
+/// The replay times of the page at `out`.
+fn frame_times(out: &Path) -> Vec<f64> {
+    let data = replay_data(&std::fs::read_to_string(out).unwrap());
+    data["frames"]["t"].as_array().unwrap().iter().map(|t| t.as_f64().unwrap()).collect()
+}
+
+#[test]
+fn a_long_run_is_replayed_in_at_most_max_frames_spread_over_it() {
+    use softgrasp_view::MAX_FRAMES;
+    let dir = fresh_dir("frames");
+    let run = short_run(&dir);
+    // 200 s of rows 20 ms apart, each the first row at another time: 10,001 rows.
+    let csv = run.join("timeseries.csv");
+    let record = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = record.lines();
+    let header = lines.next().unwrap();
+    let row = lines.next().unwrap().split_once(',').unwrap().1;
+    let mut text = format!("{header}\n");
+    for k in 0..=10_000 {
+        text.push_str(&format!("{},{row}\n", k as f64 * 0.02));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let summary = run.join("summary.json");
+    edit_json(&summary, |s| s["simulated_time"] = 200.0.into());
+    let out = dir.join("replay.html");
+    let view_out = view(&run, &out);
+    assert!(view_out.status.success(), "{}", String::from_utf8_lossy(&view_out.stderr));
+    let t = frame_times(&out);
+    assert!(String::from_utf8(view_out.stdout).unwrap().contains(&format!("({} frames", t.len())));
+    // Evenly: 200 s / (MAX_FRAMES - 1) apart at least, so every other row, 40 ms apart.
+    assert_eq!(t.len(), 5001);
+    assert_eq!((t[0], t[t.len() - 1]), (0.0, 200.0));
+    let spacing = 200.0 / (MAX_FRAMES - 1) as f64;
+    assert!(t.windows(2).all(|w| w[1] - w[0] >= spacing), "{t:?}");
+
+    // A summary that says less than the record holds: still at most MAX_FRAMES frames.
+    edit_json(&summary, |s| s["simulated_time"] = 1.0.into());
+    assert!(view(&run, &out).status.success());
+    let t = frame_times(&out);
+    assert!(t.len() <= MAX_FRAMES && t.len() > MAX_FRAMES / 2, "{} frames", t.len());
+    assert_eq!((t[0], t[t.len() - 1]), (0.0, 200.0));
+}
+
+#[test]
+fn the_replay_never_replaces_the_run_or_a_file_that_is_not_a_replay() {
+    let dir = fresh_dir("out");
+    let run = short_run(&dir);
+    let unchanged = |path: &Path, before: &[u8]| assert_eq!(std::fs::read(path).unwrap(), before);
+    for file in RUN_FILES {
+        let path = run.join(file);
+        let before = std::fs::read(&path).unwrap();
+        for out in [path.clone(), run.join("..").join("run").join(file)] {
+            let err = refused(&view(&run, &out));
+            assert!(err.ends_with(": is one of the run's own files: not overwritten\n"), "{err}");
+            unchanged(&path, &before);
+        }
+    }
+    let err = refused(&view(&run, &dir));
+    assert_eq!(err, format!("softgrasp: {}: is a directory\n", dir.display()));
+    let notes = dir.join("notes.html");
+    std::fs::write(&notes, "<html>mine</html>").unwrap();
+    let link = dir.join("link.html");
+    std::os::unix::fs::symlink(run.join("timeseries.csv"), &link).unwrap();
+    for out in [&notes, &link] {
+        let err = refused(&view(&run, out));
+        let reason = "exists and is not a replay softgrasp view wrote: not overwritten";
+        assert_eq!(err, format!("softgrasp: {}: {reason}\n", out.display()));
+    }
+    unchanged(&notes, b"<html>mine</html>");
+    assert_eq!(std::fs::read_link(&link).unwrap(), run.join("timeseries.csv"));
+    // A replay is replaced by the next one; no temporary file is left.
+    let out = dir.join("replay.html");
+    assert!(view(&run, &out).status.success());
+    let html = std::fs::read_to_string(&out).unwrap();
+    assert!(html.contains(softgrasp_view::GENERATOR));
+    assert!(view(&run, &out).status.success());
+    let mut names: Vec<String> = std::fs::read_dir(&dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    names.sort();
+    assert_eq!(names, ["link.html", "notes.html", "replay.html", "run"]);
+    let mut in_run: Vec<String> = std::fs::read_dir(&run)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().into_string().unwrap())
+        .collect();
+    in_run.sort();
+    assert_eq!(in_run, RUN_FILES);
 }

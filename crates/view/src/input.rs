@@ -1,10 +1,13 @@
 //! A run directory read back: its resolved scenario, the robot model, its summary and the
 //! record's rows the replay needs, decimated as they are read.
 
-use crate::{MAX_FRAMES_PER_SECOND, ViewError};
+use crate::files::{Bounded, open_regular, read_bounded};
+use crate::{
+    MAX_FRAMES, MAX_FRAMES_PER_SECOND, MAX_RECORD_BYTES, MAX_RECORD_LINE_BYTES, ViewError,
+};
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
-use softgrasp_multibody::Model;
+use softgrasp_multibody::{MAX_URDF_BYTES, Model};
 use softgrasp_scenario::{
     ATTITUDE, ATTITUDE_ERROR, COLUMNS, ColumnGroup, DESIRED_ATTITUDE, ENERGY, FORCE,
     JOINT_POSITION, PENETRATION, ScenarioFile, Summary, TIME, read_input,
@@ -35,6 +38,8 @@ pub struct Run {
     pub name: String,
     pub spec: ScenarioFile,
     pub urdf: PathBuf,
+    /// The URDF's text, read once: the model and the visual geometry come from it.
+    pub urdf_text: String,
     pub model: Model,
     pub summary: Summary,
     pub samples: Vec<Sample>,
@@ -61,7 +66,11 @@ impl Run {
             .as_str()
             .map(PathBuf::from)
             .ok_or_else(|| field_err("urdf", "missing or not a string"))?;
-        let model = Model::from_urdf_file(&urdf)
+        let urdf_text = open_regular(&urdf, MAX_URDF_BYTES)
+            .and_then(|(file, _)| read_bounded(file, MAX_URDF_BYTES))
+            .and_then(|bytes| String::from_utf8(bytes).map_err(|_| "is not UTF-8".to_string()))
+            .map_err(|e| field_err("urdf", &format!("{}: {e}", urdf.display())))?;
+        let model = Model::from_urdf_str(&urdf_text, &urdf.display().to_string())
             .map_err(|e| field_err("urdf", &format!("cannot load the robot: {e}")))?;
         let names: Vec<&str> = model.joint_names().collect();
         let recorded: Option<Vec<&str>> =
@@ -82,8 +91,15 @@ impl Run {
         let summary: Summary = serde_json::from_value(read_json(&summary_path)?)
             .map_err(|e| ViewError::new(&summary_path, format!("not a run summary: {e}")))?;
 
-        let samples = read_samples(&dir.join(TIMESERIES), &names, spec.fingers.len())?;
-        Ok(Run { name, spec, urdf, model, summary, samples })
+        let timeseries = dir.join(TIMESERIES);
+        let samples =
+            read_samples(&timeseries, &names, spec.fingers.len(), summary.simulated_time)?;
+        Ok(Run { name, spec, urdf, urdf_text, model, summary, samples })
+    }
+
+    /// The URDF as the page names it: its file name, no directory.
+    pub fn urdf_name(&self) -> String {
+        self.urdf.file_name().map_or_else(String::new, |n| n.to_string_lossy().into_owned())
     }
 }
 
@@ -115,14 +131,22 @@ fn matrix(v: &[f64]) -> Matrix3<f64> {
     Matrix3::from_row_slice(v)
 }
 
-/// The rows of `timeseries.csv`, at most [`MAX_FRAMES_PER_SECOND`] per simulated second, its
-/// first and last rows always among them.
-fn read_samples(path: &Path, joints: &[&str], fingers: usize) -> Result<Vec<Sample>, ViewError> {
+/// The rows of `timeseries.csv` at most [`MAX_FRAMES_PER_SECOND`] per simulated second and
+/// at most [`MAX_FRAMES`] in all, evenly spaced over the run's `duration` (from its summary),
+/// its first and last rows always among them.
+fn read_samples(
+    path: &Path,
+    joints: &[&str],
+    fingers: usize,
+    duration: f64,
+) -> Result<Vec<Sample>, ViewError> {
     let err = |reason: String| ViewError::new(path, reason);
-    let mut reader = csv::ReaderBuilder::new()
-        .has_headers(true)
-        .from_path(path)
-        .map_err(|e| err(e.to_string()))?;
+    let (file, _) = open_regular(path, MAX_RECORD_BYTES).map_err(err)?;
+    let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(Bounded::new(
+        file,
+        MAX_RECORD_BYTES,
+        MAX_RECORD_LINE_BYTES,
+    ));
     let header = reader.headers().map_err(|e| err(e.to_string()))?.clone();
     let columns = Columns { index: header.iter().enumerate().map(|(i, n)| (n, i)).collect() };
     let position = COLUMNS
@@ -136,7 +160,7 @@ fn read_samples(path: &Path, joints: &[&str], fingers: usize) -> Result<Vec<Samp
     let rd_cols = columns.optional(&DESIRED_ATTITUDE, joints, fingers);
     let err_cols = columns.optional(&ATTITUDE_ERROR, joints, fingers);
 
-    let spacing = 1.0 / MAX_FRAMES_PER_SECOND;
+    let mut spacing = 1.0 / MAX_FRAMES_PER_SECOND;
     let mut samples: Vec<Sample> = Vec::new();
     let mut last: Option<Sample> = None;
     let mut record = csv::StringRecord::new();
@@ -175,13 +199,29 @@ fn read_samples(path: &Path, joints: &[&str], fingers: usize) -> Result<Vec<Samp
             delta_r: values(&dr_cols)?,
             energy: value(e_cols[0])?,
         };
-        let due = samples.last().is_none_or(|kept| t >= kept.t + spacing * (1.0 - 1e-9));
-        if due {
-            samples.push(sample);
-            last = None;
-        } else {
+        let due = match samples.last() {
+            Some(kept) => t >= kept.t + spacing * (1.0 - 1e-9),
+            None => {
+                // MAX_FRAMES - 1 gaps from the first row to the last.
+                spacing = spacing.max((duration - t) / (MAX_FRAMES - 1) as f64);
+                true
+            }
+        };
+        if !due {
             last = Some(sample);
+            continue;
         }
+        // A record longer than its summary says: every other frame dropped, the spacing doubled.
+        if samples.len() == MAX_FRAMES {
+            let mut i = 0;
+            samples.retain(|_| {
+                i += 1;
+                i % 2 == 1
+            });
+            spacing *= 2.0;
+        }
+        samples.push(sample);
+        last = None;
     }
     // The last row always: in place of the last kept one when that is closer than the spacing.
     if let Some(final_row) = last {

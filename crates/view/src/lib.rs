@@ -4,21 +4,42 @@
 //! `timeseries.csv` (joint angles, object pose, forces, attitude error, `E`) and
 //! `summary.json` (the fault event), rebuilds the robot with the project's URDF loader, places
 //! every body by [`softgrasp_multibody::forward_kinematics`] at the recorded joint angles,
-//! keeps at most [`MAX_FRAMES_PER_SECOND`] frames per simulated second and embeds them,
-//! rounded, with three.js into one page. [`write_replay`] also writes it, atomically.
+//! keeps at most [`MAX_FRAMES_PER_SECOND`] frames per simulated second and [`MAX_FRAMES`] in
+//! all and embeds them, rounded, with three.js into one page. [`write_replay`] also writes
+//! it, atomically.
+//!
+//! The page is meant to be shared: meshes are read only from inside the URDF's directory and
+//! nothing in the page names a path of the machine it was made on.
 
+mod files;
 mod frames;
 mod input;
+mod mesh;
+mod out;
 mod page;
 mod round;
 mod scene;
 
 use std::fmt;
-use std::io::Write;
 use std::path::Path;
+
+pub use out::GENERATOR;
 
 /// At most this many replay frames per simulated second.
 pub const MAX_FRAMES_PER_SECOND: f64 = 60.0;
+/// At most this many replay frames in all (about 1.3 kB of page each for the paper's hand, so
+/// about 8 MB): a run longer than 100 s is shown at `duration / (MAX_FRAMES - 1)` apart.
+pub const MAX_FRAMES: usize = 6000;
+/// Largest `timeseries.csv` read (2 GiB). The rows are read streaming, so this bounds time,
+/// not memory.
+pub const MAX_RECORD_BYTES: u64 = 2 << 30;
+/// Longest record (row) of `timeseries.csv` read, bytes (1 MiB).
+pub const MAX_RECORD_LINE_BYTES: u64 = 1 << 20;
+/// Largest mesh file read, bytes (32 MiB).
+pub const MAX_MESH_BYTES: u64 = 32 << 20;
+/// Mesh files read per replay, all together, bytes (64 MiB, about 1.3 million triangles of
+/// binary STL); a mesh past it is drawn as axes. A file drawn by several parts counts once.
+pub const MAX_MESH_TOTAL_BYTES: u64 = 64 << 20;
 /// The replay's file name in its run directory when no other is given.
 pub const DEFAULT_FILE_NAME: &str = "replay.html";
 
@@ -50,8 +71,8 @@ pub struct Replay {
     pub html: String,
     /// Frames embedded (the record's rows, decimated).
     pub frames: usize,
-    /// What is drawn as a stand-in (a missing or unsupported mesh: the link's frame axes), one
-    /// line each, naming the URDF and the link.
+    /// What is drawn as a stand-in (a mesh missing, refused or unsupported: the link's frame
+    /// axes), one line each, naming the URDF by its file name, the link and the mesh.
     pub warnings: Vec<String>,
 }
 
@@ -67,25 +88,12 @@ pub fn build_replay(run_dir: &Path) -> Result<Replay, ViewError> {
 }
 
 /// [`build_replay`], written to `out` through a temporary file beside it (renamed into place
-/// only when complete; on an error nothing is written).
+/// only when complete; on an error nothing is written). `out` may not be one of the run's
+/// own files, a directory, or an existing file other than a replay (one with
+/// [`GENERATOR`] in its head).
 pub fn write_replay(run_dir: &Path, out: &Path) -> Result<Replay, ViewError> {
+    let (dir, name) = out::check(run_dir, out)?;
     let replay = build_replay(run_dir)?;
-    let name = out
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .ok_or_else(|| ViewError::new(out, "not a file name"))?;
-    let dir = match out.parent() {
-        Some(p) if !p.as_os_str().is_empty() => p,
-        _ => Path::new("."),
-    };
-    let tmp = dir.join(format!(".{name}.tmp-{}", std::process::id()));
-    let written = std::fs::File::create_new(&tmp)
-        .and_then(|mut f| f.write_all(replay.html.as_bytes()).and_then(|()| f.sync_all()))
-        .and_then(|()| std::fs::rename(&tmp, out));
-    if let Err(e) = written {
-        // Best effort: the temporary file may not exist.
-        let _ = std::fs::remove_file(&tmp);
-        return Err(ViewError::new(out, format!("cannot write: {e}")));
-    }
+    out::write(&dir, &name, out, &replay.html)?;
     Ok(replay)
 }
