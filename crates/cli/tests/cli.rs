@@ -235,7 +235,13 @@ fn a_run_ending_between_rows_records_its_end_and_its_duration() {
     assert!((times[2] - 0.015).abs() < 1e-12, "{times:?}");
     let resolved: Value = read_json(&out.join("scenario.resolved.json"));
     assert_eq!(resolved["parameters"]["simulation"]["duration"], 0.015);
-    assert!(std::path::Path::new(resolved["urdf"].as_str().unwrap()).is_absolute());
+    // Paths relative to the run directory: no local absolute path in a file to be shared.
+    for field in ["urdf", "scenario_file"] {
+        let path = std::path::Path::new(resolved[field].as_str().unwrap());
+        assert!(path.is_relative() && path.starts_with(".."), "{field}: {}", path.display());
+        assert!(out.join(path).is_file(), "{field}: {}", path.display());
+    }
+    assert!(resolved["urdf"].as_str().unwrap().ends_with("robots/paper_hand_arm.urdf"));
     std::fs::remove_dir_all(&out).unwrap();
 }
 

@@ -217,7 +217,7 @@ fn dead_runs_leave_nothing_for_long_and_planted_links_are_refused() {
     std::os::unix::fs::symlink(&victim, dir.join(".planted.lock")).unwrap();
     let planted = dir.join("planted");
     let result = softgrasp(&["run", &converging, "--out", planted.to_str().unwrap()]);
-    assert_refused(&result, ".planted.lock: cannot open");
+    assert_refused(&result, "planted: cannot open its lock");
     assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep");
     assert!(!planted.exists());
     std::fs::remove_dir_all(&dir).unwrap();
@@ -319,5 +319,33 @@ fn the_closing_line_escapes_and_bounds_the_name() {
         assert!(err.chars().count() <= 402, "{} characters", err.chars().count());
         assert!(err.contains("stopped by a fault"), "{err}");
     }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// `view` takes the run directory's lock: while another process holds it (here flock(1), the
+/// same advisory lock), the replay is refused in one line and nothing is written.
+#[test]
+fn view_is_refused_while_a_run_holds_the_directory() {
+    let dir = scratch("view-lock");
+    let out = dir.join("run");
+    let o = out.to_str().unwrap();
+    let converging = repo("scenarios/paper_converging.toml");
+    let run = softgrasp(&["run", &converging, "--out", o, "--duration", "0.02"]);
+    assert!(run.status.success(), "{}", stderr(&run));
+    let holder = Command::new("flock")
+        .args([dir.join(".run.lock").to_str().unwrap(), "sleep", "20"])
+        .spawn()
+        .expect("flock(1) runs");
+    // Until the holder has the lock.
+    std::thread::sleep(Duration::from_millis(300));
+    let view = softgrasp(&["view", o]);
+    let mut holder = holder;
+    let _ = holder.kill();
+    let _ = holder.wait();
+    assert_refused(&view, "another softgrasp process is writing this directory");
+    assert!(!out.join("replay.html").exists());
+    let view = softgrasp(&["view", o]);
+    assert!(view.status.success(), "{}", stderr(&view));
+    assert!(out.join("replay.html").exists());
     std::fs::remove_dir_all(&dir).unwrap();
 }

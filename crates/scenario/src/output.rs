@@ -46,8 +46,9 @@ pub struct RunLock {
 }
 
 impl RunLock {
-    /// Takes the lock of `target`, or says which writer holds it. The lock file is opened
-    /// without following a symbolic link.
+    /// Takes the lock of `target`, or says why not (the reason, without `target`): another
+    /// writer holds it, or the lock file cannot be opened. The lock file is opened without
+    /// following a symbolic link.
     pub fn take(target: &Path) -> Result<Self, String> {
         let (parent, name) = split(target)?;
         let path = parent.join(format!(".{name}.lock"));
@@ -55,12 +56,12 @@ impl RunLock {
         options.create(true).truncate(false).write(true);
         #[cfg(unix)]
         std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NOFOLLOW);
-        let file =
-            options.open(&path).map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
+        let file = options
+            .open(&path)
+            .map_err(|e| format!("cannot open its lock {}: {e}", path.display()))?;
         file.try_lock().map_err(|_| {
             format!(
-                "{}: another softgrasp process is writing this directory (it holds {})",
-                target.display(),
+                "another softgrasp process is writing this directory (it holds {})",
                 path.display()
             )
         })?;
@@ -85,7 +86,7 @@ impl RunDir {
         std::fs::create_dir_all(&parent)
             .map_err(|e| format!("{}: cannot create: {e}", parent.display()))?;
         replaceable(target)?;
-        let lock = RunLock::take(target)?;
+        let lock = RunLock::take(target).map_err(|why| format!("{}: {why}", target.display()))?;
         // Under the lock no other process writes here: what is left was a dead one's.
         remove_stale(&parent, &name);
         let tmp = parent.join(format!(".{name}.tmp-{}", unique()));
@@ -124,7 +125,7 @@ impl RunDir {
             None
         } else {
             replaceable(&target)?;
-            Some(RunLock::take(&target)?)
+            Some(RunLock::take(&target).map_err(|why| format!("{}: {why}", target.display()))?)
         };
         let fail = |e: std::io::Error| format!("{}: cannot replace: {e}", target.display());
         self.write(
@@ -289,7 +290,7 @@ pub fn write_run_files(
     duration: f64,
 ) -> Result<(), String> {
     dir.write(SUMMARY, &pretty_json(summary)?)?;
-    let resolved = crate::resolved(scenario, &outcome.settled, duration);
+    let resolved = crate::resolved(scenario, &outcome.settled, duration, &dir.target);
     dir.write(RESOLVED, &pretty_json(&resolved)?)
 }
 
@@ -447,7 +448,7 @@ mod tests {
         std::fs::write(&victim, "keep").unwrap();
         std::os::unix::fs::symlink(&victim, dir.join(".run.lock")).unwrap();
         let err = RunDir::create(&dir.join("run")).err().unwrap();
-        assert!(err.contains(".run.lock: cannot open"), "{err}");
+        assert!(err.contains("cannot open its lock") && err.contains(".run.lock"), "{err}");
         assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep");
         assert_eq!(names(&dir), [".run.lock", "victim.txt"]);
         std::fs::remove_dir_all(&dir).unwrap();

@@ -3,6 +3,7 @@
 
 use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
+use std::path::{Path, PathBuf};
 
 use crate::{RunOutcome, Scenario, Settled};
 
@@ -156,20 +157,22 @@ impl Summary {
     }
 }
 
-/// `scenario.resolved.json`: every parameter after defaults (the duration actually run) and
-/// the initial state after the grasp IK and any settling phase.
-pub fn resolved(scenario: &Scenario, settled: &Settled, duration: f64) -> Value {
+/// `scenario.resolved.json` written into `run_dir`: every parameter after defaults (the
+/// duration actually run) and the initial state after the grasp IK and any settling phase.
+/// The scenario file and the URDF are named relative to `run_dir` (no local absolute path in
+/// a file to be shared; the run directory and the robot move together).
+pub fn resolved(scenario: &Scenario, settled: &Settled, duration: f64, run_dir: &Path) -> Value {
     let s = &settled.state;
     let mut parameters = scenario.resolved_spec();
     parameters["simulation"]["duration"] = json!(duration);
     let rows = |m: &nalgebra::Matrix3<f64>| -> Vec<[f64; 3]> {
         (0..3).map(|i| [m[(i, 0)], m[(i, 1)], m[(i, 2)]]).collect()
     };
-    let urdf = std::fs::canonicalize(&scenario.urdf).unwrap_or_else(|_| scenario.urdf.clone());
+    let shown = |path: &Path| relative_to(path, run_dir).display().to_string();
     let grasp = &scenario.grasp;
     json!({
-        "scenario_file": scenario.path.display().to_string(),
-        "urdf": urdf.display().to_string(),
+        "scenario_file": shown(&scenario.path),
+        "urdf": shown(&scenario.urdf),
         "parameters": parameters,
         "joint_names": scenario.system.model().joint_names().collect::<Vec<_>>(),
         "grasp_ik": {
@@ -186,4 +189,30 @@ pub fn resolved(scenario: &Scenario, settled: &Settled, duration: f64) -> Value 
             "settling_duration": settled.duration,
         },
     })
+}
+
+/// `path` as seen from the directory `from` (which need not exist yet; its parent must):
+/// `../` for each component of `from` past the common prefix, then the rest of `path`. Either
+/// made absolute and free of links first; `path` as it is when that fails.
+fn relative_to(path: &Path, from: &Path) -> PathBuf {
+    let absolute = |p: &Path| -> Option<PathBuf> {
+        match (std::fs::canonicalize(p), p.parent(), p.file_name()) {
+            (Ok(p), _, _) => Some(p),
+            // A directory about to be made: its parent made canonical.
+            (Err(_), Some(parent), Some(name)) => {
+                let parent = if parent.as_os_str().is_empty() { Path::new(".") } else { parent };
+                Some(std::fs::canonicalize(parent).ok()?.join(name))
+            }
+            _ => None,
+        }
+    };
+    let (Some(path_abs), Some(from_abs)) = (absolute(path), absolute(from)) else {
+        return path.to_path_buf();
+    };
+    let (to, from): (Vec<_>, Vec<_>) =
+        (path_abs.components().collect(), from_abs.components().collect());
+    let common = to.iter().zip(&from).take_while(|(a, b)| a == b).count();
+    let mut relative: PathBuf = from[common..].iter().map(|_| "..").collect();
+    relative.extend(&to[common..]);
+    relative
 }

@@ -15,9 +15,7 @@ use softgrasp_scenario::{
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-pub const RESOLVED: &str = "scenario.resolved.json";
-pub const SUMMARY: &str = "summary.json";
-pub const TIMESERIES: &str = "timeseries.csv";
+pub use softgrasp_scenario::{RESOLVED, SUMMARY, TIMESERIES};
 
 /// One recorded row, as far as the replay shows it.
 #[derive(Debug, Clone)]
@@ -62,9 +60,10 @@ impl Run {
         };
         let spec: ScenarioFile = serde_json::from_value(resolved["parameters"].clone())
             .map_err(|e| field_err("parameters", &e.to_string()))?;
+        // Relative to the run directory (an absolute path stays as it is).
         let urdf = resolved["urdf"]
             .as_str()
-            .map(PathBuf::from)
+            .map(|path| dir.join(path))
             .ok_or_else(|| field_err("urdf", "missing or not a string"))?;
         let urdf_text = open_regular(&urdf, MAX_URDF_BYTES)
             .and_then(|(file, _)| read_bounded(file, MAX_URDF_BYTES))

@@ -41,7 +41,7 @@ pub const MAX_MESH_BYTES: u64 = 32 << 20;
 /// binary STL); a mesh past it is drawn as axes. A file drawn by several parts counts once.
 pub const MAX_MESH_TOTAL_BYTES: u64 = 64 << 20;
 /// The replay's file name in its run directory when no other is given.
-pub const DEFAULT_FILE_NAME: &str = "replay.html";
+pub const DEFAULT_FILE_NAME: &str = softgrasp_scenario::REPLAY;
 
 /// Why a replay could not be made: the file and the reason (the field or column named in it).
 #[derive(Debug, Clone, PartialEq, Eq)]
@@ -88,10 +88,15 @@ pub fn build_replay(run_dir: &Path) -> Result<Replay, ViewError> {
 }
 
 /// [`build_replay`], written to `out` through a temporary file beside it (renamed into place
-/// only when complete; on an error nothing is written). `out` may not be one of the run's
+/// only when complete; on an error nothing is written), holding the run directory's lock (it
+/// is refused while a run writes there, and a run into it meanwhile is refused). `out` may
+/// not be one of the run's
 /// own files, a directory, or an existing file other than a replay (one with
 /// [`GENERATOR`] in its head).
 pub fn write_replay(run_dir: &Path, out: &Path) -> Result<Replay, ViewError> {
+    // No run replaces the directory while its files are read and the replay written.
+    let _lock =
+        softgrasp_scenario::RunLock::take(run_dir).map_err(|why| ViewError::new(run_dir, why))?;
     let (dir, name) = out::check(run_dir, out)?;
     let replay = build_replay(run_dir)?;
     out::write(&dir, &name, out, &replay.html)?;
