@@ -333,7 +333,8 @@ fn view_is_refused_while_a_run_holds_the_directory() {
     let run = softgrasp(&["run", &converging, "--out", o, "--duration", "0.02"]);
     assert!(run.status.success(), "{}", stderr(&run));
     let holder = Command::new("flock")
-        .args([dir.join(".run.lock").to_str().unwrap(), "sleep", "20"])
+        // -o: the lock stays with flock itself, not with the sleep it starts.
+        .args(["-o", dir.join(".run.lock").to_str().unwrap(), "sleep", "20"])
         .spawn()
         .expect("flock(1) runs");
     // Until the holder has the lock.

@@ -20,6 +20,7 @@ mod page;
 mod round;
 mod scene;
 
+use softgrasp_scenario::RunLock;
 use std::fmt;
 use std::path::Path;
 
@@ -94,9 +95,10 @@ pub fn build_replay(run_dir: &Path) -> Result<Replay, ViewError> {
 /// own files, a directory, or an existing file other than a replay (one with
 /// [`GENERATOR`] in its head).
 pub fn write_replay(run_dir: &Path, out: &Path) -> Result<Replay, ViewError> {
-    // No run replaces the directory while its files are read and the replay written.
-    let _lock =
-        softgrasp_scenario::RunLock::take(run_dir).map_err(|why| ViewError::new(run_dir, why))?;
+    // No run replaces the directory while its files are read and the replay written (none
+    // is taken, nor its file made, for what is no directory: build_replay refuses it).
+    let take = || RunLock::take(run_dir).map_err(|why| ViewError::new(run_dir, why));
+    let _lock = if run_dir.is_dir() { Some(take()?) } else { None };
     let (dir, name) = out::check(run_dir, out)?;
     let replay = build_replay(run_dir)?;
     out::write(&dir, &name, out, &replay.html)?;
