@@ -9,6 +9,8 @@ use std::fmt;
 pub const MAX_MESSAGE: usize = 400;
 /// Longest name or input line [`quoted`] shows, in characters.
 pub const MAX_NAME: usize = 120;
+/// Most names [`quoted_list`] shows.
+pub const MAX_LISTED: usize = 3;
 
 /// `s` with every run of whitespace replaced by one space, control characters escaped, and cut
 /// at [`MAX_MESSAGE`] characters.
@@ -21,6 +23,17 @@ pub fn one_line(s: &str) -> String {
 /// quotes.
 pub fn quoted(s: &str) -> String {
     format!("'{}'", cut(&escape(s), MAX_NAME))
+}
+
+/// The first [`MAX_LISTED`] names, each [`quoted`], comma-separated, then `… and N more` for
+/// the rest: a list of any length in a bounded message.
+pub fn quoted_list<'a>(names: impl IntoIterator<Item = &'a str>) -> String {
+    let mut names = names.into_iter();
+    let shown: Vec<String> = names.by_ref().take(MAX_LISTED).map(quoted).collect();
+    match names.count() {
+        0 => shown.join(", "),
+        more => format!("{}, … and {more} more", shown.join(", ")),
+    }
 }
 
 /// Control characters as `\u{..}` escapes, `\n` and `\t` as themselves escaped.
@@ -82,6 +95,17 @@ mod tests {
         assert_eq!(q.chars().count(), MAX_NAME + 3);
         assert_eq!(quoted("a\u{1b}[31mb"), "'a\\u{1b}[31mb'");
         assert_eq!(quoted("two\nlines"), "'two\\nlines'");
+    }
+
+    #[test]
+    fn lists_show_a_few_names_and_count_the_rest() {
+        assert_eq!(quoted_list(std::iter::empty()), "");
+        assert_eq!(quoted_list(["a", "b\n", "c"]), "'a', 'b\\n', 'c'");
+        let many: Vec<String> = (0..1000).map(|i| format!("j{i}")).collect();
+        assert_eq!(
+            quoted_list(many.iter().map(String::as_str)),
+            "'j0', 'j1', 'j2', … and 997 more"
+        );
     }
 
     #[test]
