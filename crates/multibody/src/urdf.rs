@@ -6,6 +6,7 @@ use crate::model::{
     BodyId, Frame, JointInfo, JointKind, JointLimits, JointMotion, MimicJoint, Model,
 };
 use nalgebra::{Matrix3, SymmetricEigen, Vector3};
+use softgrasp_message::{quoted, quoted_list};
 use softgrasp_spatial::{Inertia, Transform, so3};
 use std::collections::HashMap;
 use std::io::Read;
@@ -244,6 +245,11 @@ fn num(x: f64) -> String {
     }
 }
 
+/// `kind` and the name, quoted: `joint 'j1'`.
+fn named(kind: &str, name: &str) -> String {
+    format!("{kind} {}", quoted(name))
+}
+
 /// `value` of `attribute` when finite and within `[lo, hi]`, else the reason it is not.
 fn in_range(attribute: &str, value: f64, lo: f64, hi: f64, unit: &str) -> Result<f64, String> {
     if !value.is_finite() {
@@ -292,33 +298,33 @@ impl<'a> Builder<'a> {
             warnings: Vec::new(),
         };
         if robot.links.is_empty() {
-            return Err(b.err(format!("robot '{}'", robot.name), "has no <link>"));
+            return Err(b.err(named("robot", &robot.name), "has no <link>"));
         }
         for (i, link) in robot.links.iter().enumerate() {
             if b.links.insert(link.name.as_str(), i).is_some() {
-                return Err(b.err(format!("link '{}'", link.name), "is defined twice"));
+                return Err(b.err(named("link", &link.name), "is defined twice"));
             }
         }
         b.children = vec![Vec::new(); robot.links.len()];
         let mut parent_joint: Vec<Option<usize>> = vec![None; robot.links.len()];
         for (j, joint) in robot.joints.iter().enumerate() {
-            let element = format!("joint '{}'", joint.name);
+            let element = named("joint", &joint.name);
             if b.joints.insert(joint.name.as_str(), j).is_some() {
                 return Err(b.err(element, "is defined twice"));
             }
             let link = |name: &str| {
-                b.links
-                    .get(name)
-                    .copied()
-                    .ok_or_else(|| b.err(element.clone(), format!("link '{name}' does not exist")))
+                b.links.get(name).copied().ok_or_else(|| {
+                    b.err(element.clone(), format!("{} does not exist", named("link", name)))
+                })
             };
             let (parent, child) = (link(&joint.parent.link)?, link(&joint.child.link)?);
             if let Some(other) = parent_joint[child] {
                 return Err(b.err(
                     element,
                     format!(
-                        "link '{}' is already the child of joint '{}': closed kinematic loops are not supported",
-                        joint.child.link, robot.joints[other].name
+                        "{} is already the child of {}: closed kinematic loops are not supported",
+                        named("link", &joint.child.link),
+                        named("joint", &robot.joints[other].name)
                     ),
                 ));
             }
@@ -329,10 +335,10 @@ impl<'a> Builder<'a> {
             (0..robot.links.len()).filter(|&l| parent_joint[l].is_none()).collect();
         b.root = match roots.as_slice() {
             [r] => *r,
-            [] => return Err(b.err(format!("robot '{}'", robot.name), "has no root link (every link is a child): closed kinematic loops are not supported")),
+            [] => return Err(b.err(named("robot", &robot.name), "has no root link (every link is a child): closed kinematic loops are not supported")),
             many => {
-                let names: Vec<&str> = many.iter().map(|&l| robot.links[l].name.as_str()).collect();
-                return Err(b.err(format!("robot '{}'", robot.name), format!("has several root links ({}); a URDF is one tree", names.join(", "))));
+                let names = quoted_list(many.iter().map(|&l| robot.links[l].name.as_str()));
+                return Err(b.err(named("robot", &robot.name), format!("has several root links ({names}); a URDF is one tree")));
             }
         };
         Ok(b)
@@ -359,7 +365,7 @@ impl<'a> Builder<'a> {
         link: &urdf_rs::Link,
         on_world: bool,
     ) -> Result<Inertia, ModelError> {
-        let element = format!("link '{}' <inertial>", link.name);
+        let element = format!("{} <inertial>", named("link", &link.name));
         let inertial = &link.inertial;
         let x_LI = self.checked_pose(&element, &inertial.origin)?;
         let m = in_range("<mass> value", inertial.mass.value, 0.0, MAX_MASS, "kg")
@@ -438,7 +444,7 @@ impl<'a> Builder<'a> {
             .collect();
         while let Some((j, body, x_BL)) = stack.pop() {
             let joint = &robot.joints[j];
-            let element = format!("joint '{}'", joint.name);
+            let element = named("joint", &joint.name);
             let x_BJ = x_BL * self.checked_pose(&element, &joint.origin)?;
             let (child_body, x_child) = match self.joint_kind(joint)? {
                 None => (body, x_BJ),
@@ -468,8 +474,11 @@ impl<'a> Builder<'a> {
         }
         if let Some(lost) = robot.links.iter().find(|l| model.frame_id(&l.name).is_none()) {
             return Err(self.err(
-                format!("link '{}'", lost.name),
-                format!("is not connected to the root link '{}' (closed kinematic loops are not supported)", root.name),
+                named("link", &lost.name),
+                format!(
+                    "is not connected to the root {} (closed kinematic loops are not supported)",
+                    named("link", &root.name)
+                ),
             ));
         }
         self.assign_coordinates(&mut model, &body_joint)?;
@@ -503,21 +512,22 @@ impl<'a> Builder<'a> {
                 model.coordinates[b] = coordinate_of_joint[&j];
                 continue;
             };
-            let element = format!("joint '{}' <mimic>", joint.name);
+            let element = format!("{} <mimic>", named("joint", &joint.name));
             let master_name = mimic.joint.as_str();
+            let master_named = named("joint", master_name);
             let Some(&mj) = self.joints.get(master_name) else {
-                return Err(self.err(element, format!("joint '{master_name}' does not exist")));
+                return Err(self.err(element, format!("{master_named} does not exist")));
             };
             let master = &robot.joints[mj];
             let Some(&coordinate) = coordinate_of_joint.get(&mj) else {
                 let reason = if master.mimic.is_some() {
                     format!(
-                        "joint '{master_name}' is itself a mimic joint: chains of mimics are not supported"
+                        "{master_named} is itself a mimic joint: chains of mimics are not supported"
                     )
                 } else if master.joint_type == urdf_rs::JointType::Fixed {
-                    format!("joint '{master_name}' is fixed: only a moving joint can be mimicked")
+                    format!("{master_named} is fixed: only a moving joint can be mimicked")
                 } else {
-                    format!("joint '{master_name}' is not a moving joint of the tree")
+                    format!("{master_named} is not a moving joint of the tree")
                 };
                 return Err(self.err(element, reason));
             };
@@ -526,7 +536,7 @@ impl<'a> Builder<'a> {
                 return Err(self.err(
                     element,
                     format!(
-                        "joint '{master_name}' is {}continuous and this one is {}: a continuous joint can only mimic a continuous one (as in Pinocchio)",
+                        "{master_named} is {}continuous and this one is {}: a continuous joint can only mimic a continuous one (as in Pinocchio)",
                         if continuous(&master.joint_type) { "" } else { "not " },
                         if continuous(&joint.joint_type) { "" } else { "not" },
                     ),
@@ -563,9 +573,9 @@ impl<'a> Builder<'a> {
     /// `None` for a fixed joint; the motion of a moving one; an error for the rest.
     fn joint_kind(&self, joint: &urdf_rs::Joint) -> Result<Option<JointKind>, ModelError> {
         use urdf_rs::JointType as T;
-        let element = || format!("joint '{}'", joint.name);
+        let element = || named("joint", &joint.name);
         let axis = || {
-            let element = format!("joint '{}' <axis>", joint.name);
+            let element = format!("{} <axis>", named("joint", &joint.name));
             let a = joint.axis.xyz.0;
             for x in a {
                 in_range("xyz", x, -MAX_LENGTH, MAX_LENGTH, "")
@@ -601,7 +611,7 @@ impl<'a> Builder<'a> {
     fn joint_info(&self, joint: &urdf_rs::Joint, body: BodyId) -> Result<JointInfo, ModelError> {
         let continuous = joint.joint_type == urdf_rs::JointType::Continuous;
         let l = &joint.limit;
-        let element = format!("joint '{}' <limit>", joint.name);
+        let element = format!("{} <limit>", named("joint", &joint.name));
         let check = |attribute: &str, x: f64, lo: f64, hi: f64, unit: &str| {
             in_range(attribute, x, lo, hi, unit).map_err(|r| self.err(element.clone(), r))
         };
@@ -622,7 +632,7 @@ impl<'a> Builder<'a> {
         let (damping, friction) = match &joint.dynamics {
             None => (0.0, 0.0),
             Some(d) => {
-                let element = format!("joint '{}' <dynamics>", joint.name);
+                let element = format!("{} <dynamics>", named("joint", &joint.name));
                 let check = |attribute: &str, x: f64| {
                     in_range(attribute, x, 0.0, MAX_RATE, "")
                         .map_err(|r| self.err(element.clone(), r))
@@ -647,7 +657,7 @@ impl<'a> Builder<'a> {
     /// configuration-dependent singularity (two axes aligned at `q = 0`) is no reason.
     fn check_mass_matrix(&self, model: &Model) -> Result<(), ModelError> {
         let mut data = crate::Data::new(model);
-        let robot = || format!("robot '{}'", model.name);
+        let robot = || named("robot", &model.name);
         let size = |e: crate::SizeError| self.err(robot(), e.to_string());
         let zero = vec![0.0; model.nq()];
         let h = crate::crba(model, &mut data, &zero).map_err(size)?;
@@ -662,7 +672,7 @@ impl<'a> Builder<'a> {
                 } else {
                     "moves no mass at q = 0 (its links have no <inertial>, or all their mass lies on its axis): the mass matrix would be singular".to_string()
                 };
-                return Err(self.err(format!("joint '{}'", joint.name), reason));
+                return Err(self.err(named("joint", &joint.name), reason));
             }
         }
         let generic: Vec<f64> = (0..model.nq()).map(|i| (1.3 * i as f64 + 0.5).sin()).collect();

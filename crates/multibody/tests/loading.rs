@@ -101,7 +101,7 @@ fn broken_structure_is_refused() {
     let unknown = robot(&(link("a") + &joint("j", "revolute", "nowhere", "a", "")));
     assert!(refused(&unknown).contains("joint 'j': link 'nowhere' does not exist"));
     let two_roots = format!("<robot name=\"r\"><link name=\"base\"/>{}</robot>", link("loose"));
-    assert!(refused(&two_roots).contains("several root links (base, loose)"));
+    assert!(refused(&two_roots).contains("several root links ('base', 'loose')"));
     let duplicate = robot(&(link("a") + &link("a")));
     assert!(refused(&duplicate).contains("link 'a': is defined twice"));
     assert!(refused("<robot name=\"r\"><link name=").contains("not a readable URDF"));
@@ -202,6 +202,86 @@ fn hostile_input_is_refused_without_reading_it_all() {
     let err = Model::from_urdf_file(&big).unwrap_err().to_string();
     assert!(err.contains("is larger than 67108864 bytes (64 MiB)"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// Every name a loader error or warning shows is escaped and cut: a 1 MB duplicate name gives
+/// a line of 150 characters, a thousand root links a list of three and a count.
+#[test]
+fn names_in_messages_are_escaped_and_cut() {
+    let long = "x".repeat(1 << 20);
+    let cut = format!("'{}…'", "x".repeat(softgrasp_message::MAX_NAME));
+    let duplicate = robot(&(link(&long) + &link(&long)));
+    let text = refused(&duplicate);
+    assert_eq!(text, format!("test.urdf: link {cut}: is defined twice"));
+    assert!(text.chars().count() < 160, "{} characters", text.chars().count());
+    // XML allows C1 controls (U+009B, the terminal's CSI) raw and a newline as a reference.
+    let escaped = robot(&(link("a") + &joint("j&#10;k", "revolute", "base", "no\u{9b}31m", "")));
+    assert_eq!(refused(&escaped), "test.urdf: joint 'j\\nk': link 'no\\u{9b}31m' does not exist");
+    let roots = robot(&(1..1000).map(|i| format!("<link name=\"r{i}\"/>")).collect::<String>());
+    assert_eq!(
+        refused(&roots),
+        format!(
+            "test.urdf: robot 'r': has several root links ('base', 'r1', 'r2', … and {} more); a URDF is one tree",
+            997
+        )
+    );
+    // Every other message that shows a name: each name cut, the line bounded.
+    let long = "x".repeat(1000);
+    let j = |extra: &str| joint(&long, "revolute", "base", "a", extra);
+    let cases = [
+        robot(
+            &(link(&long).replace("value=\"1\"", "value=\"-1\"")
+                + &joint("j", "revolute", "base", &long, "")),
+        ),
+        robot(&(link("a") + &j("").replace("0 0 1", "0 0 0"))),
+        robot(&(link("a") + &j("").replace("lower=\"-1\"", "lower=\"2\""))),
+        robot(&(link("a") + &j("<dynamics damping=\"-1\"/>"))),
+        robot(&(link("a") + &j("<origin xyz=\"1e5 0 0\"/>"))),
+        robot(
+            &(link("a")
+                + &joint("j", "revolute", "base", "a", "")
+                + &link(&long)
+                + &joint(&long, "revolute", "a", &long, &format!("<mimic joint=\"{long}\"/>"))),
+        ),
+        robot(
+            &(link("a")
+                + &joint("j", "revolute", "base", "a", "")
+                + &link("b")
+                + &joint("k", "revolute", "a", "b", &format!("<mimic joint=\"{long}\"/>"))),
+        ),
+        robot(
+            &(link("a")
+                + &link(&long)
+                + &joint("j", "revolute", "base", "a", "")
+                + &joint("k", "revolute", "base", &long, "")
+                + &joint(&long, "revolute", "a", &long, "")),
+        ),
+        format!("<robot name=\"{long}\"><link name=\"{long}\"/><link name=\"b\"/></robot>"),
+        robot(
+            &(link(&long)
+                + &link("b")
+                + &joint("j", "revolute", &long, "b", "")
+                + &joint("k", "revolute", "b", &long, "")),
+        ),
+        robot(&("<link name=\"a\"/>".to_string() + &j(""))),
+    ];
+    let head = |text: &str| text.chars().take(300).collect::<String>();
+    for urdf in &cases {
+        let text = refused(urdf);
+        assert!(text.contains(&cut) && !text.contains(&"x".repeat(200)), "{}", head(&text));
+        assert!(text.chars().count() < 600, "{} characters: {}", text.chars().count(), head(&text));
+    }
+    let warned = robot(
+        &(link(&long).replace("izz=\"0.1\"", "izz=\"0.5\"")
+            + &joint("j", "revolute", "base", &long, "")),
+    );
+    let warning = &Model::from_urdf_str(&warned, "test.urdf").unwrap().warnings[0];
+    assert!(
+        warning.starts_with(&format!("test.urdf: link {cut} <inertial>: ")),
+        "{}",
+        head(warning)
+    );
+    assert!(warning.chars().count() < 400, "{warning}");
 }
 
 /// What the model never reads cannot refuse a URDF: visuals, collisions and materials (a
