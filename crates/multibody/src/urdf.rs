@@ -173,8 +173,8 @@ fn tags(text: &str) -> impl Iterator<Item = (usize, usize, Tag<'_>)> {
     })
 }
 
-/// Deepest element nesting of an XML text. An upper bound is all it needs to be: it only
-/// protects the recursive parser's stack.
+/// Deepest element nesting of an XML text, the root element at 1. An upper bound is all it
+/// needs to be: it only protects the recursive parser's stack.
 fn xml_depth(text: &str) -> usize {
     let (mut depth, mut max) = (0usize, 0usize);
     for (_, _, tag) in tags(text) {
@@ -183,8 +183,10 @@ fn xml_depth(text: &str) -> usize {
                 depth += 1;
                 max = max.max(depth);
             }
+            // One level below its parent, as an element with content.
+            Tag::SelfClosing(_) => max = max.max(depth + 1),
             Tag::Close => depth = depth.saturating_sub(1),
-            _ => {}
+            Tag::Other => {}
         }
     }
     max

@@ -284,6 +284,25 @@ fn names_in_messages_are_escaped_and_cut() {
     assert!(warning.chars().count() < 400, "{warning}");
 }
 
+/// Self-closing elements count as one level below their parent, as any element: 70 siblings
+/// are at depth 2, and 65 nested elements are refused whether the innermost has content.
+#[test]
+fn nesting_counts_every_element_once() {
+    let siblings = robot(&"<a/>".repeat(70));
+    assert_eq!(Model::from_urdf_str(&siblings, "test.urdf").unwrap().frames.len(), 1);
+    // `<robot>` is level 1, then `inner` levels of `<a>`, then the innermost element.
+    let nested = |inner: usize, innermost: &str| {
+        robot(&format!("{}{innermost}{}", "<a>".repeat(inner), "</a>".repeat(inner)))
+    };
+    for innermost in ["<b/>", "<b></b>"] {
+        Model::from_urdf_str(&nested(62, innermost), "test.urdf").unwrap();
+        assert_eq!(
+            refused(&nested(63, innermost)),
+            "test.urdf: XML elements nested deeper than 64 levels: not a URDF"
+        );
+    }
+}
+
 /// What the model never reads cannot refuse a URDF: visuals, collisions and materials (a
 /// `<texture/>` without a file, as in icub), and an unphysical inertia fixed to the world
 /// only warns. Limits beyond ±1e4 are how URDFs write "none".
