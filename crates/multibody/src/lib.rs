@@ -75,6 +75,6 @@ pub use kinematics::{
 };
 pub use model::{BodyId, Frame, FrameId, JointInfo, JointKind, JointLimits, MimicJoint, Model};
 pub use urdf::{
-    INERTIA_FLOOR_M2, LoadOptions, MAX_ANGLE, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_MULTIPLIER,
-    MAX_RATE, MAX_URDF_BYTES, MAX_XML_DEPTH,
+    INERTIA_FLOOR_M2, LoadOptions, MAX_ANGLE, MAX_INERTIA, MAX_LENGTH, MAX_LINKS, MAX_MASS,
+    MAX_MULTIPLIER, MAX_RATE, MAX_URDF_BYTES, MAX_XML_DEPTH,
 };

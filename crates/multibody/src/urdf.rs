@@ -16,6 +16,10 @@ use std::path::Path;
 pub const MAX_URDF_BYTES: u64 = 64 << 20;
 /// Deepest element nesting accepted (a URDF needs 4; the parser recurses per level).
 pub const MAX_XML_DEPTH: usize = 64;
+/// Most `<link>` elements, and most `<joint>` elements, of a URDF, counted before parsing:
+/// loading factors the mass matrix along the tree, `n³ / 3` on a chain of `n` moving joints
+/// (999 load in about 0.4 s in release; docs/dynamics.md).
+pub const MAX_LINKS: usize = 1000;
 /// Largest length (m) accepted in origins, axes and mimic offsets; a joint position limit
 /// beyond it (m or rad) is read as no limit.
 pub const MAX_LENGTH: f64 = 1e4;
@@ -91,11 +95,18 @@ impl Model {
         if text.len() as u64 > MAX_URDF_BYTES {
             return Err(read_err(format!("is larger than {MAX_URDF_BYTES} bytes (64 MiB)")));
         }
-        let depth = xml_depth(text);
-        if depth > MAX_XML_DEPTH {
+        let outline = outline(text);
+        if outline.depth > MAX_XML_DEPTH {
             return Err(read_err(format!(
                 "XML elements nested deeper than {MAX_XML_DEPTH} levels: not a URDF"
             )));
+        }
+        for (count, element) in [(outline.links, "link"), (outline.joints, "joint")] {
+            if count > MAX_LINKS {
+                return Err(read_err(format!(
+                    "has {count} <{element}> elements; at most {MAX_LINKS} are supported"
+                )));
+            }
         }
         let robot = urdf_rs::read_from_string(&without_unread_elements(text)).map_err(|e| {
             read_err(softgrasp_message::one_line(&format!("not a readable URDF: {e}")))
@@ -173,23 +184,42 @@ fn tags(text: &str) -> impl Iterator<Item = (usize, usize, Tag<'_>)> {
     })
 }
 
-/// Deepest element nesting of an XML text, the root element at 1. An upper bound is all it
-/// needs to be: it only protects the recursive parser's stack.
-fn xml_depth(text: &str) -> usize {
-    let (mut depth, mut max) = (0usize, 0usize);
+/// What a scan of an XML text tells before it is parsed.
+#[derive(Debug, PartialEq)]
+struct Outline {
+    /// Deepest element nesting, the root element at 1 (an upper bound is all it needs to be:
+    /// it only protects the recursive parser's stack).
+    depth: usize,
+    /// `<link>` elements directly inside the root element.
+    links: usize,
+    /// `<joint>` elements directly inside the root element (not a transmission's).
+    joints: usize,
+}
+
+/// The [`Outline`] of an XML text, in one linear scan.
+fn outline(text: &str) -> Outline {
+    let (mut depth, mut outline) = (0usize, Outline { depth: 0, links: 0, joints: 0 });
     for (_, _, tag) in tags(text) {
-        match tag {
-            Tag::Open(_) => {
-                depth += 1;
-                max = max.max(depth);
+        let (Tag::Open(name) | Tag::SelfClosing(name)) = tag else {
+            if tag == Tag::Close {
+                depth = depth.saturating_sub(1);
             }
-            // One level below its parent, as an element with content.
-            Tag::SelfClosing(_) => max = max.max(depth + 1),
-            Tag::Close => depth = depth.saturating_sub(1),
-            Tag::Other => {}
+            continue;
+        };
+        // A self-closing element is at one level below its parent, as an open one.
+        outline.depth = outline.depth.max(depth + 1);
+        if depth == 1 {
+            match name {
+                "link" => outline.links += 1,
+                "joint" => outline.joints += 1,
+                _ => {}
+            }
+        }
+        if matches!(tag, Tag::Open(_)) {
+            depth += 1;
         }
     }
-    max
+    outline
 }
 
 /// Elements the model never reads: removed before parsing, so that their contents (meshes,
@@ -439,6 +469,9 @@ impl<'a> Builder<'a> {
         });
         // The root link's own inertial is checked, although it moves nothing.
         self.link_inertia(root, true)?;
+        // The links reached from the root (each at most once: every link has one parent).
+        let mut reached = vec![false; robot.links.len()];
+        reached[self.root] = true;
         let mut stack: Vec<(usize, Option<BodyId>, Transform)> = self.children[self.root]
             .iter()
             .rev()
@@ -462,6 +495,7 @@ impl<'a> Builder<'a> {
             };
             let child = self.links[joint.child.link.as_str()];
             let child_link = &robot.links[child];
+            reached[child] = true;
             // Links fixed to the world carry no dynamics; all others add to their body.
             let inertia = self.link_inertia(child_link, child_body.is_none())?;
             if let Some(cb) = child_body {
@@ -474,9 +508,9 @@ impl<'a> Builder<'a> {
             });
             stack.extend(self.children[child].iter().rev().map(|&c| (c, child_body, x_child)));
         }
-        if let Some(lost) = robot.links.iter().find(|l| model.frame_id(&l.name).is_none()) {
+        if let Some(lost) = reached.iter().position(|r| !r) {
             return Err(self.err(
-                named("link", &lost.name),
+                named("link", &robot.links[lost].name),
                 format!(
                     "is not connected to the root {} (closed kinematic loops are not supported)",
                     named("link", &root.name)
@@ -678,13 +712,28 @@ impl<'a> Builder<'a> {
             }
         }
         let generic: Vec<f64> = (0..model.nq()).map(|i| (1.3 * i as f64 + 0.5).sin()).collect();
-        let h = crate::crba(model, &mut data, &generic).map_err(size)?;
-        if h.clone().cholesky().is_none() {
+        crate::crba(model, &mut data, &generic).map_err(size)?;
+        // Along the tree: Σ depth² instead of a dense factorization's n³ / 3.
+        if crate::factor_mass_matrix(model, &mut data).is_err() {
             return Err(self.err(
                 robot(),
                 "the mass matrix is not positive definite (at q_i = sin(1.3 i + 0.5)): an inertia is not positive semi-definite",
             ));
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_outline_counts_levels_and_the_root_children() {
+        let text = "<?xml version=\"1.0\"?><robot><link name=\"a\"/><link><inertial><origin/>\
+                    </inertial></link><joint/><transmission><joint/></transmission><!-- <link/> -->\
+                    </robot>";
+        assert_eq!(outline(text), Outline { depth: 4, links: 2, joints: 1 });
+        assert_eq!(outline(&"<a/>".repeat(70)).depth, 1);
     }
 }

@@ -204,8 +204,33 @@ fn hostile_input_is_refused_without_reading_it_all() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// More than [`mb::MAX_LINKS`] links or joints are refused before the file is parsed (the
+/// garbage at the end would make the parser refuse it otherwise); exactly that many load.
+#[test]
+fn too_many_links_or_joints_are_refused_before_parsing() {
+    let n = mb::MAX_LINKS;
+    let fixed = |i: usize| {
+        format!(
+            "<link name=\"l{i}\"/><joint name=\"j{i}\" type=\"fixed\"><parent link=\"{}\"/><child link=\"l{i}\"/></joint>",
+            if i == 1 { "base".to_string() } else { format!("l{}", i - 1) }
+        )
+    };
+    let at_limit = robot(&(1..n).map(fixed).collect::<String>());
+    assert_eq!(Model::from_urdf_str(&at_limit, "test.urdf").unwrap().frames.len(), n);
+    let over = robot(&(1..=n).map(fixed).collect::<String>()) + "<unclosed";
+    let over_by_one = |element: &str| {
+        format!("test.urdf: has {} <{element}> elements; at most {n} are supported", n + 1)
+    };
+    assert_eq!(refused(&over), over_by_one("link"));
+    let joints = robot(&"<joint name=\"j\" type=\"fixed\"/>".repeat(n + 1)) + "<unclosed";
+    assert_eq!(refused(&joints), over_by_one("joint"));
+    // A transmission's <joint> is not one of the robot's.
+    let transmissions = "<transmission name=\"t\"><joint name=\"j\"/></transmission>".repeat(n + 1);
+    assert_eq!(Model::from_urdf_str(&robot(&transmissions), "test.urdf").unwrap().nv(), 0);
+}
+
 /// Every name a loader error or warning shows is escaped and cut: a 1 MB duplicate name gives
-/// a line of 150 characters, a thousand root links a list of three and a count.
+/// a line of 150 characters, [`mb::MAX_LINKS`] root links a list of three and a count.
 #[test]
 fn names_in_messages_are_escaped_and_cut() {
     let long = "x".repeat(1 << 20);
@@ -217,12 +242,13 @@ fn names_in_messages_are_escaped_and_cut() {
     // XML allows C1 controls (U+009B, the terminal's CSI) raw and a newline as a reference.
     let escaped = robot(&(link("a") + &joint("j&#10;k", "revolute", "base", "no\u{9b}31m", "")));
     assert_eq!(refused(&escaped), "test.urdf: joint 'j\\nk': link 'no\\u{9b}31m' does not exist");
-    let roots = robot(&(1..1000).map(|i| format!("<link name=\"r{i}\"/>")).collect::<String>());
+    let roots =
+        robot(&(1..mb::MAX_LINKS).map(|i| format!("<link name=\"r{i}\"/>")).collect::<String>());
     assert_eq!(
         refused(&roots),
         format!(
             "test.urdf: robot 'r': has several root links ('base', 'r1', 'r2', … and {} more); a URDF is one tree",
-            997
+            mb::MAX_LINKS - 3
         )
     );
     // Every other message that shows a name: each name cut, the line bounded.
@@ -301,6 +327,22 @@ fn nesting_counts_every_element_once() {
             "test.urdf: XML elements nested deeper than 64 levels: not a URDF"
         );
     }
+}
+
+/// `H` positive on its diagonal at `q = 0` but indefinite (two coaxial joints, the first
+/// link's moment about the axis negative) is refused by the check at a generic `q`.
+#[test]
+fn an_indefinite_mass_matrix_is_refused() {
+    let urdf = robot(
+        &(link("a").replace("izz=\"0.1\"", "izz=\"-0.05\"")
+            + &joint("j1", "revolute", "base", "a", "")
+            + &link("b")
+            + &joint("j2", "revolute", "a", "b", "")),
+    );
+    assert_eq!(
+        refused(&urdf),
+        "test.urdf: robot 'r': the mass matrix is not positive definite (at q_i = sin(1.3 i + 0.5)): an inertia is not positive semi-definite"
+    );
 }
 
 /// What the model never reads cannot refuse a URDF: visuals, collisions and materials (a
