@@ -37,6 +37,17 @@ pub enum ContactError {
         /// Index of the plane in the input.
         plane: usize,
     },
+    /// An input has more elements than its construction handles in bounded time
+    /// ([`crate::MAX_FACES`], [`crate::MAX_SECTION_SIDES`], [`crate::MAX_VERTICES`]).
+    #[error("{found} {what} given, more than the {max} supported")]
+    TooMany {
+        /// What was counted.
+        what: &'static str,
+        /// How many were given.
+        found: usize,
+        /// The most accepted.
+        max: usize,
+    },
     /// The vertices do not span a solid (fewer than four, or all coplanar).
     #[error("the vertex set does not span a solid (fewer than 4 points or all coplanar)")]
     Degenerate,
@@ -123,6 +134,7 @@ impl ContactError {
             Self::OriginNotInside { .. } => "OriginNotInside",
             Self::Unbounded => "Unbounded",
             Self::RedundantPlane { .. } => "RedundantPlane",
+            Self::TooMany { .. } => "TooMany",
             Self::Degenerate => "Degenerate",
             Self::NotConvex { .. } => "NotConvex",
             Self::InvalidExternalAngles { .. } => "InvalidExternalAngles",

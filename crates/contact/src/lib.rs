@@ -59,7 +59,7 @@ pub use error::ContactError;
 pub use fingertip::{DEFAULT_TWIST_VISCOSITY, Fingertip, FingertipKinematics};
 pub use nalgebra;
 pub use object::{ObjectState, RigidObject};
-pub use polyhedron::{Face, FacePolygon, Polyhedron};
+pub use polyhedron::{Face, FacePolygon, MAX_FACES, MAX_SECTION_SIDES, MAX_VERTICES, Polyhedron};
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]

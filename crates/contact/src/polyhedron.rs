@@ -10,6 +10,21 @@ use std::collections::HashSet;
 use crate::ContactError;
 use crate::hull::Triangle;
 
+/// Most planes [`Polyhedron::from_planes`] accepts: it tries every triple against every plane
+/// (`n⁴ / 6` at worst, when all meet in one point).
+pub const MAX_FACES: usize = 150;
+/// Most sides of a [`Polyhedron::prism`] cross-section (`n³` at worst).
+pub const MAX_SECTION_SIDES: usize = 500;
+/// Most points [`Polyhedron::from_vertices`] accepts: quickhull is `O(n log n)`, but a face of
+/// `k` points that spans (almost) no area, a sliver of nearly collinear points, is searched for
+/// a spanning triple in `k³ / 6`.
+pub const MAX_VERTICES: usize = 1000;
+
+/// `Err(TooMany)` when `found > max`.
+fn at_most(what: &'static str, found: usize, max: usize) -> Result<(), ContactError> {
+    if found > max { Err(ContactError::TooMany { what, found, max }) } else { Ok(()) }
+}
+
 /// Relative tolerance of the geometric predicates (coplanarity, coincidence), scaled by the
 /// size of the object.
 const REL_TOL: f64 = 1e-9;
@@ -152,9 +167,16 @@ impl Polyhedron {
     /// order (face `f` is plane `f`). Normals need not be unit (the plane is `nᵀ p = Y`, stored
     /// normalized); offsets must be positive.
     ///
-    /// Errors: a non-finite number, a zero normal, an offset `≤ 0`, planes that do not bound a
-    /// finite solid, or a plane that is not a face of positive area (redundant or repeated).
+    /// Errors: more than [`MAX_FACES`] planes, a non-finite number, a zero normal, an offset
+    /// `≤ 0`, planes that do not bound a finite solid, or a plane that is not a face of positive
+    /// area (redundant or repeated).
     pub fn from_planes(planes: &[(Vector3<f64>, f64)]) -> Result<Self, ContactError> {
+        at_most("planes", planes.len(), MAX_FACES)?;
+        Self::intersection(planes)
+    }
+
+    /// [`Polyhedron::from_planes`] without the count's limit.
+    fn intersection(planes: &[(Vector3<f64>, f64)]) -> Result<Self, ContactError> {
         let mut unit = Vec::with_capacity(planes.len());
         for (f, (n, y)) in planes.iter().enumerate() {
             if !n.iter().all(|c| c.is_finite()) || !y.is_finite() {
@@ -231,10 +253,11 @@ impl Polyhedron {
     /// lexicographically first triple of their points' indices that spans them (as a search
     /// over all point triples would find them).
     ///
-    /// Errors: a non-finite coordinate, fewer than four points or all coplanar, a point that is
-    /// not a hull corner (inside, on a face or edge, or repeated), or an origin not strictly
-    /// inside.
+    /// Errors: more than [`MAX_VERTICES`] points, a non-finite coordinate, fewer than four
+    /// points or all coplanar, a point that is not a hull corner (inside, on a face or edge, or
+    /// repeated), or an origin not strictly inside.
     pub fn from_vertices(vertices_O: &[Vector3<f64>]) -> Result<Self, ContactError> {
+        at_most("vertices", vertices_O.len(), MAX_VERTICES)?;
         if !vertices_O.iter().all(|v| v.iter().all(|c| c.is_finite())) {
             return Err(ContactError::NonFinite { what: "vertex" });
         }
@@ -278,8 +301,9 @@ impl Polyhedron {
     ///
     /// For Table I (`Y = 0.092, 0.048, 0.048`, `θ_t = 1.833, 1.833, 2.618`) this is an
     /// isosceles triangle with the base (face 0) parallel to `x`, the symmetry axis along `z`
-    /// and the 30° apex at `+z` (docs/model.md §6).
+    /// and the 30° apex at `+z` (docs/model.md §6). At most [`MAX_SECTION_SIDES`] sides.
     pub fn prism(cross_section: &[(f64, f64)], length: f64) -> Result<Self, ContactError> {
+        at_most("cross-section sides", cross_section.len(), MAX_SECTION_SIDES)?;
         if !length.is_finite() || length <= 0.0 {
             return Err(ContactError::InvalidParameter {
                 name: "prism length",
@@ -305,7 +329,7 @@ impl Polyhedron {
         }
         planes.push((Vector3::y(), 0.5 * length));
         planes.push((-Vector3::y(), 0.5 * length));
-        Self::from_planes(&planes)
+        Self::intersection(&planes)
     }
 
     /// The faces.
@@ -429,14 +453,24 @@ fn hull_faces(points: &[Vector3<f64>], tol: Tol) -> Result<Vec<HullFace>, Contac
     Ok(keyed.into_iter().map(|(_, face)| face).collect())
 }
 
-/// The lexicographically first triple of `indices` (ascending) whose points span an area.
+/// The lexicographically first triple of `indices` (ascending) whose points span an area:
+/// `k³ / 6` tests on a face of `k` points that spans none.
+///
+/// A second point so close to the first that no third could span an area with them
+/// (`|u × v| ≤ |u| |v|`, with a margin for round-off) is skipped without a scan: copies of one
+/// point (refused later, but first on every face around it) would cost `k²` each.
 fn first_spanning_triple(
     points: &[Vector3<f64>],
     indices: &[usize],
     tol: Tol,
 ) -> Option<[usize; 3]> {
     for (a, &i) in indices.iter().enumerate() {
+        let reach = indices[a + 1..].iter().map(|&k| (points[k] - points[i]).norm());
+        let reach = reach.fold(0.0, f64::max);
         for (b, &j) in indices.iter().enumerate().skip(a + 1) {
+            if (points[j] - points[i]).norm() * reach <= 0.5 * tol.area {
+                continue;
+            }
             for &k in &indices[b + 1..] {
                 if (points[j] - points[i]).cross(&(points[k] - points[i])).norm() > tol.area {
                     return Some([i, j, k]);

@@ -3,7 +3,9 @@
 
 use nalgebra::{Matrix3, Vector2, Vector3};
 use proptest::prelude::*;
-use softgrasp_contact::{ContactError, Polyhedron, RigidObject};
+use softgrasp_contact::{
+    ContactError, MAX_FACES, MAX_SECTION_SIDES, MAX_VERTICES, Polyhedron, RigidObject,
+};
 
 const TABLE_I: [(f64, f64); 3] = [(0.092, 1.833), (0.048, 1.833), (0.048, 2.618)];
 
@@ -266,13 +268,13 @@ fn spatial_rotation() -> Matrix3<f64> {
     softgrasp_spatial::so3::exp(&Vector3::new(0.3, -1.1, 0.7))
 }
 
-/// Quickhull: the hull of 1,000 and 10,000 points on a sphere takes well under seconds (the
-/// old search over point triples took minutes for 1,000), every point a corner, Euler's
+/// Quickhull: the hull of up to [`MAX_VERTICES`] points on a sphere takes well under seconds
+/// (the old search over point triples took minutes for 1,000), every point a corner, Euler's
 /// formula holding; the same cloud with one point inside is refused as fast.
 #[test]
 fn large_hulls_are_fast() {
     let mut rng = softgrasp_testkit::Rng::new(11);
-    for n in [1_000, 10_000] {
+    for n in [MAX_VERTICES / 2, MAX_VERTICES - 1] {
         let mut points: Vec<Vector3<f64>> = Vec::with_capacity(n);
         while points.len() < n {
             let v = Vector3::new(rng.signed(), rng.signed(), rng.signed());
@@ -295,4 +297,36 @@ fn large_hulls_are_fast() {
         assert_eq!(err, ContactError::NotConvex { vertex: n });
         assert!(start.elapsed().as_secs_f64() < 10.0);
     }
+}
+
+/// `n` directions spread over the sphere (a Fibonacci lattice).
+fn spread_directions(n: usize) -> Vec<Vector3<f64>> {
+    let turn = std::f64::consts::PI * (3.0 - 5f64.sqrt());
+    (0..n)
+        .map(|i| {
+            let y = 1.0 - 2.0 * (i as f64 + 0.5) / n as f64;
+            let r = (1.0 - y * y).sqrt();
+            let a = turn * i as f64;
+            Vector3::new(r * a.cos(), y, r * a.sin())
+        })
+        .collect()
+}
+
+/// One element over a count limit is refused before any geometry (the shapes would be valid);
+/// at the limit they are built, a prism's planes beyond [`MAX_FACES`] included.
+#[test]
+fn shapes_over_their_size_limits_are_refused_at_once() {
+    let planes = |n| spread_directions(n).into_iter().map(|d| (d, 1.0)).collect::<Vec<_>>();
+    assert_eq!(Polyhedron::from_planes(&planes(MAX_FACES)).unwrap().faces().len(), MAX_FACES);
+    let err = Polyhedron::from_planes(&planes(MAX_FACES + 1)).unwrap_err();
+    assert_eq!(err, ContactError::TooMany { what: "planes", found: 151, max: 150 });
+    assert_eq!(err.to_string(), "151 planes given, more than the 150 supported");
+    assert_eq!(err.kind(), "TooMany");
+    let err = Polyhedron::from_vertices(&spread_directions(MAX_VERTICES + 1)).unwrap_err();
+    assert_eq!(err.to_string(), "1001 vertices given, more than the 1000 supported");
+    let section = |n: usize| vec![(0.05, std::f64::consts::TAU / n as f64); n];
+    let prism = Polyhedron::prism(&section(MAX_FACES), 0.1).unwrap();
+    assert_eq!(prism.faces().len(), MAX_FACES + 2);
+    let err = Polyhedron::prism(&section(MAX_SECTION_SIDES + 1), 0.1).unwrap_err();
+    assert_eq!(err.to_string(), "501 cross-section sides given, more than the 500 supported");
 }

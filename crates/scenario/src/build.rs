@@ -238,7 +238,20 @@ impl ShapeSpec {
                 Polyhedron::from_vertices(&v)
             }
         }
-        .map_err(|e| ("object.shape", e.to_string()))
+        .map_err(|e| {
+            // A list too long for its construction: the list itself.
+            let field = match (&e, self) {
+                (ContactError::TooMany { .. }, ShapeSpec::Prism { .. }) => {
+                    "object.shape.cross_section"
+                }
+                (ContactError::TooMany { .. }, ShapeSpec::Planes { .. }) => "object.shape.normals",
+                (ContactError::TooMany { .. }, ShapeSpec::Vertices { .. }) => {
+                    "object.shape.vertices"
+                }
+                _ => "object.shape",
+            };
+            (field, e.to_string())
+        })
     }
 }
 
