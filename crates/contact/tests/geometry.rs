@@ -330,3 +330,21 @@ fn shapes_over_their_size_limits_are_refused_at_once() {
     let err = Polyhedron::prism(&section(MAX_SECTION_SIDES + 1), 0.1).unwrap_err();
     assert_eq!(err.to_string(), "501 cross-section sides given, more than the 500 supported");
 }
+
+/// Copies of one point come first on every face around it: at [`MAX_VERTICES`], half of them
+/// copies of a cone's apex, the first copy is refused as fast as a hull of distinct points (the
+/// search for each face's spanning triple skips them instead of scanning the face for each).
+#[test]
+fn many_copies_of_a_corner_are_refused_fast() {
+    let copies = MAX_VERTICES / 2;
+    let mut points = vec![Vector3::new(0.0, 1.0, 0.0); copies];
+    points.extend((0..MAX_VERTICES - copies).map(|k| {
+        let a = std::f64::consts::TAU * k as f64 / (MAX_VERTICES - copies) as f64;
+        Vector3::new(a.cos(), -0.5, a.sin())
+    }));
+    let start = std::time::Instant::now();
+    assert_eq!(Polyhedron::from_vertices(&points), Err(ContactError::NotConvex { vertex: 1 }));
+    let elapsed = start.elapsed().as_secs_f64();
+    eprintln!("{copies} copies of the apex of a cone of {MAX_VERTICES} points: {elapsed:.3} s");
+    assert!(elapsed < 10.0, "{elapsed} s");
+}
