@@ -3,6 +3,7 @@
 use crate::input::{MAX_A, MAX_GRAVITY, MAX_Q, MAX_V, joint_vector, load_model, vector3};
 use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
 use serde::Serialize;
+use softgrasp_message::quoted;
 use softgrasp_multibody::{self as mb, Data, Model};
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -95,7 +96,11 @@ pub fn run(args: &Args) -> Result<(), String> {
         .iter()
         .map(|name| {
             model.frame_id(name).map(|id| (name.clone(), id)).ok_or_else(|| {
-                format!("--frame '{name}': {} has no link of that name", args.urdf.display())
+                format!(
+                    "--frame {}: {} has no link of that name",
+                    quoted(name),
+                    args.urdf.display()
+                )
             })
         })
         .collect::<Result<Vec<_>, String>>()?;

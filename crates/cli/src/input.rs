@@ -1,6 +1,7 @@
 //! Parsing and checking command-line inputs, with one-line errors naming the option.
 
 use nalgebra::Vector3;
+use softgrasp_message::{quoted, quoted_list};
 use softgrasp_multibody::{LoadOptions, Model};
 use std::path::Path;
 
@@ -42,14 +43,15 @@ pub fn parse_csv(option: &str, text: &str) -> Result<Vec<f64>, String> {
             let s = s.trim();
             match s.parse::<f64>() {
                 Ok(x) if x.is_finite() => Ok(x),
-                Ok(_) => Err(format!("{option}: '{s}' is not a finite number")),
-                Err(_) => Err(format!("{option}: '{s}' is not a number")),
+                Ok(_) => Err(format!("{option}: {} is not a finite number", quoted(s))),
+                Err(_) => Err(format!("{option}: {} is not a number", quoted(s))),
             }
         })
         .collect()
 }
 
-/// A joint-space vector: `nv` numbers within `±max`, or zeros when the option is absent.
+/// A joint-space vector: `nv` numbers within `±max`, or zeros when the option is absent; of
+/// the wrong length, refused naming the first joints.
 pub fn joint_vector(
     option: &str,
     text: Option<&str>,
@@ -59,12 +61,11 @@ pub fn joint_vector(
     let Some(text) = text else { return Ok(vec![0.0; model.nv()]) };
     let values = parse_bounded(option, text, max)?;
     if values.len() != model.nv() {
-        let names: Vec<&str> = model.joint_names().collect();
         return Err(format!(
             "{option}: {} numbers given, the model has {} joints ({})",
             values.len(),
             model.nv(),
-            names.join(", ")
+            quoted_list(model.joint_names())
         ));
     }
     Ok(values)
