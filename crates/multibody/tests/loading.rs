@@ -101,7 +101,7 @@ fn broken_structure_is_refused() {
     let unknown = robot(&(link("a") + &joint("j", "revolute", "nowhere", "a", "")));
     assert!(refused(&unknown).contains("joint 'j': link 'nowhere' does not exist"));
     let two_roots = format!("<robot name=\"r\"><link name=\"base\"/>{}</robot>", link("loose"));
-    assert!(refused(&two_roots).contains("several root links (base, loose)"));
+    assert!(refused(&two_roots).contains("several root links ('base', 'loose')"));
     let duplicate = robot(&(link("a") + &link("a")));
     assert!(refused(&duplicate).contains("link 'a': is defined twice"));
     assert!(refused("<robot name=\"r\"><link name=").contains("not a readable URDF"));
@@ -202,6 +202,147 @@ fn hostile_input_is_refused_without_reading_it_all() {
     let err = Model::from_urdf_file(&big).unwrap_err().to_string();
     assert!(err.contains("is larger than 67108864 bytes (64 MiB)"), "{err}");
     std::fs::remove_dir_all(&dir).unwrap();
+}
+
+/// More than [`mb::MAX_LINKS`] links or joints are refused before the file is parsed (the
+/// garbage at the end would make the parser refuse it otherwise); exactly that many load.
+#[test]
+fn too_many_links_or_joints_are_refused_before_parsing() {
+    let n = mb::MAX_LINKS;
+    let fixed = |i: usize| {
+        format!(
+            "<link name=\"l{i}\"/><joint name=\"j{i}\" type=\"fixed\"><parent link=\"{}\"/><child link=\"l{i}\"/></joint>",
+            if i == 1 { "base".to_string() } else { format!("l{}", i - 1) }
+        )
+    };
+    let at_limit = robot(&(1..n).map(fixed).collect::<String>());
+    assert_eq!(Model::from_urdf_str(&at_limit, "test.urdf").unwrap().frames.len(), n);
+    let over = robot(&(1..=n).map(fixed).collect::<String>()) + "<unclosed";
+    let over_by_one = |element: &str| {
+        format!("test.urdf: has {} <{element}> elements; at most {n} are supported", n + 1)
+    };
+    assert_eq!(refused(&over), over_by_one("link"));
+    let joints = robot(&"<joint name=\"j\" type=\"fixed\"/>".repeat(n + 1)) + "<unclosed";
+    assert_eq!(refused(&joints), over_by_one("joint"));
+    // A transmission's <joint> is not one of the robot's.
+    let transmissions = "<transmission name=\"t\"><joint name=\"j\"/></transmission>".repeat(n + 1);
+    assert_eq!(Model::from_urdf_str(&robot(&transmissions), "test.urdf").unwrap().nv(), 0);
+}
+
+/// Every name a loader error or warning shows is escaped and cut: a 1 MB duplicate name gives
+/// a line of 150 characters, [`mb::MAX_LINKS`] root links a list of three and a count.
+#[test]
+fn names_in_messages_are_escaped_and_cut() {
+    let long = "x".repeat(1 << 20);
+    let cut = format!("'{}…'", "x".repeat(softgrasp_message::MAX_NAME));
+    let duplicate = robot(&(link(&long) + &link(&long)));
+    let text = refused(&duplicate);
+    assert_eq!(text, format!("test.urdf: link {cut}: is defined twice"));
+    assert!(text.chars().count() < 160, "{} characters", text.chars().count());
+    // XML allows C1 controls (U+009B, the terminal's CSI) raw and a newline as a reference.
+    let escaped = robot(&(link("a") + &joint("j&#10;k", "revolute", "base", "no\u{9b}31m", "")));
+    assert_eq!(refused(&escaped), "test.urdf: joint 'j\\nk': link 'no\\u{9b}31m' does not exist");
+    let roots =
+        robot(&(1..mb::MAX_LINKS).map(|i| format!("<link name=\"r{i}\"/>")).collect::<String>());
+    assert_eq!(
+        refused(&roots),
+        format!(
+            "test.urdf: robot 'r': has several root links ('base', 'r1', 'r2', … and {} more); a URDF is one tree",
+            mb::MAX_LINKS - 3
+        )
+    );
+    // Every other message that shows a name: each name cut, the line bounded.
+    let long = "x".repeat(1000);
+    let j = |extra: &str| joint(&long, "revolute", "base", "a", extra);
+    let cases = [
+        robot(
+            &(link(&long).replace("value=\"1\"", "value=\"-1\"")
+                + &joint("j", "revolute", "base", &long, "")),
+        ),
+        robot(&(link("a") + &j("").replace("0 0 1", "0 0 0"))),
+        robot(&(link("a") + &j("").replace("lower=\"-1\"", "lower=\"2\""))),
+        robot(&(link("a") + &j("<dynamics damping=\"-1\"/>"))),
+        robot(&(link("a") + &j("<origin xyz=\"1e5 0 0\"/>"))),
+        robot(
+            &(link("a")
+                + &joint("j", "revolute", "base", "a", "")
+                + &link(&long)
+                + &joint(&long, "revolute", "a", &long, &format!("<mimic joint=\"{long}\"/>"))),
+        ),
+        robot(
+            &(link("a")
+                + &joint("j", "revolute", "base", "a", "")
+                + &link("b")
+                + &joint("k", "revolute", "a", "b", &format!("<mimic joint=\"{long}\"/>"))),
+        ),
+        robot(
+            &(link("a")
+                + &link(&long)
+                + &joint("j", "revolute", "base", "a", "")
+                + &joint("k", "revolute", "base", &long, "")
+                + &joint(&long, "revolute", "a", &long, "")),
+        ),
+        format!("<robot name=\"{long}\"><link name=\"{long}\"/><link name=\"b\"/></robot>"),
+        robot(
+            &(link(&long)
+                + &link("b")
+                + &joint("j", "revolute", &long, "b", "")
+                + &joint("k", "revolute", "b", &long, "")),
+        ),
+        robot(&("<link name=\"a\"/>".to_string() + &j(""))),
+    ];
+    let head = |text: &str| text.chars().take(300).collect::<String>();
+    for urdf in &cases {
+        let text = refused(urdf);
+        assert!(text.contains(&cut) && !text.contains(&"x".repeat(200)), "{}", head(&text));
+        assert!(text.chars().count() < 600, "{} characters: {}", text.chars().count(), head(&text));
+    }
+    let warned = robot(
+        &(link(&long).replace("izz=\"0.1\"", "izz=\"0.5\"")
+            + &joint("j", "revolute", "base", &long, "")),
+    );
+    let warning = &Model::from_urdf_str(&warned, "test.urdf").unwrap().warnings[0];
+    assert!(
+        warning.starts_with(&format!("test.urdf: link {cut} <inertial>: ")),
+        "{}",
+        head(warning)
+    );
+    assert!(warning.chars().count() < 400, "{warning}");
+}
+
+/// Self-closing elements count as one level below their parent, as any element: 70 siblings
+/// are at depth 2, and 65 nested elements are refused whether the innermost has content.
+#[test]
+fn nesting_counts_every_element_once() {
+    let siblings = robot(&"<a/>".repeat(70));
+    assert_eq!(Model::from_urdf_str(&siblings, "test.urdf").unwrap().frames.len(), 1);
+    // `<robot>` is level 1, then `inner` levels of `<a>`, then the innermost element.
+    let nested = |inner: usize, innermost: &str| {
+        robot(&format!("{}{innermost}{}", "<a>".repeat(inner), "</a>".repeat(inner)))
+    };
+    for innermost in ["<b/>", "<b></b>"] {
+        Model::from_urdf_str(&nested(62, innermost), "test.urdf").unwrap();
+        assert_eq!(
+            refused(&nested(63, innermost)),
+            "test.urdf: XML elements nested deeper than 64 levels: not a URDF"
+        );
+    }
+}
+
+/// `H` positive on its diagonal at `q = 0` but indefinite (two coaxial joints, the first
+/// link's moment about the axis negative) is refused by the check at a generic `q`.
+#[test]
+fn an_indefinite_mass_matrix_is_refused() {
+    let urdf = robot(
+        &(link("a").replace("izz=\"0.1\"", "izz=\"-0.05\"")
+            + &joint("j1", "revolute", "base", "a", "")
+            + &link("b")
+            + &joint("j2", "revolute", "a", "b", "")),
+    );
+    assert_eq!(
+        refused(&urdf),
+        "test.urdf: robot 'r': the mass matrix is not positive definite (at q_i = sin(1.3 i + 0.5)): an inertia is not positive semi-definite"
+    );
 }
 
 /// What the model never reads cannot refuse a URDF: visuals, collisions and materials (a
