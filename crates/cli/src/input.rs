@@ -5,12 +5,7 @@ use softgrasp_message::{quoted, quoted_list};
 use softgrasp_multibody::{LoadOptions, Model};
 use std::path::Path;
 
-/// Largest `|q_i|` accepted (rad or m).
-pub const MAX_Q: f64 = 1e4;
-/// Largest `|v_i|` accepted (rad/s or m/s).
-pub const MAX_V: f64 = 1e4;
-/// Largest `|a_i|` accepted (rad/s² or m/s²).
-pub const MAX_A: f64 = 1e6;
+pub use softgrasp_multibody::{MAX_A, MAX_Q, MAX_V};
 pub use softgrasp_scenario::MAX_GRAVITY;
 
 /// Load a URDF (refusing doubtful inertias when `strict`), or say in one line why not;

@@ -74,6 +74,16 @@ pub use kinematics::{
     point_bias_acceleration, point_jacobian, point_velocity,
 };
 pub use model::{BodyId, Frame, FrameId, JointInfo, JointKind, JointLimits, MimicJoint, Model};
+/// Largest `|q_i|` a front end's dynamics query accepts (rad or m): the command line's
+/// `softgrasp dynamics` and the Python package's `Model` apply these bounds.
+pub const MAX_Q: f64 = 1e4;
+/// Largest `|v_i|` a dynamics query accepts (rad/s or m/s).
+pub const MAX_V: f64 = 1e4;
+/// Largest `|a_i|` a dynamics query accepts (rad/s² or m/s²).
+pub const MAX_A: f64 = 1e6;
+/// Largest `|τ_i|` a dynamics query accepts (N·m or N).
+pub const MAX_TAU: f64 = 1e10;
+
 pub use urdf::{
     INERTIA_FLOOR_M2, LoadOptions, MAX_ANGLE, MAX_INERTIA, MAX_LENGTH, MAX_LINKS, MAX_MASS,
     MAX_MULTIPLIER, MAX_RATE, MAX_URDF_BYTES, MAX_XML_DEPTH,

@@ -89,12 +89,34 @@ pub fn vector<'py>(obj: &Bound<'py, PyAny>, name: &str, len: usize) -> PyResult<
     Ok(v)
 }
 
-/// A 3-vector argument, or zero when `None`.
-pub fn vector3_or_zero(obj: Option<&Bound<'_, PyAny>>, name: &str) -> PyResult<Vector3<f64>> {
+/// [`vector`] with every element within `±max` (the command line's bounds).
+pub fn bounded<'py>(
+    obj: &Bound<'py, PyAny>,
+    name: &str,
+    len: usize,
+    max: f64,
+) -> PyResult<Vector<'py>> {
+    let v = vector(obj, name, len)?;
+    match v.as_slice().iter().position(|x| x.abs() > max) {
+        // As the command line says it.
+        Some(i) => Err(value_error(format!(
+            "{name}[{i}] = {:e} is out of range (|x| ≤ {max:e})",
+            v.as_slice()[i]
+        ))),
+        None => Ok(v),
+    }
+}
+
+/// A bounded 3-vector argument, or zero when `None`.
+pub fn vector3_or_zero(
+    obj: Option<&Bound<'_, PyAny>>,
+    name: &str,
+    max: f64,
+) -> PyResult<Vector3<f64>> {
     match obj {
         None => Ok(Vector3::zeros()),
         Some(o) if o.is_none() => Ok(Vector3::zeros()),
-        Some(o) => Ok(Vector3::from_column_slice(vector(o, name, 3)?.as_slice())),
+        Some(o) => Ok(Vector3::from_column_slice(bounded(o, name, 3, max)?.as_slice())),
     }
 }
 

@@ -3,10 +3,13 @@
 use nalgebra::{Matrix3xX, Vector3};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
-use softgrasp_multibody::{self as mb, Data, FrameId, LoadOptions, Model};
+use softgrasp_multibody::{
+    self as mb, Data, FrameId, LoadOptions, MAX_A, MAX_Q, MAX_TAU, MAX_V, Model,
+};
+use softgrasp_scenario::MAX_GRAVITY;
 use std::path::PathBuf;
 
-use crate::convert::{array1, array2, dmatrix, vector, vector3_or_zero};
+use crate::convert::{array1, array2, bounded, dmatrix, vector3_or_zero};
 use crate::{input_error, value_error, warn_all};
 
 /// A robot loaded from a URDF, with its preallocated buffers.
@@ -90,7 +93,7 @@ impl PyModel {
         py: Python<'py>,
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
-        let q = vector(q, "q", self.model.nq())?;
+        let q = bounded(q, "q", self.model.nq(), MAX_Q)?;
         let h = mb::crba(&self.model, &mut self.data, q.as_slice()).map_err(size_error)?;
         Ok(dmatrix(py, h))
     }
@@ -106,8 +109,9 @@ impl PyModel {
         gravity: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.nv();
-        let (q, v, a) = (vector(q, "q", n)?, vector(v, "v", n)?, vector(a, "a", n)?);
-        let g = vector3_or_zero(gravity, "gravity")?;
+        let (q, v, a) =
+            (bounded(q, "q", n, MAX_Q)?, bounded(v, "v", n, MAX_V)?, bounded(a, "a", n, MAX_A)?);
+        let g = vector3_or_zero(gravity, "gravity", MAX_GRAVITY)?;
         let (m, d) = (&self.model, &mut self.data);
         let tau = mb::rnea(m, d, q.as_slice(), v.as_slice(), a.as_slice(), &g);
         Ok(array1(py, tau.map_err(size_error)?.as_slice()))
@@ -123,8 +127,8 @@ impl PyModel {
         gravity: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.nv();
-        let (q, v) = (vector(q, "q", n)?, vector(v, "v", n)?);
-        let g = vector3_or_zero(gravity, "gravity")?;
+        let (q, v) = (bounded(q, "q", n, MAX_Q)?, bounded(v, "v", n, MAX_V)?);
+        let g = vector3_or_zero(gravity, "gravity", MAX_GRAVITY)?;
         let h = mb::nonlinear_effects(&self.model, &mut self.data, q.as_slice(), v.as_slice(), &g);
         Ok(array1(py, h.map_err(size_error)?.as_slice()))
     }
@@ -141,8 +145,12 @@ impl PyModel {
         gravity: Option<&Bound<'py, PyAny>>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let n = self.model.nv();
-        let (q, v, tau) = (vector(q, "q", n)?, vector(v, "v", n)?, vector(tau, "tau", n)?);
-        let g = vector3_or_zero(gravity, "gravity")?;
+        let (q, v, tau) = (
+            bounded(q, "q", n, MAX_Q)?,
+            bounded(v, "v", n, MAX_V)?,
+            bounded(tau, "tau", n, MAX_TAU)?,
+        );
+        let g = vector3_or_zero(gravity, "gravity", MAX_GRAVITY)?;
         let (m, d) = (&self.model, &mut self.data);
         let ddq = mb::aba(m, d, q.as_slice(), v.as_slice(), tau.as_slice(), &g);
         Ok(array1(py, ddq.map_err(size_error)?.as_slice()))
@@ -157,7 +165,7 @@ impl PyModel {
         q: &Bound<'py, PyAny>,
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let frame = self.frame(name)?;
-        let q = vector(q, "q", self.model.nq())?;
+        let q = bounded(q, "q", self.model.nq(), MAX_Q)?;
         mb::forward_kinematics(&self.model, &mut self.data, q.as_slice()).map_err(size_error)?;
         let x = mb::frame_placement(&self.model, &self.data, frame);
         Ok(array2(py, 4, 4, |i, j| match (i, j) {
@@ -179,7 +187,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let frame = self.frame(name)?;
         let n = self.model.nv();
-        let q = vector(q, "q", self.model.nq())?;
+        let q = bounded(q, "q", self.model.nq(), MAX_Q)?;
         mb::forward_kinematics(&self.model, &mut self.data, q.as_slice()).map_err(size_error)?;
         let (mut jl, mut ja) = (Matrix3xX::zeros(n), Matrix3xX::zeros(n));
         mb::point_jacobian(&self.model, &self.data, frame, &Vector3::zeros(), &mut jl, &mut ja)
@@ -199,7 +207,7 @@ impl PyModel {
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let frame = self.frame(name)?;
         let n = self.model.nv();
-        let (q, v) = (vector(q, "q", n)?, vector(v, "v", n)?);
+        let (q, v) = (bounded(q, "q", n, MAX_Q)?, bounded(v, "v", n, MAX_V)?);
         let (m, d) = (&self.model, &mut self.data);
         mb::forward_kinematics_velocity(m, d, q.as_slice(), v.as_slice()).map_err(size_error)?;
         let (lin, ang) = mb::point_bias_acceleration(m, d, frame, &Vector3::zeros());

@@ -117,6 +117,12 @@ def test_lists_are_converted_and_arrays_are_float64():
         (lambda m: m.nonlinear_effects(np.zeros(7), np.zeros(7), gravity=[0, 0]), "gravity: expected shape (3,), got (2,)"),
         (lambda m: m.mass_matrix([0, 0, 0, float("nan"), 0, 0, 0]), "q[3] = NaN is not finite"),
         (lambda m: m.mass_matrix(["a"] * 7), "q: not an array of real numbers (dtype <U1)"),
+        # The command line's bounds (once 1e300 in, NaN out).
+        (lambda m: m.mass_matrix([0, 1e300, 0, 0, 0, 0, 0]), "q[1] = 1e300 is out of range (|x| ≤ 1e4)"),
+        (lambda m: m.rnea(np.zeros(7), np.full(7, -2e4), np.zeros(7)), "v[0] = -2e4 is out of range (|x| ≤ 1e4)"),
+        (lambda m: m.rnea(np.zeros(7), np.zeros(7), np.full(7, 1e7)), "a[0] = 1e7 is out of range (|x| ≤ 1e6)"),
+        (lambda m: m.aba(np.zeros(7), np.zeros(7), np.full(7, 1e300)), "tau[0] = 1e300 is out of range (|x| ≤ 1e10)"),
+        (lambda m: m.nonlinear_effects(np.zeros(7), np.zeros(7), gravity=[0, 0, -1e308]), "gravity[2] = -1e308 is out of range (|x| ≤ 1e3)"),
         # Complex and object input is refused, not truncated with a warning.
         (lambda m: m.mass_matrix(np.full(7, 0.1 + 2j)), "q: not an array of real numbers (dtype complex128)"),
         (lambda m: m.mass_matrix([0.1j] * 7), "q: not an array of real numbers (dtype complex128)"),
