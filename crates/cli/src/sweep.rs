@@ -1,6 +1,7 @@
 //! `softgrasp sweep`: a sweep file in; `sweep.csv` (one row per run) and `sweep.json` out
 //! (`docs/sweeps.md`), as one set.
 
+use softgrasp_message::quoted;
 use softgrasp_scenario::{Outcome, RunDir, SWEEP_CSV, SWEEP_JSON, Sweep, csv_fields, shard};
 use std::collections::BTreeMap;
 use std::io::IsTerminal;
@@ -27,7 +28,7 @@ pub struct Args {
 
 /// `K/N` with `1 ≤ K ≤ N`.
 fn parse_shard(text: &str) -> Result<(usize, usize), String> {
-    let bad = || format!("--shard: '{text}' is not K/N with 1 <= K <= N (e.g. 2/8)");
+    let bad = || format!("--shard: {} is not K/N with 1 <= K <= N (e.g. 2/8)", quoted(text));
     let (k, n) = text.split_once('/').ok_or_else(bad)?;
     let (k, n): (usize, usize) =
         (k.trim().parse().map_err(|_| bad())?, n.trim().parse().map_err(|_| bad())?);

@@ -4,7 +4,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use softgrasp_testkit::{output_within, scratch_dir};
 
 /// Longer than any refusal takes; a run past it is a hang.
 const TIMEOUT: Duration = Duration::from_secs(60);
@@ -18,29 +20,18 @@ fn bad(name: &str) -> String {
 }
 
 fn scratch(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("softgrasp-bad-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    scratch_dir(&format!("bad-{tag}"))
 }
 
 /// The binary on `args`, killed (and the test failed) after [`TIMEOUT`].
 fn softgrasp(args: &[&str]) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
+    let child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("binary runs");
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            panic!("softgrasp {args:?} still running after {TIMEOUT:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    output_within(child, TIMEOUT, &format!("softgrasp {args:?}"))
 }
 
 /// Refused: exit 2, nothing on stdout, one stderr line with every one of `names`, no panic,

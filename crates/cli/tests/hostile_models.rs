@@ -5,9 +5,10 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use softgrasp_multibody::MAX_LINKS;
+use softgrasp_testkit::{output_within, scratch_dir};
 
 /// `softgrasp_contact`'s limits (not a dependency of this crate): `MAX_FACES`,
 /// `MAX_SECTION_SIDES`, `MAX_VERTICES`.
@@ -27,10 +28,7 @@ fn repo(path: &str) -> String {
 
 /// A fresh directory for one test's files.
 fn workdir(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("softgrasp-hostile-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    scratch_dir(&format!("hostile-{tag}"))
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {
@@ -43,21 +41,13 @@ fn write(dir: &Path, name: &str, text: &str) -> String {
 /// after checking the refusal: within [`PATIENCE`], exit code 2, nothing on stdout, one line of
 /// at most [`MAX_LINE`] characters without a raw control character.
 fn refusal(args: &[&str]) -> String {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
+    let child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("binary runs");
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > PATIENCE {
-            let _ = child.kill();
-            panic!("softgrasp {:?} still running after {PATIENCE:?}", &args[..2]);
-        }
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    let out = child.wait_with_output().unwrap();
+    let out = output_within(child, PATIENCE, &format!("softgrasp {:?}", &args[..2]));
     let err = String::from_utf8(out.stderr).unwrap();
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(out.stdout.is_empty());

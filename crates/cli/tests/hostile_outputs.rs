@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
+use softgrasp_testkit::{output_within, scratch_dir, sorted_names as names};
+
 /// Longer than any of these takes; a run past it is a hang.
 const TIMEOUT: Duration = Duration::from_secs(60);
 /// The most a stopped run may take from the signal to its exit (they take well under one).
@@ -17,10 +19,7 @@ fn repo(path: &str) -> String {
 }
 
 fn scratch(tag: &str) -> PathBuf {
-    let dir = std::env::temp_dir().join(format!("softgrasp-hostile-{tag}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::create_dir_all(&dir).unwrap();
-    dir
+    scratch_dir(&format!("hostile-{tag}"))
 }
 
 fn spawn(args: &[&str]) -> Child {
@@ -33,30 +32,12 @@ fn spawn(args: &[&str]) -> Child {
 }
 
 /// The child's output, killed (and the test failed) after [`TIMEOUT`].
-fn finish(mut child: Child, what: &str) -> Output {
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > TIMEOUT {
-            let _ = child.kill();
-            panic!("{what}: still running after {TIMEOUT:?}");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+fn finish(child: Child, what: &str) -> Output {
+    output_within(child, TIMEOUT, what)
 }
 
 fn softgrasp(args: &[&str]) -> Output {
     finish(spawn(args), &format!("{args:?}"))
-}
-
-/// The names in `dir`, sorted.
-fn names(dir: &Path) -> Vec<String> {
-    let mut names: Vec<String> = std::fs::read_dir(dir)
-        .unwrap()
-        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-        .collect();
-    names.sort();
-    names
 }
 
 fn stderr(output: &Output) -> String {

@@ -7,7 +7,7 @@
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output, Stdio};
 use std::sync::OnceLock;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 fn softgrasp(args: &[&str]) -> Output {
     Command::new(env!("CARGO_BIN_EXE_softgrasp")).args(args).output().expect("binary runs")
@@ -77,21 +77,14 @@ fn short_run(dir: &Path) -> PathBuf {
 /// `softgrasp view RUN --out OUT`, a failure if it takes more than a minute (as a blocked read
 /// would).
 fn view(run: &Path, out: &Path) -> Output {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
+    let child = Command::new(env!("CARGO_BIN_EXE_softgrasp"))
         .args(["view", run.to_str().unwrap(), "--out", out.to_str().unwrap()])
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
         .expect("binary runs");
-    let start = Instant::now();
-    while child.try_wait().unwrap().is_none() {
-        if start.elapsed() > Duration::from_secs(60) {
-            child.kill().unwrap();
-            panic!("softgrasp view {} --out {} hangs", run.display(), out.display());
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-    child.wait_with_output().unwrap()
+    let what = format!("softgrasp view {} --out {}", run.display(), out.display());
+    softgrasp_testkit::output_within(child, Duration::from_secs(60), &what)
 }
 
 /// The one line of a refused `softgrasp view`, whose exit code must be 2.

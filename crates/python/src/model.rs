@@ -3,6 +3,7 @@
 use nalgebra::{Matrix3xX, Vector3};
 use numpy::{PyArray1, PyArray2};
 use pyo3::prelude::*;
+use softgrasp_message::quoted;
 use softgrasp_multibody::{
     self as mb, Data, FrameId, LoadOptions, MAX_A, MAX_Q, MAX_TAU, MAX_V, Model,
 };
@@ -31,7 +32,7 @@ fn size_error(e: mb::SizeError) -> PyErr {
 impl PyModel {
     fn frame(&self, name: &str) -> PyResult<FrameId> {
         self.model.frame_id(name).ok_or_else(|| {
-            value_error(format!("frame '{name}': {} has no link of that name", self.path))
+            value_error(format!("frame {}: {} has no link of that name", quoted(name), self.path))
         })
     }
 }

@@ -303,6 +303,7 @@ fn unique() -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use softgrasp_testkit::sorted_names as names;
     use std::ops::ControlFlow;
 
     fn scratch(name: &str) -> PathBuf {
@@ -319,15 +320,6 @@ mod tests {
         std::fs::write(target.join(MARKER), "").unwrap();
         std::fs::write(target.join(SUMMARY), "old").unwrap();
         target
-    }
-
-    fn names(dir: &Path) -> Vec<String> {
-        let mut names: Vec<String> = std::fs::read_dir(dir)
-            .unwrap()
-            .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
     }
 
     #[test]
