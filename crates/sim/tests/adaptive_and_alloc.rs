@@ -161,3 +161,25 @@ fn dormand_prince_matches_fine_rk4() {
     assert!(dq < 1e-8 && dr < 1e-8 && dv < 1e-6, "{dq:e} {dv:e} {dr:e}");
     assert!(softgrasp_spatial::so3::is_rotation(&a.R_WO, 1e-12));
 }
+
+/// `atol = 0` is refused: a state component at zero would make the error norm 0/0, a NaN on
+/// which no step is ever accepted (once a hang that ignored signals).
+#[test]
+fn dormand_prince_refuses_a_zero_absolute_tolerance() {
+    let mut s = setup(
+        10.0,
+        0.05,
+        softgrasp_spatial::so3::exp(&Vector3::new(0.1, 0.0, 0.2)),
+        0.02,
+        0.01,
+        0.05,
+    );
+    let mut rng = Rng::new(3);
+    let start = random_admissible_state(&mut s, &mut rng, 0.1).unwrap();
+    let settings = AdaptiveSettings { atol: 0.0, ..Default::default() };
+    let (system, controller) = (s.system.clone(), s.controller.clone());
+    let made = Simulator::new(system, controller, Integration::DormandPrince(settings), start, 0.0);
+    let Err(e) = made else { panic!("atol = 0 accepted") };
+    assert_eq!(e.kind(), "InvalidParameter");
+    assert!(e.to_string().contains("atol finite and > 0"), "{e}");
+}
