@@ -199,7 +199,8 @@ struct Ran {
 
 /// Runs `scenario` with `controller` for attitude control without the GIL, and writes the
 /// output directory when there is one (an interrupted run's beside it, `OUT.interrupted`);
-/// Ctrl-C stops the run within 256 steps, settling included. `raised` is where a Python controller keeps its exception.
+/// Ctrl-C stops the run within 256 steps, settling included. `raised` is where a Python
+/// controller keeps its exception.
 fn execute<C: Controller + Send>(
     py: Python<'_>,
     scenario: &Scenario,
