@@ -307,10 +307,7 @@ mod tests {
     use std::ops::ControlFlow;
 
     fn scratch(name: &str) -> PathBuf {
-        let dir = std::env::temp_dir().join(format!("softgrasp-out-{name}-{}", std::process::id()));
-        let _ = std::fs::remove_dir_all(&dir);
-        std::fs::create_dir_all(&dir).unwrap();
-        dir
+        softgrasp_testkit::scratch_dir(&format!("out-{name}"))
     }
 
     /// A previous set in `dir/run`: the marker and a summary.
