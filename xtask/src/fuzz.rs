@@ -220,7 +220,8 @@ fn corpus(root: &Path, work: &Path, only: Option<&str>) -> Result<Vec<Input>, St
     Ok(inputs)
 }
 
-/// The files of a 0.05 s run of the scenario at `path`, written into `work` and read back.
+/// The files of a 0.05 s run of the scenario at `path`, written into `work` and read back,
+/// with the paths of `scenario.resolved.json` made absolute.
 fn run_dir_files(path: &Path, work: &Path) -> Result<Vec<(&'static str, String)>, String> {
     let scenario = Scenario::load(path).map_err(|e| e.to_string())?;
     let stem = path.file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned());
@@ -236,7 +237,7 @@ fn run_dir_files(path: &Path, work: &Path) -> Result<Vec<(&'static str, String)>
     let summary = Summary::new(&scenario, &outcome, 0.0);
     softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)?;
     dir.commit(true)?;
-    [RESOLVED, SUMMARY, TIMESERIES]
+    let mut files = [RESOLVED, SUMMARY, TIMESERIES]
         .into_iter()
         .map(|name| {
             let file = target.join(name);
@@ -244,7 +245,17 @@ fn run_dir_files(path: &Path, work: &Path) -> Result<Vec<(&'static str, String)>
                 .map(|t| (name, t))
                 .map_err(|e| format!("{}: {e}", file.display()))
         })
-        .collect()
+        .collect::<Result<Vec<_>, String>>()?;
+    // The cases are written elsewhere: the paths relative to this directory become absolute.
+    let resolved: &mut String = &mut files[0].1;
+    let mut json: serde_json::Value = serde_json::from_str(resolved).map_err(|e| e.to_string())?;
+    for key in ["urdf", "scenario_file"] {
+        if let Some(relative) = json[key].as_str() {
+            json[key] = target.join(relative).display().to_string().into();
+        }
+    }
+    *resolved = serde_json::to_string_pretty(&json).map_err(|e| e.to_string())?;
+    Ok(files)
 }
 
 /// Applies `f` to the `k`-th (modulo their count) value that `pick` selects, depth first.
@@ -448,8 +459,8 @@ fn edit_text(text: &mut String, edit: &Edit, numbers: fn(&str) -> Vec<std::ops::
 
 /// What one case showed.
 enum Verdict {
-    /// Refused (with a message that is one bounded line) or run: fine.
-    Refused,
+    /// Refused with this message, one bounded line, or run: fine.
+    Refused(String),
     Accepted,
     /// A finding, described in one line.
     Finding(String),
@@ -504,7 +515,7 @@ fn run_urdf(text: &str) -> Verdict {
 
 /// Refused, or a finding if the message is not one bounded line.
 fn refused(message: &str) -> Verdict {
-    message_finding(message).map_or(Verdict::Refused, Verdict::Finding)
+    message_finding(message).map_or_else(|| Verdict::Refused(message.into()), Verdict::Finding)
 }
 
 fn run_scenario(table: toml::Table, path: &Path) -> Verdict {
@@ -651,6 +662,19 @@ pub fn run(root: &Path, options: &Options) -> Result<(), String> {
     }
     // Panics are findings, reported once each: not printed as they happen.
     std::panic::set_hook(Box::new(|_| {}));
+    // A corpus the fuzzer cannot run unedited would make every case a refusal.
+    for (k, input) in bases.iter().enumerate() {
+        let dir = work.join(format!("base-{k}"));
+        std::fs::create_dir_all(&dir).map_err(|e| format!("{}: {e}", dir.display()))?;
+        match run_case(input.clone(), dir) {
+            Some(Verdict::Accepted) => {}
+            Some(Verdict::Refused(why)) => {
+                return Err(format!("input {k} ({}) is refused unedited: {why}", input.family()));
+            }
+            Some(Verdict::Finding(what)) => return Err(format!("input {k} unedited: {what}")),
+            None => return Err(format!("input {k} unedited: no verdict after {CASE_TIMEOUT:?}")),
+        }
+    }
     let mut seed = [0u8; 32];
     seed[..8].copy_from_slice(&options.seed.to_le_bytes());
     let rng = TestRng::from_seed(RngAlgorithm::ChaCha, &seed);
@@ -692,7 +716,7 @@ pub fn run(root: &Path, options: &Options) -> Result<(), String> {
         in_flight -= 1;
         let family = counts.entry(input.family()).or_default();
         match verdict {
-            Verdict::Refused => family.refused += 1,
+            Verdict::Refused(_) => family.refused += 1,
             Verdict::Accepted => family.accepted += 1,
             Verdict::Finding(what) => {
                 family.findings += 1;

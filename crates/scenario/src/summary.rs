@@ -39,7 +39,8 @@ pub struct Summary {
     pub steps: usize,
     /// Wall time of settling and attitude control, s.
     pub wall_time_s: f64,
-    /// Simulated time (settling included) over wall time.
+    /// Simulated time (settling included) over wall time (at least 1 ns, the clock's
+    /// resolution, so that the ratio is finite and JSON holds a number).
     pub realtime_ratio: f64,
     pub settling: SettlingSummary,
     /// The fault event that stopped the run, if any.
@@ -142,7 +143,7 @@ impl Summary {
             rows: s.rows,
             steps: outcome.steps,
             wall_time_s,
-            realtime_ratio: (settled.duration + simulated) / wall_time_s.max(f64::MIN_POSITIVE),
+            realtime_ratio: (settled.duration + simulated) / wall_time_s.max(1e-9),
             settling: SettlingSummary {
                 duration: settled.duration,
                 max_velocity: settled.max_velocity.is_finite().then_some(settled.max_velocity),
@@ -215,4 +216,29 @@ fn relative_to(path: &Path, from: &Path) -> PathBuf {
     let mut relative: PathBuf = from[common..].iter().map(|_| "..").collect();
     relative.extend(&to[common..]);
     relative
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::ops::ControlFlow;
+
+    /// A run timed at 0 s (a clock too coarse to see it) still writes a number, which JSON can
+    /// hold (an infinite ratio would be written `null` and the summary could not be read back).
+    #[test]
+    fn a_run_timed_at_zero_seconds_has_a_finite_realtime_ratio() {
+        let scenario = crate::Scenario::load("../../scenarios/paper.toml").unwrap();
+        let record = crate::Record::new(&scenario.system, &scenario.controller);
+        let outcome = crate::run(&scenario, 0.05, record, &|| false, |_| ControlFlow::Continue(()));
+        let summary = Summary::new(&scenario, &outcome, 0.0);
+        // 0.05 s of control (no settling), over 1 ns.
+        assert_eq!(summary.settling.duration, 0.0);
+        assert!(
+            (summary.realtime_ratio - 0.05e9).abs() <= 1e-12 * 0.05e9,
+            "{}",
+            summary.realtime_ratio
+        );
+        let json = serde_json::to_value(&summary).unwrap();
+        assert_eq!(json["realtime_ratio"].as_f64(), Some(summary.realtime_ratio));
+    }
 }
