@@ -8,14 +8,48 @@ mod run;
 mod sweep;
 mod view;
 
+use clap::error::{ContextKind, ContextValue, ErrorKind};
 use clap::{Parser, Subcommand};
-use std::io::Write;
+use std::io::{IsTerminal, Write};
 use std::process::ExitCode;
 
 /// One line on stderr: `softgrasp: ` and `text` as one bounded line, control characters
 /// escaped, wherever its pieces came from (names, paths, values of the input).
 pub(crate) fn report(text: &str) {
     eprintln!("softgrasp: {}", softgrasp_message::one_line(text));
+}
+
+/// A progress bar on a terminal (`template` in indicatif's syntax, `{bar}` filled with `=> `),
+/// nothing otherwise.
+pub(crate) fn progress_bar(len: u64, template: &str) -> Option<indicatif::ProgressBar> {
+    if !std::io::stderr().is_terminal() {
+        return None;
+    }
+    let bar = indicatif::ProgressBar::new(len);
+    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
+        bar.set_style(style.progress_chars("=> "));
+    }
+    Some(bar)
+}
+
+/// clap's error as one line: its first, and the similar name clap suggests (`--duraton`: did
+/// you mean `--duration`?).
+fn clap_message(e: &clap::Error) -> String {
+    let rendered = e.render().to_string();
+    let first = rendered.lines().next().unwrap_or_default();
+    let first = first.strip_prefix("error: ").unwrap_or(first);
+    let suggested =
+        [ContextKind::SuggestedArg, ContextKind::SuggestedSubcommand, ContextKind::SuggestedValue]
+            .into_iter()
+            .find_map(|kind| match e.get(kind)? {
+                ContextValue::String(s) => Some(s.clone()),
+                ContextValue::Strings(v) => v.first().cloned(),
+                _ => None,
+            });
+    match suggested {
+        Some(s) => format!("{first} (did you mean '{s}'?)"),
+        None => first.to_string(),
+    }
 }
 
 /// Write one line to stdout; a closed pipe (`| head`) is not an error worth a message.
@@ -32,7 +66,9 @@ pub(crate) fn print_line(text: &str) -> Result<(), String> {
 #[command(
     name = "softgrasp",
     version,
-    about = "Soft-fingertip grasp simulation and multibody dynamics"
+    about = "Soft-fingertip grasp simulation and multibody dynamics",
+    // A bare `softgrasp`: the usage and the subcommands (on stderr, exit 2).
+    arg_required_else_help = true
 )]
 struct Cli {
     #[command(subcommand)]
@@ -61,13 +97,16 @@ enum Command {
 fn main() -> ExitCode {
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
-        Err(e) if !e.use_stderr() => e.exit(), // --help, --version
-        // One line, as every other error: clap's first (the usage follows it).
+        // --help, --version; a bare call's help.
+        Err(e)
+            if !e.use_stderr()
+                || e.kind() == ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand =>
+        {
+            e.exit()
+        }
+        // One line, as every other error.
         Err(e) => {
-            let rendered = e.render().to_string();
-            let first = rendered.lines().next().unwrap_or_default();
-            let message = first.strip_prefix("error: ").unwrap_or(first);
-            report(message);
+            report(&clap_message(&e));
             return ExitCode::from(2);
         }
     };

@@ -2,7 +2,6 @@
 //! `scenario.resolved.json` out (`docs/outputs.md`), as one set.
 
 use softgrasp_scenario::{Record, RunDir, Scenario, Summary, TIMESERIES};
-use std::io::IsTerminal;
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -24,6 +23,9 @@ pub struct Args {
     /// before it starts.
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     max_steps: Option<u64>,
+    /// No closing line on success (a fault or a signal still gets one).
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// How a run ended, for the exit code.
@@ -99,7 +101,16 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     let dir = RunDir::create(&out)?;
 
     let started = Instant::now();
-    let progress = progress_bar(duration);
+    let progress = crate::progress_bar(
+        (duration * 1000.0) as u64,
+        "{spinner} {msg}simulated {pos} / {len} ms [{bar:40}] {elapsed} (eta {eta})",
+    );
+    // Settling comes first, with no simulated time of attitude control to count.
+    let mut settling = progress.is_some() && scenario.spec.initial.settle.is_some();
+    if let Some(bar) = progress.as_ref().filter(|_| settling) {
+        bar.set_message("settling; ");
+        bar.enable_steady_tick(std::time::Duration::from_millis(200));
+    }
     let record = Record::streaming(
         &scenario.system,
         &scenario.controller,
@@ -109,6 +120,11 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     let stop = || signals.received().is_some();
     let mut outcome = softgrasp_scenario::run(&scenario, duration, record, &stop, |t| {
         if let Some(bar) = &progress {
+            // Attitude control has begun: the eta from its own pace, not settling's.
+            if std::mem::take(&mut settling) {
+                bar.reset();
+                bar.set_message("");
+            }
             bar.set_position((t * 1000.0) as u64);
         }
         ControlFlow::Continue(())
@@ -132,9 +148,8 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     let written = dir.commit(!outcome.interrupted)?;
 
     let signal = signals.received().filter(|_| outcome.interrupted);
-    // On a terminal, one closing line; elsewhere only a fault or a signal is worth a line
-    // (scripts read summary.json and the exit code).
-    if std::io::stderr().is_terminal() || outcome.fault.is_some() || signal.is_some() {
+    // One closing line, unless --quiet and the run finished.
+    if !args.quiet || outcome.fault.is_some() || signal.is_some() {
         let how = match (&outcome.fault, signal) {
             (Some((phase, e)), _) => format!(", stopped by a fault during {}: {e}", phase.name()),
             (None, Some(_)) => ", interrupted".to_string(),
@@ -169,22 +184,6 @@ fn default_stem(path: &Path) -> String {
         Some(stem) if !stem.is_empty() && stem.chars().any(|c| c != '.') => stem,
         _ => "scenario".to_string(),
     }
-}
-
-/// A progress bar on a terminal, nothing otherwise.
-fn progress_bar(duration: f64) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new((duration * 1000.0) as u64);
-    let style = indicatif::ProgressStyle::with_template(
-        "{spinner} simulated {pos} / {len} ms [{bar:40}] {elapsed} (eta {eta})",
-    )
-    .map(|s| s.progress_chars("=> "));
-    if let Ok(style) = style {
-        bar.set_style(style);
-    }
-    Some(bar)
 }
 
 #[cfg(test)]

@@ -4,7 +4,6 @@
 use softgrasp_message::quoted;
 use softgrasp_scenario::{Outcome, RunDir, SWEEP_CSV, SWEEP_JSON, Sweep, csv_fields, shard};
 use std::collections::BTreeMap;
-use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
 use std::sync::atomic::AtomicBool;
@@ -24,6 +23,9 @@ pub struct Args {
     /// header, the others none, so the shards' files concatenate to the unsharded one.
     #[arg(long, value_name = "K/N")]
     shard: Option<String>,
+    /// No closing line when every run is done (an interrupted sweep still gets one).
+    #[arg(long, short)]
+    quiet: bool,
 }
 
 /// `K/N` with `1 ≤ K ≤ N`.
@@ -57,7 +59,10 @@ pub fn run(args: &Args) -> Result<bool, String> {
     }
     let dir = RunDir::create(&out)?;
 
-    let bar = progress_bar(range.len());
+    let bar = crate::progress_bar(
+        range.len() as u64,
+        "{spinner} run {pos} / {len} [{bar:40}] {elapsed} (eta {eta})",
+    );
     let started = Instant::now();
     let rows = sweep.run_range(range.clone(), jobs, &stop, |done| {
         if let Some(bar) = &bar {
@@ -111,7 +116,7 @@ pub fn run(args: &Args) -> Result<bool, String> {
     dir.write(SWEEP_JSON, &text)?;
     // An interrupted sweep's rows go beside a previous complete set, not over it.
     let written = dir.commit(complete)?;
-    if std::io::stderr().is_terminal() || !complete {
+    if !args.quiet || !complete {
         let counts: Vec<String> = outcomes.iter().map(|(k, v)| format!("{v} {k}")).collect();
         let line = format!(
             "{}: {} of {} runs in {wall:.1} s on {jobs} threads ({}){}; wrote {}",
@@ -125,22 +130,6 @@ pub fn run(args: &Args) -> Result<bool, String> {
         eprintln!("{}", softgrasp_message::one_line(&line));
     }
     Ok(complete)
-}
-
-/// A progress bar on a terminal, nothing otherwise.
-fn progress_bar(runs: usize) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new(runs as u64);
-    let style = indicatif::ProgressStyle::with_template(
-        "{spinner} run {pos} / {len} [{bar:40}] {elapsed} (eta {eta})",
-    )
-    .map(|s| s.progress_chars("=> "));
-    if let Ok(style) = style {
-        bar.set_style(style);
-    }
-    Some(bar)
 }
 
 #[cfg(test)]

@@ -74,6 +74,23 @@ fn one_line_error(args: &[&str]) -> String {
     err
 }
 
+/// A bare call prints the usage and the subcommands; a misspelt flag or subcommand gets one
+/// line with clap's suggestion.
+#[test]
+fn a_bare_call_shows_usage_and_typos_get_suggestions() {
+    let out = softgrasp(&[]);
+    assert_eq!(out.status.code(), Some(2));
+    let err = String::from_utf8(out.stderr).unwrap();
+    assert!(err.contains("Usage: softgrasp"), "{err}");
+    for command in ["dynamics", "bench", "run", "sweep", "view"] {
+        assert!(err.lines().any(|l| l.trim_start().starts_with(command)), "{command}: {err}");
+    }
+    let e = one_line_error(&["run", &scenario("paper.toml"), "--duraton", "1"]);
+    assert!(e.contains("'--duraton'") && e.ends_with("(did you mean '--duration'?)\n"), "{e}");
+    let e = one_line_error(&["swep", &scenario("paper.toml")]);
+    assert!(e.contains("'swep'") && e.ends_with("(did you mean 'sweep'?)\n"), "{e}");
+}
+
 #[test]
 fn bad_input_gets_one_line_errors() {
     let urdf = robot("arm7.urdf");
@@ -157,6 +174,11 @@ fn read_json(path: &std::path::Path) -> Value {
 fn run_writes_the_three_files() {
     let (out, result) = run_paper("run", "0.03");
     assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+    // One closing line, though stderr is not a terminal.
+    let err = String::from_utf8(result.stderr).unwrap();
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.starts_with("'paper': IK residual ") && err.contains("0.030 s simulated"), "{err}");
+    assert!(err.trim_end().ends_with(&format!("wrote {}", out.display())), "{err}");
     let csv = std::fs::read_to_string(out.join("timeseries.csv")).unwrap();
     let mut lines = csv.lines();
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
@@ -185,6 +207,17 @@ fn run_writes_the_three_files() {
     let expected =
         [".softgrasp-output", "scenario.resolved.json", "summary.json", "timeseries.csv"];
     assert_eq!(names, expected);
+    // --quiet: nothing on stderr.
+    let quiet = softgrasp(&[
+        "run",
+        &scenario("paper.toml"),
+        "--out",
+        out.to_str().unwrap(),
+        "--duration",
+        "0.03",
+        "-q",
+    ]);
+    assert!(quiet.status.success() && quiet.stderr.is_empty(), "{quiet:?}");
     std::fs::remove_dir_all(&out).unwrap();
 }
 
@@ -268,13 +301,18 @@ fn sweep_shards_concatenate_to_the_whole_sweep() {
         let mut args = vec!["sweep", spec.to_str().unwrap(), "--out", out.to_str().unwrap()];
         args.extend_from_slice(extra);
         let result = softgrasp(&args);
-        assert!(result.status.success(), "{}", String::from_utf8_lossy(&result.stderr));
+        let err = String::from_utf8(result.stderr).unwrap();
+        assert!(result.status.success(), "{err}");
+        // One closing line (none with --quiet).
+        let expected = usize::from(!extra.contains(&"--quiet"));
+        assert_eq!(err.lines().count(), expected, "{err}");
+        assert!(expected == 0 || err.contains(&format!("wrote {}", out.display())), "{err}");
         std::fs::read(out.join("sweep.csv")).unwrap()
     };
     let whole = sweep("whole", &["--jobs", "2"]);
     let parts: Vec<u8> = ["1/3", "2/3", "3/3"]
         .iter()
-        .flat_map(|k| sweep(&k.replace('/', "of"), &["--shard", k, "--jobs", "1"]))
+        .flat_map(|k| sweep(&k.replace('/', "of"), &["--shard", k, "--jobs", "1", "--quiet"]))
         .collect();
     assert_eq!(String::from_utf8(parts).unwrap(), String::from_utf8(whole.clone()).unwrap());
     let text = String::from_utf8(whole).unwrap();

@@ -127,7 +127,8 @@ fn an_interrupted_run_keeps_the_previous_complete_set() {
     let rows = summary["rows"].as_u64().unwrap();
     let csv = std::fs::read_to_string(partial.join("timeseries.csv")).unwrap();
     assert_eq!(csv.lines().count() as u64, rows + 1);
-    assert_eq!(names(&dir), [".run.interrupted.lock", ".run.lock", "run", "run.interrupted"]);
+    // No lock file stays behind.
+    assert_eq!(names(&dir), ["run", "run.interrupted"]);
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
@@ -191,7 +192,8 @@ fn dead_runs_leave_nothing_for_long_and_planted_links_are_refused() {
     assert_eq!(stale.len(), 1, "{:?}", names(&dir));
     let next = softgrasp(&["run", &converging, "--out", o, "--duration", "0.02"]);
     assert!(next.status.success(), "{}", stderr(&next));
-    assert_eq!(names(&dir), [".run.lock", "run"]);
+    // The dead run's lock file too: the next writer removes it when it is done.
+    assert_eq!(names(&dir), ["run"]);
 
     let victim = dir.join("victim.txt");
     std::fs::write(&victim, "keep").unwrap();

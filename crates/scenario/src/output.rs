@@ -40,9 +40,12 @@ const WRITTEN: [&str; 7] = [MARKER, TIMESERIES, SUMMARY, RESOLVED, SWEEP_CSV, SW
 pub const INTERRUPTED_SUFFIX: &str = ".interrupted";
 
 /// The lock of an output directory, a file `.NAME.lock` beside it, held while one writer
-/// writes it (the OS releases it when the process dies).
+/// writes it (the OS releases it when the process dies). A writer that finishes removes the
+/// file while it still holds it; a writer that opened the file before and gets the lock after
+/// sees that its file is gone and opens the path again.
 pub struct RunLock {
-    _file: File,
+    file: File,
+    path: PathBuf,
 }
 
 impl RunLock {
@@ -52,21 +55,54 @@ impl RunLock {
     pub fn take(target: &Path) -> Result<Self, String> {
         let (parent, name) = split(target)?;
         let path = parent.join(format!(".{name}.lock"));
-        let mut options = OpenOptions::new();
-        options.create(true).truncate(false).write(true);
-        #[cfg(unix)]
-        std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NOFOLLOW);
-        let file = options
-            .open(&path)
-            .map_err(|e| format!("cannot open its lock {}: {e}", path.display()))?;
-        file.try_lock().map_err(|_| {
+        let busy = || {
             format!(
                 "another softgrasp process is writing this directory (it holds {})",
                 path.display()
             )
-        })?;
-        Ok(Self { _file: file })
+        };
+        // Each try: a file removed by its holder between our open and our lock locks nothing.
+        for _ in 0..3 {
+            let mut options = OpenOptions::new();
+            options.create(true).truncate(false).write(true);
+            #[cfg(unix)]
+            std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NOFOLLOW);
+            let file = options
+                .open(&path)
+                .map_err(|e| format!("cannot open its lock {}: {e}", path.display()))?;
+            file.try_lock().map_err(|_| busy())?;
+            if same_file(&path, &file) {
+                return Ok(Self { file, path });
+            }
+        }
+        Err(busy())
     }
+}
+
+impl Drop for RunLock {
+    /// Removes the lock file (still held: the lock is released when the file closes after).
+    fn drop(&mut self) {
+        if same_file(&self.path, &self.file) {
+            let _ = std::fs::remove_file(&self.path);
+        }
+    }
+}
+
+/// Whether `path` (not followed if a link) is the open `file`.
+#[cfg(unix)]
+fn same_file(path: &Path, file: &File) -> bool {
+    use std::os::unix::fs::MetadataExt;
+    match (std::fs::symlink_metadata(path), file.metadata()) {
+        (Ok(a), Ok(b)) => (a.dev(), a.ino()) == (b.dev(), b.ino()),
+        _ => false,
+    }
+}
+
+/// Whether `path` is the open `file`: without inode numbers, taken to be (an open file cannot
+/// be removed there).
+#[cfg(not(unix))]
+fn same_file(_path: &Path, _file: &File) -> bool {
+    true
 }
 
 /// The temporary directory of one run and the target it will replace.
@@ -328,14 +364,35 @@ mod tests {
         run.write(SUMMARY, "new").unwrap();
         drop(run);
         assert_eq!(std::fs::read_to_string(target.join(SUMMARY)).unwrap(), "old");
-        assert_eq!(names(&dir), [".run.lock", "run"]);
+        assert_eq!(names(&dir), ["run"]);
         // A committed one replaces it whole, marked.
         let run = RunDir::create(&target).unwrap();
         run.write(SUMMARY, "new").unwrap();
         assert_eq!(run.commit(true).unwrap(), target);
         assert_eq!(std::fs::read_to_string(target.join(SUMMARY)).unwrap(), "new");
         assert_eq!(names(&target), [MARKER, SUMMARY]);
-        assert_eq!(names(&dir), [".run.lock", "run"]);
+        assert_eq!(names(&dir), ["run"]);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    /// A lock refuses a second writer while held and leaves no file once released; a lock
+    /// file its holder removed (a contender opened it before) is no longer the lock.
+    #[test]
+    fn a_lock_is_exclusive_and_leaves_no_file() {
+        let dir = scratch("lock");
+        let target = dir.join("run");
+        let held = RunLock::take(&target).unwrap();
+        let err = RunLock::take(&target).err().unwrap();
+        assert!(err.starts_with("another softgrasp process is writing this directory"), "{err}");
+        let lock_file = dir.join(".run.lock");
+        let opened_before = File::open(&lock_file).unwrap();
+        assert!(same_file(&lock_file, &opened_before));
+        drop(held);
+        assert_eq!(names(&dir), Vec::<String>::new());
+        assert!(!same_file(&lock_file, &opened_before), "removed: it locks nothing now");
+        let again = RunLock::take(&target).unwrap();
+        assert_eq!(names(&dir), [".run.lock"]);
+        drop(again);
         std::fs::remove_dir_all(&dir).unwrap();
     }
 
@@ -424,7 +481,7 @@ mod tests {
         std::fs::create_dir_all(&other).unwrap();
         let run = RunDir::create(&dir.join("run")).unwrap();
         run.commit(true).unwrap();
-        assert_eq!(names(&dir), [".other.tmp-5-6", ".run.lock", ".run.old-3-4", "run"]);
+        assert_eq!(names(&dir), [".other.tmp-5-6", ".run.old-3-4", "run"]);
         assert_eq!(names(&old), ["notes.txt"]);
         std::fs::remove_dir_all(&dir).unwrap();
     }
