@@ -57,7 +57,8 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 }
 
 fn build_release() -> Result<(), String> {
-    run(Command::new(env!("CARGO")).args(["build", "--release", "--quiet", "-p", "softgrasp-cli"]))
+    // Cargo's own progress: the first build of the binary takes minutes.
+    run(Command::new(env!("CARGO")).args(["build", "--release", "-p", "softgrasp-cli"]))
 }
 
 /// Run a command in `dir`, passing its stderr through; on failure, one line with the command,

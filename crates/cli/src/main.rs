@@ -19,17 +19,17 @@ pub(crate) fn report(text: &str) {
     eprintln!("softgrasp: {}", softgrasp_message::one_line(text));
 }
 
-/// A progress bar on a terminal (`template` in indicatif's syntax, `{bar}` filled with `=> `),
-/// nothing otherwise.
+/// A progress bar on a terminal (`template` in indicatif's syntax), nothing otherwise.
 pub(crate) fn progress_bar(len: u64, template: &str) -> Option<indicatif::ProgressBar> {
-    if !std::io::stderr().is_terminal() {
-        return None;
-    }
-    let bar = indicatif::ProgressBar::new(len);
-    if let Ok(style) = indicatif::ProgressStyle::with_template(template) {
-        bar.set_style(style.progress_chars("=> "));
-    }
-    Some(bar)
+    std::io::stderr()
+        .is_terminal()
+        .then(|| indicatif::ProgressBar::new(len).with_style(progress_style(template)))
+}
+
+/// `template` (indicatif's syntax; `{bar}` filled with `=> `), or indicatif's default bar.
+pub(crate) fn progress_style(template: &str) -> indicatif::ProgressStyle {
+    indicatif::ProgressStyle::with_template(template)
+        .map_or_else(|_| indicatif::ProgressStyle::default_bar(), |s| s.progress_chars("=> "))
 }
 
 /// clap's error as one line: its first, and the similar name clap suggests (`--duraton`: did

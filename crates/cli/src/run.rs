@@ -101,14 +101,13 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     let dir = RunDir::create(&out)?;
 
     let started = Instant::now();
-    let progress = crate::progress_bar(
-        (duration * 1000.0) as u64,
-        "{spinner} {msg}simulated {pos} / {len} ms [{bar:40}] {elapsed} (eta {eta})",
-    );
-    // Settling comes first, with no simulated time of attitude control to count.
-    let mut settling = progress.is_some() && scenario.spec.initial.settle.is_some();
+    // Settling comes first, a spinner: it has no simulated time of attitude control to count.
+    const SETTLING: &str = "{spinner} settling (grasp control alone) {elapsed}";
+    const CONTROL: &str = "{spinner} simulated {pos} / {len} ms [{bar:40}] {elapsed} (eta {eta})";
+    let mut settling = scenario.spec.initial.settle.is_some();
+    let progress =
+        crate::progress_bar((duration * 1000.0) as u64, if settling { SETTLING } else { CONTROL });
     if let Some(bar) = progress.as_ref().filter(|_| settling) {
-        bar.set_message("settling; ");
         bar.enable_steady_tick(std::time::Duration::from_millis(200));
     }
     let record = Record::streaming(
@@ -120,10 +119,11 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     let stop = || signals.received().is_some();
     let mut outcome = softgrasp_scenario::run(&scenario, duration, record, &stop, |t| {
         if let Some(bar) = &progress {
-            // Attitude control has begun: the eta from its own pace, not settling's.
+            // Attitude control has begun: the bar, its eta from its own pace, not settling's.
             if std::mem::take(&mut settling) {
+                bar.disable_steady_tick();
+                bar.set_style(crate::progress_style(CONTROL));
                 bar.reset();
-                bar.set_message("");
             }
             bar.set_position((t * 1000.0) as u64);
         }
