@@ -21,10 +21,13 @@
 //!   hands, with the fitted exponent ([`scaling`]).
 //! - `work-precision`: final-state error against wall time of RK4 at several steps and
 //!   Dormand-Prince at several tolerances on the converging paper run ([`work_precision`]).
+//! - `doc-examples`: each library crate's doc example type-checked in a fresh project that
+//!   depends on that crate alone ([`doc_examples`]).
 //! - `fuzz [--cases N] [--seed S] [--jobs J] [--family F]`: structured fuzzing of the shipped
 //!   scenarios, robots, sweep files and run directories
 //!   through the library entry points ([`fuzz`]); not in CI.
 
+mod doc_examples;
 mod figures;
 mod fuzz;
 mod reproduce;
@@ -42,7 +45,7 @@ const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-be
                      cargo xtask spectral-abscissa CSV [OUT_DIR] | \
                      cargo xtask reproduce [--check | --bless] | \
                      cargo xtask robots [--check] | cargo xtask scaling | \
-                     cargo xtask work-precision | cargo xtask fuzz [--cases N] [--seed S] [--jobs J] [--family F]";
+                     cargo xtask work-precision | cargo xtask doc-examples | cargo xtask fuzz [--cases N] [--seed S] [--jobs J] [--family F]";
 
 fn root() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -176,6 +179,7 @@ fn main() -> ExitCode {
         ["work-precision"] => work_precision::run(&root()),
         ["scaling"] => build_release()
             .and_then(|()| scaling::run(&root(), &root().join("target/release/softgrasp"))),
+        ["doc-examples"] => doc_examples::run(&root()),
         ["fuzz", rest @ ..] => fuzz::options(rest).and_then(|o| fuzz::run(&root(), &o)),
         _ => Err(USAGE.to_string()),
     };

@@ -20,9 +20,10 @@
 //! notes §5: the grasping part of `u_s` is `-∂V_s/∂q`, and `q̇ᵀ u_o = -dV_o/dt - D`.
 //!
 //! ```
-//! use softgrasp_contact::FingertipKinematics;
 //! use softgrasp_control::nalgebra::{Matrix3, Matrix3xX, Vector3};
-//! use softgrasp_control::{ControlInput, Controller, PaperController, PaperGains, Terms};
+//! use softgrasp_control::{
+//!     ControlInput, Controller, FingertipKinematics, PaperController, PaperGains, Terms,
+//! };
 //!
 //! // Two fingers on one joint each (n = 2): fingertip centres 0.2 m apart along x, each moved
 //! // along x by its own joint.
@@ -62,6 +63,8 @@ pub use paper::{PaperController, PaperGains, Potentials, Terms};
 pub use potentials::{
     attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
 };
+/// The fingertips' kinematics a [`ControlInput`] carries (from softgrasp-contact).
+pub use softgrasp_contact::FingertipKinematics;
 pub use trajectory::{AttitudeTrajectory, MAX_WAYPOINT_RATE, MAX_WAYPOINT_TURN};
 
 /// The README example, compiled and run as a doctest.

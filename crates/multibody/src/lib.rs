@@ -28,7 +28,7 @@
 //! range; doubtful inertias load with [`Model::warnings`] unless [`LoadOptions::strict`].
 //!
 //! ```
-//! use nalgebra::{DVector, Vector3};
+//! use softgrasp_multibody::nalgebra::Vector3;
 //! use softgrasp_multibody::{self as mb, Data, Model};
 //!
 //! let urdf = r#"<robot name="pendulum">
@@ -74,6 +74,8 @@ pub use kinematics::{
     point_bias_acceleration, point_jacobian, point_velocity,
 };
 pub use model::{BodyId, Frame, FrameId, JointInfo, JointKind, JointLimits, MimicJoint, Model};
+/// The nalgebra the API takes and returns (so that a user's types are the same).
+pub use nalgebra;
 /// Largest `|q_i|` a front end's dynamics query accepts (rad or m): the command line's
 /// `softgrasp dynamics` and the Python package's `Model` apply these bounds.
 pub const MAX_Q: f64 = 1e4;

@@ -31,9 +31,9 @@
 //!   state), each with its time.
 //!
 //! ```
-//! use softgrasp_contact::{ContactModel, Fingertip, Polyhedron, RigidObject};
-//! use softgrasp_control::{PaperController, PaperGains, Terms};
-//! use softgrasp_multibody::Model;
+//! use softgrasp_sim::contact::{ContactModel, Fingertip, Polyhedron, RigidObject};
+//! use softgrasp_sim::control::{PaperController, PaperGains, Terms};
+//! use softgrasp_sim::multibody::Model;
 //! use softgrasp_sim::nalgebra::{DVector, Matrix3, Vector3};
 //! use softgrasp_sim::{Diagnostics, Integration, Simulator, State, System, compute_diagnostics};
 //! use std::ops::ControlFlow;
@@ -106,6 +106,12 @@ pub use nalgebra;
 pub use rosenbrock::{DEFAULT_JACOBIAN_STEPS, ROS34PW2, WTableau};
 pub use sensor::MAX_SAMPLES_IN_FLIGHT;
 pub use simulator::{AdaptiveSettings, Integration, Simulator};
+/// The contact model a [`System`] is built from (a user's version is then the same).
+pub use softgrasp_contact as contact;
+/// The controllers a [`Simulator`] runs.
+pub use softgrasp_control as control;
+/// The robot's model a [`System`] is built from.
+pub use softgrasp_multibody as multibody;
 pub use state::State;
 pub use system::{
     DEFAULT_BAUMGARTE, DEFAULT_PIVOT_TOLERANCE, Disturbance, Finger, SensorSettings, System,

@@ -13,11 +13,11 @@
 //! about it.
 //!
 //! ```
-//! use nalgebra::Vector3;
+//! use softgrasp_spatial::nalgebra::{Matrix3, Vector3};
 //! use softgrasp_spatial::{so3, Inertia, Motion, Transform};
 //!
 //! // A 2 kg point mass 1 m along x from a frame spinning about z at 3 rad/s.
-//! let inertia = Inertia::from_com(2.0, Vector3::x(), nalgebra::Matrix3::zeros());
+//! let inertia = Inertia::from_com(2.0, Vector3::x(), Matrix3::zeros());
 //! let twist = Motion::new(Vector3::new(0.0, 0.0, 3.0), Vector3::zeros());
 //! assert!((inertia.kinetic_energy(&twist) - 9.0).abs() < 1e-12); // ½ m (ω r)²
 //!
@@ -33,5 +33,7 @@ mod spatial_vector;
 mod transform;
 
 pub use inertia::Inertia;
+/// The nalgebra the API takes and returns (so that a user's types are the same).
+pub use nalgebra;
 pub use spatial_vector::{Force, Motion};
 pub use transform::Transform;
