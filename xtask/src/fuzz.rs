@@ -489,10 +489,17 @@ fn run_urdf(text: &str) -> Verdict {
     let g = nalgebra::Vector3::new(0.0, 0.0, -9.81);
     for s in [0.0, 1.0] {
         let (q, v) = (vec![s; nq], vec![s; nv]);
+        let finite = |x: &nalgebra::DVector<f64>| x.iter().all(|x| x.is_finite());
+        let size = |e: mb::SizeError| e.to_string();
+        // A model with a joint that moves no mass has no forward dynamics (it says so).
+        let aba = match mb::aba(&model, &mut data, &q, &v, &v, &g) {
+            Err(mb::ForwardError::MasslessJoint { .. }) if !model.massless.is_empty() => Ok(true),
+            r => r.map(finite).map_err(|e| e.to_string()),
+        };
         let checks = [
-            mb::crba(&model, &mut data, &q).map(|h| h.iter().all(|x| x.is_finite())),
-            mb::rnea(&model, &mut data, &q, &v, &v, &g).map(|t| t.iter().all(|x| x.is_finite())),
-            mb::aba(&model, &mut data, &q, &v, &v, &g).map(|a| a.iter().all(|x| x.is_finite())),
+            mb::crba(&model, &mut data, &q).map(|h| h.iter().all(|x| x.is_finite())).map_err(size),
+            mb::rnea(&model, &mut data, &q, &v, &v, &g).map(finite).map_err(size),
+            aba,
         ];
         for (name, check) in ["crba", "rnea", "aba"].iter().zip(checks) {
             match check {
@@ -503,9 +510,7 @@ fn run_urdf(text: &str) -> Verdict {
                     ));
                 }
                 Err(e) => {
-                    return Verdict::Finding(format!(
-                        "{name}: size error on an accepted model: {e}"
-                    ));
+                    return Verdict::Finding(format!("{name}: error on an accepted model: {e}"));
                 }
             }
         }

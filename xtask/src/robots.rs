@@ -25,7 +25,7 @@ mod solids;
 mod urdf;
 
 use checks::Report;
-use softgrasp_multibody::Model;
+use softgrasp_multibody::{LoadOptions, Model};
 use std::path::Path;
 
 /// One generated file: its path relative to the workspace root, and its text.
@@ -98,7 +98,9 @@ fn check_files(root: &Path, files: &[Generated]) -> Result<(), String> {
     let mut report = Report::default();
     let mut models = Vec::new();
     for f in files.iter().filter(|f| f.path.ends_with(".urdf")) {
-        match Model::from_urdf_str(&f.text, &f.path) {
+        // Strict: a doubtful inertia or a massless joint, which otherwise load with a
+        // warning, fail the check.
+        match Model::from_urdf_str_with(&f.text, &f.path, &LoadOptions { strict: true }) {
             Ok(model) => {
                 let mass: f64 = model.inertias.iter().map(|i| i.mass).sum();
                 report.check(

@@ -391,6 +391,20 @@ fn dynamics_lists_mimic_joints_and_warnings() {
         let e = one_line_error(&[command, "--urdf", &allegro, "--strict"]);
         assert!(e.contains("breaks the triangle inequality"), "{e}");
     }
+    // A joint that moves no mass: H has its zero row, inverse dynamics works, with a warning.
+    let massless = fixture("fixtures/good/massless_joint.urdf");
+    let out = softgrasp(&["dynamics", "--urdf", &massless, "--q", "0.1,0.2", "--a", "1,1"]);
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let json: Value = serde_json::from_slice(&out.stdout).unwrap();
+    assert_eq!(json["mass_matrix"][1], serde_json::json!([0.0, 0.0]));
+    assert_eq!(json["inverse_dynamics"][1], 0.0);
+    let stderr = String::from_utf8(out.stderr).unwrap();
+    assert!(
+        stderr.starts_with("softgrasp: warning: ") && stderr.contains("joint 'j2': moves no mass"),
+        "{stderr}"
+    );
+    let e = one_line_error(&["dynamics", "--urdf", &massless, "--strict"]);
+    assert!(e.contains("joint 'j2': moves no mass"), "{e}");
 }
 
 #[test]

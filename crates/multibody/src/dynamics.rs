@@ -5,7 +5,7 @@
 //! otherwise 1 and 0). Joint-space results are the bodies' ones mapped by `G` (`G[b, c_b] =
 //! m_b`): `τ = Gᵀ τ_bodies`, `H = Gᵀ H_bodies G`.
 
-use crate::error::{SizeError, check_size};
+use crate::error::{ForwardError, SizeError, check_size};
 use crate::kinematics::{
     body_q, body_rate, check_q, forward_kinematics, joint_placement, place_body, project,
     propagate_velocity, subspace,
@@ -262,7 +262,7 @@ pub fn gravity_torques(
 /// express), by solving `H q̈ = τ - h` with [`nonlinear_effects`], [`crba`] and a Cholesky
 /// factorization of `H` in preallocated storage: O(n³) instead of O(n), no allocation; fills
 /// what those two fill. A singular `H` gives non-finite `q̈`, as a zero `D` does in the
-/// recursion.
+/// recursion; a model with a joint that moves no mass ([`Model::massless`]) is refused.
 pub fn aba<'d>(
     model: &Model,
     data: &'d mut Data,
@@ -270,7 +270,8 @@ pub fn aba<'d>(
     v: &[f64],
     tau: &[f64],
     gravity: &Vector3<f64>,
-) -> Result<&'d DVector<f64>, SizeError> {
+) -> Result<&'d DVector<f64>, ForwardError> {
+    model.check_invertible_mass_matrix()?;
     check_qv(model, data, q, v)?;
     check_size("tau", model.nv(), tau.len())?;
     if model.has_mimics() {

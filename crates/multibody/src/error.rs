@@ -23,6 +23,19 @@ pub struct SizeError {
     pub found: usize,
 }
 
+/// Why forward dynamics ([`crate::aba`]) cannot be computed.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum ForwardError {
+    #[error(transparent)]
+    Size(#[from] SizeError),
+    /// The model has a joint that moves no mass ([`crate::Model::massless`]): `H` is singular
+    /// everywhere along it, so `H⁻¹` does not exist.
+    #[error(
+        "joint '{joint}' moves no mass at q = 0: the mass matrix is singular, so forward dynamics is undefined"
+    )]
+    MasslessJoint { joint: String },
+}
+
 /// `Ok` when `found == expected`, else the [`SizeError`] naming `argument`.
 #[inline]
 pub(crate) fn check_size(

@@ -68,7 +68,7 @@ pub use dynamics::{
     aba, crba, gravity_potential, gravity_torques, kinematics_and_dynamics, kinetic_energy,
     nonlinear_effects, potential_energy, rnea,
 };
-pub use error::{ModelError, SizeError};
+pub use error::{ForwardError, ModelError, SizeError};
 pub use kinematics::{
     forward_kinematics, forward_kinematics_velocity, frame_placement, joint_jacobians,
     point_bias_acceleration, point_jacobian, point_velocity,

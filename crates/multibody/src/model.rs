@@ -134,6 +134,10 @@ pub struct Model {
     pub joints: Vec<JointInfo>,
     /// The `<mimic>` joints, in body order.
     pub mimics: Vec<MimicJoint>,
+    /// The coordinates whose joint moves no mass at `q = 0` (loaded with a warning; refused
+    /// when strict). Kinematics, Jacobians, `H` and inverse dynamics are defined; `H` is
+    /// singular, so forward dynamics ([`crate::aba`]) and a simulation refuse such a model.
+    pub massless: Vec<usize>,
     pub frames: Vec<Frame>,
     /// What the loader accepted but found doubtful (one line each, naming the file and the
     /// link), e.g. an inertia that breaks the triangle inequality. The library never prints.
@@ -185,5 +189,16 @@ impl Model {
     /// Whether any joint is a `<mimic>` joint.
     pub fn has_mimics(&self) -> bool {
         !self.mimics.is_empty()
+    }
+
+    /// `Err` naming the first joint that moves no mass ([`Model::massless`]): what needs
+    /// `H⁻¹` calls this first.
+    pub fn check_invertible_mass_matrix(&self) -> Result<(), crate::ForwardError> {
+        match self.massless.first() {
+            None => Ok(()),
+            Some(&k) => {
+                Err(crate::ForwardError::MasslessJoint { joint: self.joints[k].name.clone() })
+            }
+        }
     }
 }

@@ -453,6 +453,7 @@ impl<'a> Builder<'a> {
             offsets: Vec::new(),
             joints: Vec::new(),
             mimics: Vec::new(),
+            massless: Vec::new(),
             frames: Vec::new(),
             warnings: Vec::new(),
         };
@@ -518,7 +519,7 @@ impl<'a> Builder<'a> {
             ));
         }
         self.assign_coordinates(&mut model, &body_joint)?;
-        self.check_mass_matrix(&model)?;
+        model.massless = self.check_mass_matrix(&model)?;
         model.warnings = self.warnings;
         Ok(model)
     }
@@ -687,32 +688,45 @@ impl<'a> Builder<'a> {
         })
     }
 
-    /// A coordinate that moves no mass at `q = 0` makes `H` singular everywhere along it
-    /// (refused naming the joint); and `H` must be positive definite at a generic
-    /// configuration (inertias that are not positive semi-definite can break it). A
+    /// A coordinate that moves no mass at `q = 0` makes `H` singular everywhere along it:
+    /// returned (each with a warning naming the joint), refused when strict. An entry below
+    /// zero is refused. `H` must be positive definite at a generic configuration, those
+    /// coordinates aside (inertias that are not positive semi-definite can break it). A
     /// configuration-dependent singularity (two axes aligned at `q = 0`) is no reason.
-    fn check_mass_matrix(&self, model: &Model) -> Result<(), ModelError> {
+    fn check_mass_matrix(&mut self, model: &Model) -> Result<Vec<usize>, ModelError> {
         let mut data = crate::Data::new(model);
         let robot = || named("robot", &model.name);
         let size = |e: crate::SizeError| self.err(robot(), e.to_string());
         let zero = vec![0.0; model.nq()];
-        let h = crate::crba(model, &mut data, &zero).map_err(size)?;
+        let h = crate::crba(model, &mut data, &zero).map_err(size)?.clone();
         let scale = h.diagonal().amax().max(f64::MIN_POSITIVE);
+        let (mut massless, mut warnings) = (Vec::new(), Vec::new());
         for (i, joint) in model.joints.iter().enumerate() {
+            let element = named("joint", &joint.name);
+            if h[(i, i)] < -1e-12 * scale {
+                let reason = format!(
+                    "its mass-matrix entry at q = 0 is negative ({:e}): an inertia it moves is not positive semi-definite",
+                    h[(i, i)]
+                );
+                return Err(self.err(element, reason));
+            }
             if h[(i, i)] <= 1e-12 * scale {
-                let reason = if h[(i, i)] < -1e-12 * scale {
-                    format!(
-                        "its mass-matrix entry at q = 0 is negative ({:e}): an inertia it moves is not positive semi-definite",
-                        h[(i, i)]
-                    )
-                } else {
-                    "moves no mass at q = 0 (its links have no <inertial>, or all their mass lies on its axis): the mass matrix would be singular".to_string()
-                };
-                return Err(self.err(named("joint", &joint.name), reason));
+                let reason = "moves no mass at q = 0 (its links have no <inertial>, or all their mass lies on its axis): the mass matrix is singular";
+                if self.options.strict {
+                    return Err(self.err(element, reason.to_string()));
+                }
+                let effect = "kinematics and inverse dynamics work, forward dynamics and simulation refuse the model";
+                warnings.push(format!("{}: {element}: {reason}; {effect}", self.file));
+                massless.push(i);
             }
         }
         let generic: Vec<f64> = (0..model.nq()).map(|i| (1.3 * i as f64 + 0.5).sin()).collect();
         crate::crba(model, &mut data, &generic).map_err(size)?;
+        // The massless coordinates get a diagonal entry of H's scale, so that the rest of H
+        // is what the factorization checks (their own rows may be near zero here too).
+        for &k in &massless {
+            data.mass_matrix[(k, k)] += scale;
+        }
         // Along the tree: Σ depth² instead of a dense factorization's n³ / 3.
         if crate::factor_mass_matrix(model, &mut data).is_err() {
             return Err(self.err(
@@ -720,7 +734,8 @@ impl<'a> Builder<'a> {
                 "the mass matrix is not positive definite (at q_i = sin(1.3 i + 0.5)): an inertia is not positive semi-definite",
             ));
         }
-        Ok(())
+        self.warnings.append(&mut warnings);
+        Ok(massless)
     }
 }
 

@@ -58,7 +58,8 @@ fn wrong_sizes_are_errors_not_panics() {
     let e = mb::rnea(&model, &mut data, &q, &v, &short, &g).unwrap_err();
     assert_eq!((e.argument, e.expected, e.found), ("a", nv, nv - 1));
     assert_eq!(e.to_string(), format!("a: length {}, the model needs {nv}", nv - 1));
-    assert_eq!(mb::aba(&model, &mut data, &q, &short, &q, &g).unwrap_err().argument, "v");
+    let e = mb::aba(&model, &mut data, &q, &short, &q, &g).unwrap_err();
+    assert!(matches!(e, mb::ForwardError::Size(mb::SizeError { argument: "v", .. })), "{e}");
     assert_eq!(mb::forward_kinematics(&model, &mut data, &short).unwrap_err().argument, "q");
     let (mut jl, mut ja) = (Matrix3xX::zeros(nv), Matrix3xX::zeros(nv + 1));
     let e = mb::point_jacobian(&model, &data, FrameId(0), &Vector3::zeros(), &mut jl, &mut ja);

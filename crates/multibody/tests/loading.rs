@@ -85,6 +85,10 @@ fn mimic_joints_follow_their_master() {
     let good = fixtures().join("good/mimic.urdf");
     let model = Model::from_urdf_file(&good).unwrap();
     assert_eq!((model.nv(), model.nbodies(), model.mimics[0].multiplier), (1, 2, -1.0));
+    // The fixture with a joint that moves no mass loads with a warning naming it.
+    let massless = Model::from_urdf_file(fixtures().join("good/massless_joint.urdf")).unwrap();
+    assert_eq!(massless.massless, [1]);
+    assert!(massless.warnings[0].contains("joint 'j2': moves no mass"), "{:?}", massless.warnings);
 }
 
 #[test]
@@ -127,11 +131,57 @@ fn bad_axes_and_inertias_are_refused() {
             + &joint("j", "revolute", "base", "a", "")),
     );
     assert!(refused(&huge).contains("<mass> value = 1e300 is out of range [0, 1e6] kg"));
-    // A joint that moves nothing: its link has no <inertial>.
-    let massless = robot(
-        "<link name=\"a\"/><joint name=\"j\" type=\"revolute\"><parent link=\"base\"/><child link=\"a\"/><axis xyz=\"0 0 1\"/><limit lower=\"-1\" upper=\"1\" effort=\"1\" velocity=\"1\"/></joint>",
+}
+
+/// A joint that moves no mass (its link has no <inertial>, as romeo's gripper joints) loads
+/// with a warning naming it, or is refused when strict; kinematics and inverse dynamics work,
+/// forward dynamics refuses it naming the joint.
+#[test]
+fn a_massless_joint_warns_and_forward_dynamics_refuses_it() {
+    let urdf = robot(
+        &("<link name=\"a\"/>".to_string()
+            + &joint("j", "revolute", "base", "a", "")
+            + &link("c")
+            + &joint("m", "revolute", "base", "c", "")),
     );
-    assert!(refused(&massless).contains("joint 'j': moves no mass at q = 0"));
+    let model = Model::from_urdf_str(&urdf, "test.urdf").unwrap();
+    assert_eq!(model.massless, [0]);
+    assert_eq!(
+        model.warnings,
+        ["test.urdf: joint 'j': moves no mass at q = 0 (its links have no <inertial>, or all \
+          their mass lies on its axis): the mass matrix is singular; kinematics and inverse \
+          dynamics work, forward dynamics and simulation refuse the model"]
+    );
+    let strict = Model::from_urdf_str_with(&urdf, "test.urdf", &LoadOptions { strict: true });
+    let strict = strict.unwrap_err().to_string();
+    assert!(strict.starts_with("test.urdf: joint 'j': moves no mass at q = 0"), "{strict}");
+    assert!(!strict.contains("refuse the model"), "{strict}");
+    // H has a zero row and column for j, the other joint's entry is 0.01 + 1 · 0.1².
+    let mut data = Data::new(&model);
+    let (q, v, a) = ([0.3, -0.2], [0.5, 1.0], [2.0, -1.0]);
+    let h = mb::crba(&model, &mut data, &q).unwrap().clone();
+    assert_eq!(h.row(0).amax(), 0.0);
+    approx::assert_relative_eq!(h[(1, 1)], 0.11, epsilon = 1e-15);
+    let tau = mb::rnea(&model, &mut data, &q, &v, &a, &Vector3::zeros()).unwrap();
+    assert_eq!(tau[0], 0.0);
+    approx::assert_relative_eq!(tau[1], 0.11 * a[1], epsilon = 1e-15);
+    let err = mb::aba(&model, &mut data, &q, &v, &[0.0; 2], &Vector3::zeros()).unwrap_err();
+    assert_eq!(err, mb::ForwardError::MasslessJoint { joint: "j".to_string() });
+    assert_eq!(
+        err.to_string(),
+        "joint 'j' moves no mass at q = 0: the mass matrix is singular, so forward dynamics is undefined"
+    );
+    // A wrong size is still a size error.
+    let size = mb::aba(
+        &Model::from_urdf_str(&robot(&(link("a") + &joint("j", "revolute", "base", "a", ""))), "t")
+            .unwrap(),
+        &mut data,
+        &q,
+        &v,
+        &q,
+        &Vector3::zeros(),
+    );
+    assert!(matches!(size, Err(mb::ForwardError::Size(_))), "{size:?}");
 }
 
 /// Triangle-inequality violations load with a warning naming the file and the link, or are
@@ -289,7 +339,6 @@ fn names_in_messages_are_escaped_and_cut() {
                 + &joint("j", "revolute", &long, "b", "")
                 + &joint("k", "revolute", "b", &long, "")),
         ),
-        robot(&("<link name=\"a\"/>".to_string() + &j(""))),
     ];
     let head = |text: &str| text.chars().take(300).collect::<String>();
     for urdf in &cases {
@@ -301,13 +350,14 @@ fn names_in_messages_are_escaped_and_cut() {
         &(link(&long).replace("izz=\"0.1\"", "izz=\"0.5\"")
             + &joint("j", "revolute", "base", &long, "")),
     );
-    let warning = &Model::from_urdf_str(&warned, "test.urdf").unwrap().warnings[0];
-    assert!(
-        warning.starts_with(&format!("test.urdf: link {cut} <inertial>: ")),
-        "{}",
-        head(warning)
-    );
-    assert!(warning.chars().count() < 400, "{warning}");
+    let massless = robot(&("<link name=\"a\"/>".to_string() + &j("")));
+    for (urdf, element) in
+        [(warned, format!("link {cut} <inertial>")), (massless, format!("joint {cut}"))]
+    {
+        let warning = &Model::from_urdf_str(&urdf, "test.urdf").unwrap().warnings[0];
+        assert!(warning.starts_with(&format!("test.urdf: {element}: ")), "{}", head(warning));
+        assert!(warning.chars().count() < 400, "{warning}");
+    }
 }
 
 /// Self-closing elements count as one level below their parent, as any element: 70 siblings
@@ -400,7 +450,7 @@ fn bad_fixture_files_are_refused() {
         }
         count += 1;
     }
-    assert!(count >= 20, "{count} bad fixtures");
+    assert!(count >= 19, "{count} bad fixtures");
 }
 
 #[test]

@@ -135,7 +135,8 @@ impl PyModel {
     }
 
     /// Forward dynamics `a = H(q)^-1 (tau - h(q, v))` by ABA (by a Cholesky factorization of
-    /// `H` on models with mimic joints).
+    /// `H` on models with mimic joints). Raises `ValueError` naming the joint on a model with a
+    /// joint that moves no mass (`H` singular).
     #[pyo3(signature = (q, v, tau, gravity = None))]
     fn aba<'py>(
         &mut self,
@@ -154,7 +155,7 @@ impl PyModel {
         let g = vector3_or_zero(gravity, "gravity", MAX_GRAVITY)?;
         let (m, d) = (&self.model, &mut self.data);
         let ddq = mb::aba(m, d, q.as_slice(), v.as_slice(), tau.as_slice(), &g);
-        Ok(array1(py, ddq.map_err(size_error)?.as_slice()))
+        Ok(array1(py, ddq.map_err(value_error)?.as_slice()))
     }
 
     /// The world placement of the link `name` as a 4 x 4 homogeneous matrix

@@ -366,10 +366,12 @@ impl Builder {
         };
         let settling_controller = self.settling_controller(&spec, &controller)?;
         let settling_integration = self.settling_integration(&spec, integration)?;
+        // The loader's warnings (one line each, naming the URDF) come first.
+        let mut warnings = robot.model.warnings.clone();
         let system = self.system(&spec, robot.model, &fingers, robot.gravity)?;
         let (grasp, initial) =
             self.initial_grasp(&spec, &system, &controller, &fingers.targets, (p_WO, R_WO))?;
-        let warnings = self.saddle_warning(&controller, &R_WO).into_iter().collect();
+        warnings.extend(self.saddle_warning(&controller, &R_WO));
         let on_slip = spec.simulation.on_slip.unwrap_or_default();
         let name = spec.name.clone().unwrap_or_else(|| {
             path.file_stem().map_or_else(|| "scenario".into(), |s| s.to_string_lossy().into_owned())
@@ -410,13 +412,17 @@ impl Builder {
         })
     }
 
-    /// `[robot]`: the URDF (with at least one moving joint) and gravity.
+    /// `[robot]`: the URDF (with at least one moving joint, each moving mass) and gravity.
     fn robot(&self, spec: &ScenarioFile) -> Result<Robot, ScenarioError> {
         let urdf = self.dir.join(&spec.robot.urdf);
         let model =
             Model::from_urdf_file(&urdf).map_err(|e| self.err("robot.urdf", e.to_string()))?;
         if model.nv() == 0 {
             return Err(self.err("robot.urdf", format!("{} has no moving joints", urdf.display())));
+        }
+        if let Err(e) = model.check_invertible_mass_matrix() {
+            let reason = format!("{}: {e}: it cannot be simulated", urdf.display());
+            return Err(self.err("robot.urdf", reason));
         }
         let gravity = self.finite3("robot.gravity", spec.robot.gravity)?;
         Ok(Robot { model, urdf, gravity })

@@ -312,6 +312,41 @@ fn a_robot_without_joints_is_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// The URDF's loader warnings are the scenario's first warnings; a robot with a joint that
+/// moves no mass (it loads, with a warning) cannot be simulated: refused at `robot.urdf`.
+#[test]
+fn urdf_warnings_are_kept_and_a_massless_joint_is_refused() {
+    let dir = softgrasp_testkit::scratch_dir("scenario-urdf-warnings");
+    let urdf = std::fs::read_to_string(path("../robots/paper_hand_arm.urdf")).unwrap();
+    let with = |name: &str, urdf: String| {
+        std::fs::write(dir.join(name), urdf).unwrap();
+        let text = paper_text().replace("../robots/paper_hand_arm.urdf", name);
+        Scenario::from_toml(&text, &dir.join("s.toml"))
+    };
+    // f1_link3's izz above ixx + iyy: no rigid body has it.
+    let doubtful = urdf.replacen("izz=\"3.1e-05\"", "izz=\"0.002\"", 1);
+    assert_ne!(doubtful, urdf, "test setup");
+    let scenario = with("doubtful.urdf", doubtful).unwrap();
+    let w = &scenario.warnings[0];
+    assert!(
+        w.contains("doubtful.urdf: link 'f1_link3' <inertial>") && w.contains("triangle"),
+        "{w}"
+    );
+    // f1_link3 without its inertial: joint f1_j5 moves nothing.
+    let start = urdf.find("<link name=\"f1_link3\">").unwrap();
+    let end = start + urdf[start..].find("</link>").unwrap() + "</link>".len();
+    let massless = format!("{}<link name=\"f1_link3\"/>{}", &urdf[..start], &urdf[end..]);
+    let err = with("massless.urdf", massless).unwrap_err().to_string();
+    assert!(
+        err.contains(": robot.urdf: ")
+            && err.contains("massless.urdf: joint 'f1_j5' moves no mass at q = 0")
+            && err.ends_with("it cannot be simulated")
+            && !err.contains('\n'),
+        "{err}"
+    );
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The settling phase ends at its maximum duration (to within a step) when the velocities
 /// stay above the tolerance, as the contact vibration of the paper's grasp keeps them.
 #[test]

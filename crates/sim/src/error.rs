@@ -84,6 +84,12 @@ pub enum SimError {
     /// A URDF link named as a fingertip frame does not exist.
     #[error("the robot has no link named {name:?} (fingertip frame of finger {})", .finger + 1)]
     NoSuchFrame { finger: usize, name: String },
+    /// The robot has a joint that moves no mass ([`softgrasp_multibody::Model::massless`]):
+    /// its mass matrix is singular, so its dynamics cannot be integrated.
+    #[error(
+        "joint '{joint}' moves no mass at q = 0: the mass matrix is singular, so the robot cannot be simulated"
+    )]
+    MasslessJoint { joint: String },
     /// An input has the wrong size.
     #[error("{what}: expected {expected}, found {found}")]
     DimensionMismatch { what: &'static str, expected: usize, found: usize },
@@ -131,6 +137,7 @@ impl SimError {
     pub fn kind(&self) -> &'static str {
         match self {
             Self::NoSuchFrame { .. } => "NoSuchFrame",
+            Self::MasslessJoint { .. } => "MasslessJoint",
             Self::DimensionMismatch { .. } => "DimensionMismatch",
             Self::InvalidParameter { .. } => "InvalidParameter",
             Self::Contact(_) => "Contact",

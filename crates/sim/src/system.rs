@@ -86,13 +86,16 @@ impl System {
     /// A system with gravity off (as in the paper), [`DEFAULT_BAUMGARTE`], a zero face margin
     /// (the contact point may reach the face edges) and [`DEFAULT_PIVOT_TOLERANCE`].
     ///
-    /// Errors: a finger count that differs from the contact model's, or a finger frame the
-    /// robot does not have.
+    /// Errors: a robot with a joint that moves no mass, a finger count that differs from the
+    /// contact model's, or a finger frame the robot does not have.
     pub fn new(
         model: Model,
         fingers: Vec<Finger>,
         contact: ContactModel,
     ) -> Result<Self, SimError> {
+        if let Some(&k) = model.massless.first() {
+            return Err(SimError::MasslessJoint { joint: model.joints[k].name.clone() });
+        }
         if fingers.len() != contact.n_fingers() {
             return Err(SimError::DimensionMismatch {
                 what: "fingers",

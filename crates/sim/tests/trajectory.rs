@@ -5,7 +5,8 @@ mod common;
 use common::*;
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_contact::ContactError;
-use softgrasp_sim::{Diagnostics, Fault, KktBlock, SimError, State, compute_diagnostics};
+use softgrasp_multibody::Model;
+use softgrasp_sim::{Diagnostics, Fault, KktBlock, SimError, State, System, compute_diagnostics};
 use std::ops::ControlFlow;
 
 /// Opposing fingers squeeze a box from rest, the object given an admissible kick. With
@@ -99,9 +100,9 @@ fn releasing_the_grasp_is_a_contact_lost_event() {
     assert_eq!(err.as_fault().map(|(t, _)| t), Some(t));
 }
 
-/// An ill-conditioned KKT block is a `SingularKkt` event at the evaluation time. (The multibody
-/// loader refuses massless chains, so the pivot tolerance is raised above the real ratio of
-/// `M`, about 1e-6 here, instead.)
+/// An ill-conditioned KKT block is a `SingularKkt` event at the evaluation time. (A system
+/// refuses massless chains, see below, so the pivot tolerance is raised above the real ratio
+/// of `M`, about 1e-6 here, instead.)
 #[test]
 fn ill_conditioned_mass_matrix_is_a_singular_kkt_event() {
     let mut s = setup(10.0, 0.0, Matrix3::identity(), 0.02, 0.01, 0.05);
@@ -112,6 +113,22 @@ fn ill_conditioned_mass_matrix_is_a_singular_kkt_event() {
     assert!(
         matches!(err, SimError::Fault { t, source: Fault::SingularKkt { block: KktBlock::MassMatrix, .. } } if t == 0.25),
         "{err}"
+    );
+}
+
+/// A robot whose joints move no mass loads (with a warning per joint) but is no system: its
+/// mass matrix is singular.
+#[test]
+fn a_robot_with_a_massless_joint_is_refused_naming_it() {
+    let s = setup(10.0, 0.0, Matrix3::identity(), 0.02, 0.01, 0.05);
+    let model = Model::from_urdf_str(&two_finger_urdf(0.0), "two_finger.urdf").unwrap();
+    assert_eq!(model.warnings.len(), model.nv());
+    let fingers = System::finger_frames(&model, &["f1_tip", "f2_tip"]).unwrap();
+    let err = System::new(model, fingers, s.system.contact().clone()).unwrap_err();
+    assert_eq!(err.kind(), "MasslessJoint");
+    assert_eq!(
+        err.to_string(),
+        "joint 'f1_yaw' moves no mass at q = 0: the mass matrix is singular, so the robot cannot be simulated"
     );
 }
 
