@@ -100,7 +100,8 @@ pub fn run(args: &Args) -> Result<bool, String> {
     let summary = serde_json::json!({
         "sweep_file": sweep.path.display().to_string(),
         "base_scenario": sweep.base.display().to_string(),
-        "fields": sweep.fields(),
+        "parameters": sweep.spec.parameters,
+        "columns": sweep.columns(),
         "runs_total": sweep.runs.len(),
         "shard": [k, n],
         "runs": [range.start, range.end],

@@ -318,12 +318,18 @@ fn sweep_shards_concatenate_to_the_whole_sweep() {
     let text = String::from_utf8(whole).unwrap();
     let lines: Vec<&str> = text.lines().collect();
     assert_eq!(lines.len(), 7, "{text}");
-    assert!(lines[0].starts_with("run,control.attitude_gain,control.joint_damping,outcome,"));
+    // A scale factor's column says so.
+    assert!(lines[0].starts_with("run,control.attitude_gain,control.joint_damping (×),outcome,"));
     // The grid: the first parameter slowest, the range's ends exactly.
     assert!(lines[1].starts_with("0,0.01,0.5,") && lines[6].starts_with("5,0.5,2,"), "{text}");
     let summary = read_json(&dir.join("whole/sweep.json"));
     assert_eq!(summary["runs_total"], 6);
     assert_eq!(summary["complete"], true);
+    assert_eq!(
+        summary["columns"],
+        serde_json::json!(["control.attitude_gain", "control.joint_damping (×)"])
+    );
+    assert_eq!(summary["parameters"][1]["mode"], "scale");
     std::fs::remove_dir_all(&dir).unwrap();
 }
 

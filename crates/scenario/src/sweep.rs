@@ -41,13 +41,18 @@ pub struct SweepFile {
     pub classify: ClassifySpec,
 }
 
-/// One varied field.
+/// One varied value, applied to one field or to several together.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ParameterSpec {
     /// Dotted path of a number (or an array of numbers) in the scenario file, with `[i]` for
     /// array elements: `control.attitude_gain`, `fingers[0].depth`.
-    pub field: String,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub field: Option<String>,
+    /// Instead of `field`: several paths that take each value together (`object.mass` with
+    /// `object.inertia`, scaled by one factor).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fields: Option<Vec<String>>,
     /// `set` (default): the field takes the value; `scale`: every number of the field (an
     /// array's entries too) is multiplied by it.
     #[serde(default)]
@@ -64,6 +69,34 @@ pub struct ParameterSpec {
     /// Number of grid values of a range.
     #[serde(default)]
     pub steps: Option<usize>,
+}
+
+impl ParameterSpec {
+    /// A parameter of one field.
+    pub fn of(field: &str, mode: Mode) -> Self {
+        let field = Some(field.to_string());
+        Self { field, fields: None, mode, values: None, range: None, log_range: None, steps: None }
+    }
+
+    /// The paths the value goes to: `field`, or `fields` (one of them is given, checked by
+    /// [`Sweep::load`]).
+    pub fn paths(&self) -> &[String] {
+        match (&self.field, &self.fields) {
+            (Some(f), _) => std::slice::from_ref(f),
+            (None, Some(fs)) => fs,
+            (None, None) => &[],
+        }
+    }
+
+    /// Its column in `sweep.csv`: the paths joined by `+`, and ` (×)` for a scale factor
+    /// (`control.joint_damping (×)`: the column holds factors, not the field's unit).
+    pub fn column(&self) -> String {
+        let names = self.paths().join("+");
+        match self.mode {
+            Mode::Set => names,
+            Mode::Scale => format!("{names} (×)"),
+        }
+    }
 }
 
 /// How a parameter changes its field.
@@ -125,6 +158,8 @@ pub struct Sweep {
     /// The base scenario file.
     pub base: PathBuf,
     base_table: toml::Table,
+    /// Each parameter's column name.
+    columns: Vec<String>,
     /// Parameter values of each run, in run order.
     pub runs: Vec<Vec<f64>>,
     pub duration: f64,
@@ -231,12 +266,28 @@ impl Sweep {
         if spec.parameters.is_empty() {
             return Err(invalid("parameters".into(), "no [[parameters]] given".into()));
         }
-        let mut axes = Vec::new();
+        let (mut axes, mut columns, mut varied) = (Vec::new(), Vec::new(), Vec::new());
         for (k, p) in spec.parameters.iter().enumerate() {
             let at = |name: &str| format!("parameters[{k}].{name}");
-            // The path must name numbers of the base scenario.
-            let mut probe = base_table.clone();
-            apply(&mut probe, &p.field, p.mode, 1.0).map_err(|e| invalid(at("field"), e))?;
+            let key = match (&p.field, &p.fields) {
+                (Some(_), None) => "field",
+                (None, Some(fs)) if !fs.is_empty() => "fields",
+                (None, Some(_)) => return Err(invalid(at("fields"), "is empty".into())),
+                _ => {
+                    let reason = "give `field` or `fields`, one of them".into();
+                    return Err(invalid(at("field"), reason));
+                }
+            };
+            // Each path must name numbers of the base scenario, and be varied once.
+            for path in p.paths() {
+                let mut probe = base_table.clone();
+                apply(&mut probe, path, p.mode, 1.0).map_err(|e| invalid(at(key), e))?;
+                if varied.contains(&path) {
+                    return Err(invalid(at(key), format!("{} is varied twice", quoted(path))));
+                }
+                varied.push(path);
+            }
+            columns.push(p.column());
             axes.push(axis(p, spec.sample.is_some()).map_err(|(f, e)| invalid(at(f), e))?);
         }
         // Counted before any grid is made.
@@ -280,25 +331,36 @@ impl Sweep {
             return Err(invalid("classify.tolerance".into(), reason));
         }
         let settled = Mutex::new(HashMap::new());
-        Ok(Self { path: path.to_path_buf(), spec, base, base_table, runs, duration, settled })
+        Ok(Self {
+            path: path.to_path_buf(),
+            spec,
+            base,
+            base_table,
+            columns,
+            runs,
+            duration,
+            settled,
+        })
     }
 
-    /// The parameters' field paths, in column order.
-    pub fn fields(&self) -> Vec<&str> {
-        self.spec.parameters.iter().map(|p| p.field.as_str()).collect()
+    /// The parameters' columns in `sweep.csv` ([`ParameterSpec::column`]), in order.
+    pub fn columns(&self) -> &[String] {
+        &self.columns
     }
 
     /// The scenario file of run `index`, as a table.
     fn table(&self, index: usize) -> Result<toml::Table, ScenarioError> {
         let mut table = self.base_table.clone();
         for (p, value) in self.spec.parameters.iter().zip(&self.runs[index]) {
-            apply(&mut table, &p.field, p.mode, *value).map_err(|reason| {
-                ScenarioError::Invalid {
-                    file: self.path.display().to_string(),
-                    field: p.field.clone(),
-                    reason,
-                }
-            })?;
+            for path in p.paths() {
+                apply(&mut table, path, p.mode, *value).map_err(|reason| {
+                    ScenarioError::Invalid {
+                        file: self.path.display().to_string(),
+                        field: path.clone(),
+                        reason,
+                    }
+                })?;
+            }
         }
         Ok(table)
     }
@@ -428,7 +490,7 @@ impl Sweep {
     /// The header of `sweep.csv`.
     pub fn header(&self) -> Vec<String> {
         let mut h = vec!["run".to_string()];
-        h.extend(self.fields().iter().map(|f| f.to_string()));
+        h.extend(self.columns.iter().cloned());
         h.extend(
             [
                 "outcome",

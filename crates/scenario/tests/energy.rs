@@ -415,12 +415,8 @@ fn energy_never_rises_with_zero_attitude_gain() {
 fn converged_sweep_cells_lose_energy() {
     use softgrasp_scenario::{ClassifySpec, Mode, Outcome, ParameterSpec, Sweep, SweepFile};
     let parameter = |field: &str, mode, values: &[f64]| ParameterSpec {
-        field: field.into(),
-        mode,
         values: Some(values.to_vec()),
-        range: None,
-        log_range: None,
-        steps: None,
+        ..ParameterSpec::of(field, mode)
     };
     let file = SweepFile {
         base: path("scaling/hand_3.toml"),

@@ -347,6 +347,60 @@ fn urdf_warnings_are_kept_and_a_massless_joint_is_refused() {
     std::fs::remove_dir_all(&dir).unwrap();
 }
 
+/// A parameter of several fields (`fields = [...]`) sets or scales them together, its column
+/// named by them (` (×)` for a factor); a path varied twice, `field` with `fields` and an
+/// empty list are refused naming the parameter.
+#[test]
+fn a_parameter_of_several_fields_varies_them_together() {
+    use softgrasp_scenario::Sweep;
+    let dir = softgrasp_testkit::scratch_dir("sweep-fields");
+    let sweep = |parameters: &str| {
+        let text = format!("base = {:?}\nduration = 0.1\n{parameters}", path("paper.toml"));
+        std::fs::write(dir.join("s.toml"), text).unwrap();
+        Sweep::load(dir.join("s.toml"))
+    };
+    let zipped = "[[parameters]]\nfields = [\"object.mass\", \"object.inertia\"]\nmode = \"scale\"\n\
+                  values = [2.0, 3.0]\n[[parameters]]\nfield = \"control.attitude_gain\"\nvalues = [0.1]\n";
+    let s = sweep(zipped).unwrap();
+    assert_eq!(s.columns(), ["object.mass+object.inertia (×)", "control.attitude_gain"]);
+    assert_eq!(s.header()[1], "object.mass+object.inertia (×)");
+    let run = s.scenario(1).unwrap();
+    let base = Scenario::load(path("paper.toml")).unwrap();
+    assert_eq!(run.spec.object.mass, 3.0 * base.spec.object.mass);
+    let diagonal = |sc: &Scenario| match sc.spec.object.inertia {
+        Some(softgrasp_scenario::InertiaSpec::Diagonal(d)) => d,
+        ref other => panic!("{other:?}"),
+    };
+    let (scaled, nominal) = (diagonal(&run), diagonal(&base));
+    assert!((0..3).all(|k| scaled[k] == 3.0 * nominal[k]), "{scaled:?} vs {nominal:?}");
+    assert_eq!(run.spec.control.attitude_gain, 0.1);
+    for (parameters, want) in [
+        (
+            "[[parameters]]\nfields = [\"object.mass\", \"object.mass\"]\nvalues = [1.0]\n",
+            "parameters[0].fields: 'object.mass' is varied twice",
+        ),
+        (
+            "[[parameters]]\nfield = \"object.mass\"\nvalues = [1.0]\n\
+             [[parameters]]\nfields = [\"object.mass\"]\nvalues = [1.0]\n",
+            "parameters[1].fields: 'object.mass' is varied twice",
+        ),
+        (
+            "[[parameters]]\nfield = \"object.mass\"\nfields = [\"object.inertia\"]\nvalues = [1.0]\n",
+            "parameters[0].field: give `field` or `fields`, one of them",
+        ),
+        ("[[parameters]]\nvalues = [1.0]\n", "parameters[0].field: give `field` or `fields`"),
+        ("[[parameters]]\nfields = []\nvalues = [1.0]\n", "parameters[0].fields: is empty"),
+        (
+            "[[parameters]]\nfields = [\"object.mass\", \"object.colour\"]\nvalues = [1.0]\n",
+            "parameters[0].fields: 'object.colour': the base scenario has no such field",
+        ),
+    ] {
+        let err = sweep(parameters).unwrap_err().to_string();
+        assert!(err.contains(want) && !err.contains('\n'), "{err}\n  should contain: {want}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
 /// The settling phase ends at its maximum duration (to within a step) when the velocities
 /// stay above the tolerance, as the contact vibration of the paper's grasp keeps them.
 #[test]
