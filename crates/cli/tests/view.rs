@@ -623,8 +623,8 @@ fn the_replay_never_replaces_the_run_or_a_file_that_is_not_a_replay() {
         .map(|e| e.unwrap().file_name().into_string().unwrap())
         .collect();
     names.sort();
-    // The run directory's lock, which the replay took, beside it.
-    assert_eq!(names, [".run.lock", "link.html", "notes.html", "replay.html", "run"]);
+    // The run directory's lock, which the replay took, is gone with it.
+    assert_eq!(names, ["link.html", "notes.html", "replay.html", "run"]);
     let mut in_run: Vec<String> = std::fs::read_dir(&run)
         .unwrap()
         .map(|e| e.unwrap().file_name().into_string().unwrap())
