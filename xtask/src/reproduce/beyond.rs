@@ -452,13 +452,15 @@ pub fn write(
     let fmt = |points: &[SensorPoint], unit: &str, scale: f64| -> String {
         points
             .iter()
-            .map(|p| {
-                format!(
+            .map(|p| match &p.curves.fault {
+                // A run a fault stopped has no final error: what stopped it instead.
+                Some(fault) => format!("{} {unit}: stopped by {fault}", g(p.value * scale)),
+                None => format!(
                     "{} {unit}: {} (peak over the last {STEADY_S} s {})",
                     g(p.value * scale),
                     g(p.curves.final_error()),
                     g(p.curves.peak_error())
-                )
+                ),
             })
             .collect::<Vec<_>>()
             .join("; ")

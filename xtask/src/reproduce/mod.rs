@@ -31,6 +31,9 @@ use expected::Measured;
 const SWEEP: &str = "scenarios/sweeps/paper_map.toml";
 /// The committed key numbers.
 const EXPECTED: &str = "docs/reproduction.expected.json";
+/// Damping scales off the map's grid whose critical gain is also found, with their names.
+const NAMED_SCALES: [(f64, &str); 2] =
+    [(1.0, "Table II's damping"), (10.0, "paper_converging's damping")];
 
 /// What to do with the key numbers.
 #[derive(Clone, Copy, PartialEq, Eq)]
@@ -94,7 +97,7 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
     };
     let (k_os, scales) = (distinct(0), distinct(1));
     // The critical gain also at Table II's damping and at paper_converging's 10x.
-    let linear = stability::analyze(&sweep.base, &k_os, &scales, &[1.0, 10.0])?;
+    let linear = stability::analyze(&sweep.base, &k_os, &scales, &NAMED_SCALES.map(|(s, _)| s))?;
     let stability_dir = out.join("stability");
     std::fs::create_dir_all(&stability_dir)
         .map_err(|e| format!("{}: {e}", stability_dir.display()))?;

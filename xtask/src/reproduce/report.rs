@@ -31,23 +31,26 @@ fn fault_text(r: &CaseResult) -> String {
     }
 }
 
-/// One terminal line per case, saying what happened in words (a non-monotone `E` of a
-/// converging case is expected and explained in the report, not an alarm).
+/// One terminal line per case: its name and [`case_outcome`].
 pub fn case_line(case: &Case, r: &CaseResult) -> String {
+    format!("{}: {}", case.stem, case_outcome(r))
+}
+
+/// What happened in a case, in words (a non-monotone `E` of a converging case is expected and
+/// explained in the report, not an alarm).
+fn case_outcome(r: &CaseResult) -> String {
     let s = &r.summary;
     let error = |e: Option<f64>| e.map_or("-".into(), |e| format!("{} rad", g(e)));
     match &s.fault {
         Some(f) => format!(
-            "{}: stopped by {} at t = {} s during {} (final attitude error {}); the report explains it",
-            case.stem,
+            "stopped by {} at t = {} s during {} (final attitude error {}); the report explains it",
             fault_text(r),
             f.time.map_or("?".into(), g),
             f.phase,
             error(s.final_attitude_error)
         ),
         None => format!(
-            "{}: attitude error {} -> {} in {} s{}, no fault",
-            case.stem,
+            "attitude error {} -> {} in {} s{}, no fault",
             error(s.initial_attitude_error),
             error(s.final_attitude_error),
             g(s.simulated_time),
@@ -245,7 +248,7 @@ pub fn write(
     maps(&mut r, out, map, linear, a, stability_figures);
     let _ = writeln!(r, "## Beyond three fingers and a prism\n");
     for (case, res) in super::cases::CASES.iter().zip(results).skip(2) {
-        let _ = writeln!(r, "- **{}** ({}): {}.", case.stem, case.about, case_line(case, res));
+        let _ = writeln!(r, "- **{}** ({}): {}.", case.stem, case.about, case_outcome(res));
     }
     let _ = writeln!(r, "\n## Figures\n");
     for (case, res) in super::cases::CASES.iter().zip(results) {
@@ -379,6 +382,20 @@ fn printed_gains(r: &mut String, paper: &CaseResult, linear: &LinearResults) {
 }
 
 /// The stability map two ways.
+/// The critical gains as a Markdown table, in order of the damping scale, those off the map's
+/// grid ([`super::NAMED_SCALES`]) named.
+fn critical_table(critical: &[(f64, Option<f64>)]) -> String {
+    let mut t = String::from("| damping scale (x Table II) | K_o* |\n|---|---|\n");
+    let mut rows = critical.to_vec();
+    rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+    for (s, k) in rows {
+        let name = super::NAMED_SCALES.iter().find(|(n, _)| *n == s);
+        let scale = name.map_or_else(|| g(s), |(_, name)| format!("{} ({name})", g(s)));
+        let _ = writeln!(t, "| {scale} | {} |", k.map_or("no crossing in 1e-4..5".into(), g));
+    }
+    t
+}
+
 fn maps(
     r: &mut String,
     out: &Path,
@@ -404,10 +421,7 @@ fn maps(
          the spectral abscissa (largest real part, zero and Baumgarte modes excluded) and the critical gain \
          K_o* where it crosses zero:\n"
     );
-    let _ = writeln!(r, "| damping scale (x Table II) | K_o* |\n|---|---|");
-    for (s, k) in &linear.critical {
-        let _ = writeln!(r, "| {} | {} |", g(*s), k.map_or("no crossing in 1e-4..5".into(), g));
-    }
+    r.push_str(&critical_table(&linear.critical));
     let _ = writeln!(
         r,
         "\nThe two agree on {} of {} cells. In {} cells the equilibrium is linearly stable but the run failed: \
@@ -453,6 +467,26 @@ mod tests {
             initial_energy: rows.iter().map(|r| r.1).collect(),
             final_energy: rows.iter().map(|r| r.2).collect(),
         }
+    }
+
+    #[test]
+    fn the_critical_gains_are_in_order_and_the_off_grid_scales_named() {
+        let table = critical_table(&[
+            (0.5, Some(0.01)),
+            (20.0, None),
+            (1.0, Some(0.016)),
+            (10.0, Some(0.097)),
+        ]);
+        let rows: Vec<&str> = table.lines().skip(2).collect();
+        assert_eq!(
+            rows,
+            [
+                "| 0.5000 | 0.01000 |",
+                "| 1.000 (Table II's damping) | 0.01600 |",
+                "| 10.00 (paper_converging's damping) | 0.09700 |",
+                "| 20.00 | no crossing in 1e-4..5 |",
+            ]
+        );
     }
 
     #[test]
