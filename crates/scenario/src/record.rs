@@ -63,6 +63,9 @@ pub struct RowInput<'a> {
 pub struct ColumnGroup {
     /// The column's name, or the prefix of a repeated group (`q_` → `q_<joint>`).
     pub key: &'static str,
+    /// The quantity's name for a reader (`Δλ_q`, `attitude error`): figures label their
+    /// series with [`ColumnGroup::label`].
+    pub symbol: &'static str,
     pub repeat: Repeat,
     pub unit: &'static str,
     pub meaning: &'static str,
@@ -75,6 +78,28 @@ impl ColumnGroup {
     /// The column of this group for `part` (a joint name, `x`/`y`/`z`, `01`, a finger number).
     pub fn name(&self, part: &str) -> String {
         format!("{}{part}", self.key)
+    }
+
+    /// The column for `part` in physical terms: the symbol, then the joint (`Δλ_q f1_j3`), the
+    /// axis (`ω (x)`), the entry (`R (0,1)`) or the finger (`f finger 2`, `λ X finger 2`).
+    pub fn label(&self, part: &str) -> String {
+        let s = self.symbol;
+        let finger = |p: &str| p.parse::<usize>().is_ok();
+        match self.repeat {
+            Repeat::Once => s.to_string(),
+            Repeat::PerJoint => format!("{s} {part}"),
+            Repeat::Xyz => format!("{s} ({part})"),
+            Repeat::Matrix => match part.as_bytes() {
+                [i, j] => format!("{s} ({},{})", *i as char, *j as char),
+                _ => format!("{s} ({part})"),
+            },
+            Repeat::PerFinger if finger(part) => format!("{s} finger {part}"),
+            Repeat::PerFingerXZ => match part.split_once('_') {
+                Some((axis, i)) if finger(i) => format!("{s} {axis} finger {i}"),
+                _ => format!("{s} {part}"),
+            },
+            Repeat::PerFinger => format!("{s} {part}"),
+        }
     }
 
     /// The group's column names for these joints and `n_fingers` fingers.
@@ -120,6 +145,7 @@ pub const COLUMNS: &[ColumnGroup] = &[
     JOINT_VELOCITY,
     ColumnGroup {
         key: "x_",
+        symbol: "x",
         repeat: Repeat::Xyz,
         unit: "m",
         meaning: "object centre of mass, world",
@@ -134,6 +160,7 @@ pub const COLUMNS: &[ColumnGroup] = &[
     FORCE,
     ColumnGroup {
         key: "lambda_",
+        symbol: "λ",
         repeat: Repeat::PerFingerXZ,
         unit: "N",
         meaning: "rolling-constraint multipliers (eq. 13), alternating per finger",
@@ -165,6 +192,7 @@ pub const COLUMNS: &[ColumnGroup] = &[
 /// `mu_needed_<i>`.
 pub const FRICTION_NEEDED: ColumnGroup = ColumnGroup {
     key: "mu_needed_",
+    symbol: "μ needed",
     repeat: Repeat::PerFinger,
     unit: "",
     meaning: "`|(λ_iX, λ_iZ)| / f_i`: the smallest friction coefficient that holds finger i without slipping",
@@ -174,6 +202,7 @@ pub const FRICTION_NEEDED: ColumnGroup = ColumnGroup {
 /// `slip_margin_<i>`.
 pub const SLIP_MARGIN: ColumnGroup = ColumnGroup {
     key: "slip_margin_",
+    symbol: "slip margin",
     repeat: Repeat::PerFinger,
     unit: "N",
     meaning: "`μ_i f_i − |(λ_iX, λ_iZ)|`; negative: the contact would slip",
@@ -183,6 +212,7 @@ pub const SLIP_MARGIN: ColumnGroup = ColumnGroup {
 /// `ug_<joint>`.
 pub const COMPENSATION: ColumnGroup = ColumnGroup {
     key: "ug_",
+    symbol: "u_g",
     repeat: Repeat::PerJoint,
     unit: "N·m or N",
     meaning: "gravity compensation `g(q) − (m̂/N) Σ J_0iᵀ g` added to the law's torques",
@@ -192,6 +222,7 @@ pub const COMPENSATION: ColumnGroup = ColumnGroup {
 /// `Rm_00` … `Rm_22`.
 pub const MEASURED_ATTITUDE: ColumnGroup = ColumnGroup {
     key: "Rm_",
+    symbol: "R_m",
     repeat: Repeat::Matrix,
     unit: "",
     meaning: "the attitude the controller sees (sampled, delayed, noisy), row-major",
@@ -201,6 +232,7 @@ pub const MEASURED_ATTITUDE: ColumnGroup = ColumnGroup {
 /// `sensor_error`.
 pub const SENSOR_ERROR: ColumnGroup = ColumnGroup {
     key: "sensor_error",
+    symbol: "sensor error",
     repeat: Repeat::Once,
     unit: "rad",
     meaning: "angle of `R_measured Rᵀ`",
@@ -213,6 +245,7 @@ pub const SENSOR_ERROR: ColumnGroup = ColumnGroup {
 /// `Fd_x`, `Fd_y`, `Fd_z`.
 pub const DISTURBANCE_FORCE: ColumnGroup = ColumnGroup {
     key: "Fd_",
+    symbol: "F_d",
     repeat: Repeat::Xyz,
     unit: "N",
     meaning: "disturbance force on the object's centre of mass, world",
@@ -222,6 +255,7 @@ pub const DISTURBANCE_FORCE: ColumnGroup = ColumnGroup {
 /// `Td_x`, `Td_y`, `Td_z`.
 pub const DISTURBANCE_TORQUE: ColumnGroup = ColumnGroup {
     key: "Td_",
+    symbol: "T_d",
     repeat: Repeat::Xyz,
     unit: "N·m",
     meaning: "disturbance torque on the object, world",
@@ -231,6 +265,7 @@ pub const DISTURBANCE_TORQUE: ColumnGroup = ColumnGroup {
 /// `P_dist`.
 pub const DISTURBANCE_POWER: ColumnGroup = ColumnGroup {
     key: "P_dist",
+    symbol: "P_d",
     repeat: Repeat::Once,
     unit: "W",
     meaning: "the disturbance's power `F_dᵀẋ + τ_dᵀω` (enters the energy balance)",
@@ -241,6 +276,7 @@ pub const DISTURBANCE_POWER: ColumnGroup = ColumnGroup {
 /// `t`.
 pub const TIME: ColumnGroup = ColumnGroup {
     key: "t",
+    symbol: "t",
     repeat: Repeat::Once,
     unit: "s",
     meaning: "time since the start of attitude control",
@@ -250,6 +286,7 @@ pub const TIME: ColumnGroup = ColumnGroup {
 /// `q_<joint>`.
 pub const JOINT_POSITION: ColumnGroup = ColumnGroup {
     key: "q_",
+    symbol: "q",
     repeat: Repeat::PerJoint,
     unit: "rad or m",
     meaning: "joint positions",
@@ -259,6 +296,7 @@ pub const JOINT_POSITION: ColumnGroup = ColumnGroup {
 /// `qd_<joint>`.
 pub const JOINT_VELOCITY: ColumnGroup = ColumnGroup {
     key: "qd_",
+    symbol: "dq/dt",
     repeat: Repeat::PerJoint,
     unit: "rad/s or m/s",
     meaning: "joint velocities",
@@ -268,6 +306,7 @@ pub const JOINT_VELOCITY: ColumnGroup = ColumnGroup {
 /// `xd_x`, `xd_y`, `xd_z`.
 pub const OBJECT_VELOCITY: ColumnGroup = ColumnGroup {
     key: "xd_",
+    symbol: "dx/dt",
     repeat: Repeat::Xyz,
     unit: "m/s",
     meaning: "its velocity",
@@ -277,6 +316,7 @@ pub const OBJECT_VELOCITY: ColumnGroup = ColumnGroup {
 /// `R_00` … `R_22`.
 pub const ATTITUDE: ColumnGroup = ColumnGroup {
     key: "R_",
+    symbol: "R",
     repeat: Repeat::Matrix,
     unit: "",
     meaning: "object attitude (world from object), row-major; column k is `r_k`",
@@ -286,6 +326,7 @@ pub const ATTITUDE: ColumnGroup = ColumnGroup {
 /// `Rd_00` … `Rd_22`.
 pub const DESIRED_ATTITUDE: ColumnGroup = ColumnGroup {
     key: "Rd_",
+    symbol: "R_d",
     repeat: Repeat::Matrix,
     unit: "",
     meaning: "desired attitude, row-major",
@@ -295,6 +336,7 @@ pub const DESIRED_ATTITUDE: ColumnGroup = ColumnGroup {
 /// `w_x`, `w_y`, `w_z`.
 pub const ANGULAR_VELOCITY: ColumnGroup = ColumnGroup {
     key: "w_",
+    symbol: "ω",
     repeat: Repeat::Xyz,
     unit: "rad/s",
     meaning: "object angular velocity, world",
@@ -304,6 +346,7 @@ pub const ANGULAR_VELOCITY: ColumnGroup = ColumnGroup {
 /// `attitude_error`.
 pub const ATTITUDE_ERROR: ColumnGroup = ColumnGroup {
     key: "attitude_error",
+    symbol: "attitude error",
     repeat: Repeat::Once,
     unit: "rad",
     meaning: "angle of `R R_dᵀ`",
@@ -313,6 +356,7 @@ pub const ATTITUDE_ERROR: ColumnGroup = ColumnGroup {
 /// `f_<i>`.
 pub const FORCE: ColumnGroup = ColumnGroup {
     key: "f_",
+    symbol: "f",
     repeat: Repeat::PerFinger,
     unit: "N",
     meaning: "normal force of finger i (eq. 9)",
@@ -322,6 +366,7 @@ pub const FORCE: ColumnGroup = ColumnGroup {
 /// `dr_<i>`.
 pub const PENETRATION: ColumnGroup = ColumnGroup {
     key: "dr_",
+    symbol: "Δr",
     repeat: Repeat::PerFinger,
     unit: "m",
     meaning: "`Δr_i`, fingertip centre to face",
@@ -331,6 +376,7 @@ pub const PENETRATION: ColumnGroup = ColumnGroup {
 /// `E`.
 pub const ENERGY: ColumnGroup = ColumnGroup {
     key: "E",
+    symbol: "E",
     repeat: Repeat::Once,
     unit: "J",
     meaning: "total energy `½vᵀMv + V_c + P` (`V_c` the controller's potentials, `V_s + V_o` for the paper's law; + the gravity potential when gravity is on)",
@@ -340,6 +386,7 @@ pub const ENERGY: ColumnGroup = ColumnGroup {
 /// `diss_joint`.
 pub const JOINT_DISSIPATION: ColumnGroup = ColumnGroup {
     key: "diss_joint",
+    symbol: "joint dissipation",
     repeat: Repeat::Once,
     unit: "W",
     meaning: "power the controller dissipates: `q̇ᵀ C q̇` for the paper's law",
@@ -349,6 +396,7 @@ pub const JOINT_DISSIPATION: ColumnGroup = ColumnGroup {
 /// `diss_twist`.
 pub const TWIST_DISSIPATION: ColumnGroup = ColumnGroup {
     key: "diss_twist",
+    symbol: "twist dissipation",
     repeat: Repeat::Once,
     unit: "W",
     meaning: "`Σ b_i (C_iYᵀ(ω − ω_i))²` (eq. 10)",
@@ -358,6 +406,7 @@ pub const TWIST_DISSIPATION: ColumnGroup = ColumnGroup {
 /// `diss_normal`.
 pub const NORMAL_DISSIPATION: ColumnGroup = ColumnGroup {
     key: "diss_normal",
+    symbol: "normal dissipation",
     repeat: Repeat::Once,
     unit: "W",
     meaning: "`Σ ξ_i Δṙ_i²` (eq. 9)",
@@ -367,6 +416,7 @@ pub const NORMAL_DISSIPATION: ColumnGroup = ColumnGroup {
 /// `D`.
 pub const OTHER_POWER: ColumnGroup = ColumnGroup {
     key: "D",
+    symbol: "D",
     repeat: Repeat::Once,
     unit: "W",
     meaning: "the rest of the controller's power, of either sign: `K_o Σ (ω_i − ω)ᵀ B` for the paper's law, `−q̇ᵀu` for a controller that declares no potential",
@@ -376,6 +426,7 @@ pub const OTHER_POWER: ColumnGroup = ColumnGroup {
 /// `dlq_<joint>`.
 pub const DELTA_LAMBDA_Q: ColumnGroup = ColumnGroup {
     key: "dlq_",
+    symbol: "Δλ_q",
     repeat: Repeat::PerJoint,
     unit: "N·m or N",
     meaning: "`Δλ_q` from eq. (36)",
@@ -389,6 +440,7 @@ pub const DELTA_LAMBDA_Q: ColumnGroup = ColumnGroup {
 /// `dlx_x`, `dlx_y`, `dlx_z`.
 pub const DELTA_LAMBDA_X: ColumnGroup = ColumnGroup {
     key: "dlx_",
+    symbol: "Δλ_x",
     repeat: Repeat::Xyz,
     unit: "N",
     meaning: "`Δλ_x` from eq. (37)",
@@ -402,6 +454,7 @@ pub const DELTA_LAMBDA_X: ColumnGroup = ColumnGroup {
 /// `dlw_x`, `dlw_y`, `dlw_z`.
 pub const DELTA_LAMBDA_W: ColumnGroup = ColumnGroup {
     key: "dlw_",
+    symbol: "Δλ_ω",
     repeat: Repeat::Xyz,
     unit: "N·m",
     meaning: "`Δλ_ω` from eq. (38)",
@@ -415,6 +468,7 @@ pub const DELTA_LAMBDA_W: ColumnGroup = ColumnGroup {
 /// `dl_mismatch`.
 pub const DL_MISMATCH: ColumnGroup = ColumnGroup {
     key: "dl_mismatch",
+    symbol: "Δλ mismatch",
     repeat: Repeat::Once,
     unit: "",
     meaning: "max abs difference between Δλ from eqs. (36)-(38) and from the accelerations",
@@ -424,6 +478,7 @@ pub const DL_MISMATCH: ColumnGroup = ColumnGroup {
 /// `power_residual`.
 pub const POWER_RESIDUAL: ColumnGroup = ColumnGroup {
     key: "power_residual",
+    symbol: "power residual",
     repeat: Repeat::Once,
     unit: "W",
     meaning: "the energy balance along the computed motion: the largest, over the integration steps since the previous row, of `(E_k − E_{k−1})/h − ½(Ė_k + Ė_{k−1})` with `Ė = −(diss_joint + diss_twist + diss_normal + D) + P_dist` (docs/model.md); O(h²) for RK4 steps, about `|P_dist|/2` at a disturbance's edges, and not a balance at all with a `[sensor]` (docs/model.md §12 c)",
@@ -433,6 +488,7 @@ pub const POWER_RESIDUAL: ColumnGroup = ColumnGroup {
 /// `constraint_residual`.
 pub const CONSTRAINT_RESIDUAL: ColumnGroup = ColumnGroup {
     key: "constraint_residual",
+    symbol: "constraint residual",
     repeat: Repeat::Once,
     unit: "m/s",
     meaning: "`‖A v‖₂`",
@@ -442,7 +498,9 @@ pub const CONSTRAINT_RESIDUAL: ColumnGroup = ColumnGroup {
 
 /// The column table of `docs/outputs.md`: one line per group.
 pub fn markdown_table() -> String {
-    let mut s = String::from("| columns | meaning | unit | present |\n|---|---|---|---|\n");
+    let mut s = String::from(
+        "| columns | in figures | meaning | unit | present |\n|---|---|---|---|---|\n",
+    );
     for g in COLUMNS {
         let presence = match g.presence {
             Presence::Always => "always",
@@ -453,7 +511,8 @@ pub fn markdown_table() -> String {
             Presence::Sensor => "with `[sensor]`",
             Presence::Disturbance => "with `[[disturbance]]`",
         };
-        s.push_str(&format!("| {} | {} | {} | {presence} |\n", g.doc_names(), g.meaning, g.unit));
+        let (names, symbol) = (g.doc_names(), g.symbol);
+        s.push_str(&format!("| {names} | {symbol} | {} | {} | {presence} |\n", g.meaning, g.unit));
     }
     s
 }
@@ -957,6 +1016,24 @@ impl Record {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn every_column_has_a_label_in_physical_terms() {
+        assert_eq!(DELTA_LAMBDA_Q.label("f1_j3"), "Δλ_q f1_j3");
+        assert_eq!(ANGULAR_VELOCITY.label("x"), "ω (x)");
+        assert_eq!(ATTITUDE.label("01"), "R (0,1)");
+        assert_eq!(FORCE.label("2"), "f finger 2");
+        assert_eq!(ATTITUDE_ERROR.label(""), "attitude error");
+        let lambda = COLUMNS.iter().find(|g| g.key == "lambda_").unwrap();
+        assert_eq!(lambda.label("Z_3"), "λ Z finger 3");
+        // No symbol is a column name, and no two groups share one.
+        let mut symbols: Vec<&str> = COLUMNS.iter().map(|g| g.symbol).collect();
+        assert!(COLUMNS.iter().all(|g| g.symbol != g.key || g.symbol.len() == 1), "{symbols:?}");
+        symbols.sort_unstable();
+        let n = symbols.len();
+        symbols.dedup();
+        assert_eq!(symbols.len(), n, "a symbol used twice");
+    }
 
     /// `push_number` reads back to the same number, and writes what `Num` (std's formatting)
     /// writes, the same shortest digits in the same layout, except where two digit

@@ -66,9 +66,9 @@ impl<'a> Run<'a> {
         parts: &[S],
     ) -> Result<Panel, String> {
         let mut p = Panel::new(y_label);
-        for part in parts {
-            let name = group.name(part.as_ref());
-            p.add(&name, self.t, self.table.col(&name)?);
+        for part in parts.iter().map(AsRef::as_ref) {
+            // Looked up by the column's name, drawn with its label in physical terms.
+            p.add(&group.label(part), self.t, self.table.col(&group.name(part))?);
         }
         Ok(p)
     }
@@ -125,8 +125,9 @@ fn figures(
             let mut p = Panel::new(format!("r_{axis} = column {k} of R"));
             for (group, dashed) in [(&ATTITUDE, false), (&DESIRED_ATTITUDE, true)] {
                 for row in 0..3 {
-                    let name = group.name(&format!("{row}{k}"));
-                    p.add_styled(&name, run.t, run.table.col(&name)?, COLORS[row], dashed);
+                    let entry = format!("{row}{k}");
+                    let y = run.table.col(&group.name(&entry))?;
+                    p.add_styled(&group.label(&entry), run.t, y, COLORS[row], dashed);
                 }
             }
             panels.push(p);
@@ -169,8 +170,7 @@ fn figures(
     ));
     let mut power = Panel::new("power [W]");
     for group in [&JOINT_DISSIPATION, &TWIST_DISSIPATION, &NORMAL_DISSIPATION, &OTHER_POWER] {
-        let name = group.name("");
-        power.add(&name, run.t, run.table.col(&name)?);
+        power.add(group.symbol, run.t, run.table.col(group.key)?);
     }
     out.push(figure(
         "energy",
@@ -180,7 +180,7 @@ fn figures(
     if run.has(&ATTITUDE_ERROR)? {
         let mut error = Panel::new(format!("{} (log)", label("attitude error", &ATTITUDE_ERROR)));
         error.log_y = true;
-        error.add(ATTITUDE_ERROR.key, run.t, run.table.col(ATTITUDE_ERROR.key)?);
+        error.add(ATTITUDE_ERROR.symbol, run.t, run.table.col(ATTITUDE_ERROR.key)?);
         out.push(figure(
             "attitude_error",
             "attitude error, angle of R R_dᵀ (zeros not drawn)",
@@ -366,7 +366,11 @@ pub(crate) mod tests {
                 assert!(labels.contains(s), "{name} lacks {s}");
             }
         };
-        let names = |g: &ColumnGroup| g.names(&JOINTS, FINGERS);
+        // Each series by its label in physical terms.
+        let names = |g: &ColumnGroup| -> Vec<String> {
+            let names = g.names(&JOINTS, FINGERS);
+            names.iter().map(|n| g.label(&n[g.key.len()..])).collect()
+        };
         let limbs = ["arm", "finger_1"].map(String::from);
         expect("fig6_attitude", &[names(&ATTITUDE), names(&DESIRED_ATTITUDE)].concat());
         expect("fig7_delta_lambda_q", &[names(&DELTA_LAMBDA_Q), limbs.to_vec()].concat());
@@ -377,7 +381,7 @@ pub(crate) mod tests {
             &[names(&OBJECT_VELOCITY), names(&ANGULAR_VELOCITY)].concat(),
         );
         let power = [ENERGY, JOINT_DISSIPATION, TWIST_DISSIPATION, NORMAL_DISSIPATION, OTHER_POWER];
-        expect("energy", &power.iter().map(|g| g.key.to_string()).collect::<Vec<_>>());
+        expect("energy", &power.iter().map(|g| g.symbol.to_string()).collect::<Vec<_>>());
         expect("attitude_error", &names(&ATTITUDE_ERROR));
         expect("forces", &[names(&FORCE), names(&PENETRATION)].concat());
         std::fs::remove_dir_all(&dir).unwrap();
