@@ -144,8 +144,19 @@ fn browser() -> Option<PathBuf> {
     found
 }
 
-/// Headless Chromium on `html#hash` with a fresh profile: `extra` selects the output.
-fn chromium(browser: &Path, html: &Path, hash: &str, extra: &[String], profile: &Path) -> Output {
+/// The browser window of the checks, CSS pixels.
+const WINDOW: [u32; 2] = [1000, 700];
+
+/// Headless Chromium on `html#hash` with a fresh profile, its window `window` pixels wide and
+/// high: `extra` selects the output.
+fn chromium(
+    browser: &Path,
+    html: &Path,
+    hash: &str,
+    window: [u32; 2],
+    extra: &[String],
+    profile: &Path,
+) -> Output {
     let url = format!("file://{}#{hash}", html.canonicalize().unwrap().display());
     let out = Command::new(browser)
         .args([
@@ -159,7 +170,7 @@ fn chromium(browser: &Path, html: &Path, hash: &str, extra: &[String], profile: 
             "--disable-sync",
             "--no-first-run",
             "--hide-scrollbars",
-            "--window-size=1000,700",
+            &format!("--window-size={},{}", window[0], window[1]),
             "--virtual-time-budget=8000",
             &format!("--user-data-dir={}", profile.display()),
         ])
@@ -183,33 +194,78 @@ impl Status {
         Some(&self.dom[start..end])
     }
 
-    fn object_box(&self) -> [u32; 4] {
-        let v: Vec<u32> =
-            self.get("object-box").unwrap().split(',').map(|x| x.parse().unwrap()).collect();
-        [v[0], v[1], v[2], v[3]]
+    fn numbers(&self, name: &str) -> Vec<f64> {
+        self.get(name).unwrap().split(',').map(|x| x.parse().unwrap()).collect()
+    }
+
+    /// A box on the screen, CSS pixels: `x0, y0, x1, y1`.
+    fn screen_box(&self, name: &str) -> [u32; 4] {
+        self.numbers(name).iter().map(|&x| x as u32).collect::<Vec<_>>().try_into().unwrap()
+    }
+
+    /// The page's viewport, which the screen boxes are in: headless Chromium's page is shorter
+    /// than its window, except in a screenshot, so a screenshot whose pixels a box picks out is
+    /// taken with a window of this size.
+    fn viewport(&self) -> [u32; 2] {
+        let [w, h] = self.numbers("viewport")[..] else { panic!("a viewport of two numbers") };
+        [w as u32, h as u32]
+    }
+
+    /// A plot's tick labels (`data-NAME`, `;`-separated), bottom to top or left to right.
+    fn ticks(&self, name: &str) -> Vec<String> {
+        self.get(name).unwrap().split(';').map(String::from).collect()
+    }
+
+    /// The legend's entries: each one's text and its swatch's colour.
+    fn legend(&self) -> Vec<(String, [u8; 3])> {
+        let start = self.dom.find("id=\"legend\"").unwrap();
+        let legend = &self.dom[start..start + self.dom[start..].find("</div>").unwrap()];
+        let entries = legend.split("<span").skip(1);
+        entries
+            .map(|entry| {
+                let rgb = &entry[entry.find("rgb(").unwrap() + 4..];
+                let rgb = &rgb[..rgb.find(')').unwrap()];
+                let rgb: Vec<u8> = rgb.split(',').map(|c| c.trim().parse().unwrap()).collect();
+                let text = &entry[entry.find("</i>").unwrap() + 4..entry.find("</span>").unwrap()];
+                (text.to_string(), rgb.try_into().unwrap())
+            })
+            .collect()
     }
 }
 
 fn page_status(browser: &Path, html: &Path, t: f64, profile: &Path) -> Status {
-    let out = chromium(browser, html, &format!("t={t}&test"), &["--dump-dom".into()], profile);
+    page_status_in(browser, html, t, WINDOW, profile)
+}
+
+fn page_status_in(browser: &Path, html: &Path, t: f64, window: [u32; 2], profile: &Path) -> Status {
+    let hash = format!("t={t}&test");
+    let out = chromium(browser, html, &hash, window, &["--dump-dom".into()], profile);
     let status = Status { dom: String::from_utf8(out.stdout).unwrap() };
     assert_eq!(status.get("status"), Some("ok"), "t = {t}: errors {:?}", status.get("error-text"));
     assert_eq!(status.get("errors"), Some("0"));
     status
 }
 
-/// An RGB screenshot of the page at replay time `t`, saved as `target/view-artifacts/NAME`.
+/// An RGB screenshot of the page at replay time `t` in a window `window` pixels wide and high
+/// (the page's viewport in a screenshot), saved as `target/view-artifacts/NAME`.
 struct Shot {
     width: usize,
     height: usize,
     rgb: Vec<u8>,
 }
 
-fn screenshot(browser: &Path, html: &Path, t: f64, name: &str, profile: &Path) -> Shot {
+fn screenshot(
+    browser: &Path,
+    html: &Path,
+    t: f64,
+    window: [u32; 2],
+    name: &str,
+    profile: &Path,
+) -> Shot {
     let png_path = artifacts().join(name);
     let _ = std::fs::remove_file(&png_path);
     let arg = format!("--screenshot={}", png_path.display());
-    chromium(browser, html, &format!("t={t}"), &[arg], profile);
+    chromium(browser, html, &format!("t={t}"), window, &[arg], profile);
     let decoder = png::Decoder::new(std::fs::File::open(&png_path).unwrap());
     let mut reader = decoder.read_info().unwrap();
     let mut buf = vec![0; reader.output_buffer_size()];
@@ -233,6 +289,38 @@ impl Shot {
         }
         v
     }
+
+    /// Pixels in `[x0, x1) × [y0, y1)` that are not the scene's background (`#f4f6f8`).
+    fn drawn(&self, [x0, y0, x1, y1]: [u32; 4]) -> usize {
+        let mut n = 0;
+        for y in y0 as usize..y1 as usize {
+            for x in x0 as usize..x1 as usize {
+                let p = &self.rgb[3 * (y * self.width + x)..];
+                let off = (0..3).map(|i| p[i].abs_diff([0xf4, 0xf6, 0xf8][i])).max().unwrap();
+                n += usize::from(off > 6);
+            }
+        }
+        n
+    }
+
+    /// Pixels in `[x0, x1) × [y0, y1)` of `colour` over white at half strength or more (an
+    /// antialiased line of that colour).
+    fn tinted(&self, [x0, y0, x1, y1]: [u32; 4], colour: [u8; 3]) -> usize {
+        let c = colour.map(|v| 255.0 - v as f64);
+        let cc: f64 = c.iter().map(|v| v * v).sum();
+        let (x1, y1) = ((x1 as usize).min(self.width), (y1 as usize).min(self.height));
+        let mut n = 0;
+        for y in y0 as usize..y1 {
+            for x in x0 as usize..x1 {
+                let p = &self.rgb[3 * (y * self.width + x)..];
+                let d = [0, 1, 2].map(|i| 255.0 - p[i] as f64);
+                let a = (0..3).map(|i| d[i] * c[i]).sum::<f64>() / cc;
+                let off = (0..3).map(|i| (d[i] - a * c[i]).powi(2)).sum::<f64>().sqrt();
+                n += usize::from((0.5..1.1).contains(&a) && off < 16.0);
+            }
+        }
+        n
+    }
 }
 
 fn variance(v: &[f64]) -> f64 {
@@ -246,40 +334,210 @@ fn changed(a: &[f64], b: &[f64]) -> f64 {
     a.iter().zip(b).filter(|(x, y)| (*x - *y).abs() > 8.0).count() as f64 / a.len() as f64
 }
 
+/// The replays of a 1 s run of `paper_converging.toml` and of the fault run of `paper.toml`
+/// (finger 2 loses contact at 0.56 s), made once per test binary.
+fn browser_replays() -> &'static [PathBuf; 2] {
+    static REPLAYS: OnceLock<[PathBuf; 2]> = OnceLock::new();
+    REPLAYS.get_or_init(|| {
+        let dir = fresh_dir("replays");
+        [
+            run_and_view(&dir.join("converging"), "paper_converging.toml", "1.0", 0),
+            run_and_view(&dir.join("fault"), "paper.toml", "1.0", 3),
+        ]
+    })
+}
+
 #[test]
 fn replays_load_in_a_browser_and_show_the_motion_and_the_fault() {
     let dir = fresh_dir("browser");
-    let converging = run_and_view(&dir.join("converging"), "paper_converging.toml", "1.0", 0);
-    let fault = run_and_view(&dir.join("fault"), "paper.toml", "1.0", 3);
+    let [converging, fault] = browser_replays();
     let Some(browser) = browser() else { return };
     let profile = |tag: &str| dir.join(format!("profile-{tag}"));
 
     // The short run: loads without errors, no fault marker, the canvas drawn and moving.
-    let start = page_status(&browser, &converging, 0.0, &profile("a"));
+    let start = page_status(&browser, converging, 0.0, &profile("a"));
     assert_eq!(start.get("fault-marker"), Some("0"));
-    let end = page_status(&browser, &converging, 1.0, &profile("b"));
+    let end = page_status(&browser, converging, 1.0, &profile("b"));
     assert_eq!(end.get("time"), Some("1"));
-    let a = screenshot(&browser, &converging, 0.0, "converging_t0.png", &profile("c"));
-    let b = screenshot(&browser, &converging, 1.0, "converging_t1.png", &profile("d"));
-    assert_eq!((a.width, a.height), (1000, 700));
-    let canvas = [0, 0, 690, 640];
+    let window = start.viewport();
+    let at = |t, name, tag| screenshot(&browser, converging, t, window, name, &profile(tag));
+    let (a, b) = (at(0.0, "converging_t0.png", "c"), at(1.0, "converging_t1.png", "d"));
+    assert_eq!([a.width, a.height], window.map(|x| x as usize));
+    let canvas = [0, 0, window[0] - 310, window[1] - 60];
     assert!(variance(&a.region(canvas)) > 100.0, "a blank canvas: {}", variance(&a.region(canvas)));
     // Where the object is (its screen box at either time), the two times differ.
-    let (s, e) = (start.object_box(), end.object_box());
+    let (s, e) = (start.screen_box("object-box"), end.screen_box("object-box"));
     let object = [s[0].min(e[0]), s[1].min(e[1]), s[2].max(e[2]), s[3].max(e[3])];
     assert!(object[2] > object[0] + 20 && object[3] > object[1] + 20, "object box {object:?}");
     let moved = changed(&a.region(object), &b.region(object));
     assert!(moved > 0.02, "the object region barely changes: {moved}");
 
     // The fault run: its marker on the timeline; the lost contact shown from its time on.
-    let before = page_status(&browser, &fault, 0.2, &profile("e"));
+    let before = page_status(&browser, fault, 0.2, &profile("e"));
     assert_eq!(before.get("fault-marker"), Some("1"));
     assert_eq!(before.get("fault-shown"), Some("0"));
-    let after = page_status(&browser, &fault, 1.0, &profile("f"));
+    let after = page_status(&browser, fault, 1.0, &profile("f"));
     assert_eq!(after.get("fault-marker"), Some("1"));
     assert_eq!(after.get("fault-shown"), Some("1"));
-    let shot = screenshot(&browser, &fault, 1.0, "fault_end.png", &profile("g"));
+    let shot = screenshot(&browser, fault, 1.0, window, "fault_end.png", &profile("g"));
     assert!(variance(&shot.region(canvas)) > 100.0);
+}
+
+/// Every number in `v`, nested arrays flattened.
+fn numbers(v: &serde_json::Value) -> Vec<f64> {
+    match v.as_array() {
+        Some(items) => items.iter().flat_map(numbers).collect(),
+        None => vec![v.as_f64().unwrap()],
+    }
+}
+
+/// Every body's origin, the object's centre and every fingertip's centre at every frame of the
+/// replay `html`.
+fn recorded_points(html: &Path) -> Vec<[f64; 3]> {
+    let data = replay_data(&std::fs::read_to_string(html).unwrap());
+    let frames = &data["frames"];
+    let mut points = Vec::new();
+    for k in 0..frames["t"].as_array().unwrap().len() {
+        points.extend(numbers(&frames["bodies"][k]).chunks(7).map(|b| [b[0], b[1], b[2]]));
+        points.extend(numbers(&frames["object"][k]).chunks(7).map(|o| [o[0], o[1], o[2]]));
+        points.extend(numbers(&frames["contacts"][k]).chunks(6).map(|c| [c[0], c[1], c[2]]));
+    }
+    points
+}
+
+/// How far from the centre of the view the farthest of `points` is, in normalized device
+/// coordinates (1: the edge), for the world-to-clip matrix `m` (column-major); a failure if one
+/// is behind the camera or out of its depth range.
+fn reach(m: &[f64], points: &[[f64; 3]]) -> f64 {
+    let mut reach = 0.0f64;
+    for p in points {
+        let clip =
+            [0, 1, 2, 3].map(|r| m[r] * p[0] + m[4 + r] * p[1] + m[8 + r] * p[2] + m[12 + r]);
+        assert!(clip[3] > 0.0 && clip[2].abs() < clip[3], "{p:?} is out of the view's depth");
+        reach = reach.max((clip[0] / clip[3]).abs()).max((clip[1] / clip[3]).abs());
+    }
+    reach
+}
+
+#[test]
+fn the_first_view_holds_the_whole_recording_whatever_the_robot_and_the_canvas() {
+    let dir = fresh_dir("framing");
+    let [converging, fault] = browser_replays();
+    let allegro = run_and_view(&dir.join("allegro"), "allegro_box.toml", "0.05", 0);
+    let Some(browser) = browser() else { return };
+    // Windows of the default shape, wide and tall (the plots keep 300 px of their width).
+    let cases = [
+        (converging, WINDOW),
+        (converging, [1600, 500]),
+        (converging, [700, 1000]),
+        (fault, WINDOW),
+        (&allegro, WINDOW),
+    ];
+    for (k, (html, window)) in cases.into_iter().enumerate() {
+        let status = page_status_in(&browser, html, 0.0, window, &dir.join(format!("profile-{k}")));
+        // Every link in view with a margin, and framed: the farthest one near the edge.
+        let reach = reach(&status.numbers("camera"), &recorded_points(html));
+        assert!((0.6..0.97).contains(&reach), "{} in {window:?}: reach {reach}", html.display());
+    }
+    // Chromium lays a screenshot's page out in a shorter viewport first, then resizes it to the
+    // window: the view follows the canvas (left of the plots' 300 px) as it resizes, so nothing
+    // is drawn at its left, top and right edges.
+    for (k, [w, h]) in [[700, 1000], [1600, 500]].into_iter().enumerate() {
+        let shot = screenshot(
+            &browser,
+            converging,
+            0.0,
+            [w, h],
+            &format!("framed_{w}x{h}.png"),
+            &dir.join(format!("profile-shot-{k}")),
+        );
+        let (right, bottom) = (w - 300, h - 60);
+        for edge in [[0, 0, 4, bottom], [0, 0, right, 4], [right - 4, 0, right, bottom]] {
+            let drawn = shot.drawn(edge);
+            assert_eq!(drawn, 0, "{w} × {h}: {drawn} pixels drawn in {edge:?}");
+        }
+    }
+}
+
+/// Tick labels `labels` ending in `unit`, more than two, evenly spaced by 1, 2 or 5 × 10^k:
+/// their values.
+fn nice_ticks(labels: &[String], unit: &str) -> Vec<f64> {
+    assert!(labels.len() > 2, "{labels:?}");
+    let values: Vec<f64> =
+        labels.iter().map(|l| l.strip_suffix(unit).unwrap().parse().unwrap()).collect();
+    let step = values[1] - values[0];
+    assert!(values.windows(2).all(|w| ((w[1] - w[0]) / step - 1.0).abs() < 1e-6), "{labels:?}");
+    let mantissa = step / 10f64.powf(step.log10().floor());
+    assert!([1.0, 2.0, 5.0, 10.0].iter().any(|m| (mantissa - m).abs() < 1e-6), "{labels:?}");
+    values
+}
+
+#[test]
+fn the_plots_have_ticks_the_error_on_a_log_axis_and_a_legend_names_the_fingers() {
+    let dir = fresh_dir("plots");
+    let run = short_run(&dir);
+    let plain = dir.join("plain.html");
+    assert!(view(&run, &plain).status.success());
+    // The attitude error from 0.3 rad down to 3e-4 rad, 0 in the first row (skipped on a log
+    // axis).
+    let csv = run.join("timeseries.csv");
+    let record = std::fs::read_to_string(&csv).unwrap();
+    let mut lines = record.lines();
+    let header = lines.next().unwrap();
+    let column = header.split(',').position(|c| c == "attitude_error").unwrap();
+    let rows: Vec<&str> = lines.collect();
+    let mut text = format!("{header}\n");
+    for (r, row) in rows.iter().enumerate() {
+        let s = r as f64 / (rows.len() - 1) as f64;
+        let error = if r == 0 { 0.0 } else { 0.3 * 10f64.powf(-3.0 * s * s) };
+        let mut cells: Vec<String> = row.split(',').map(String::from).collect();
+        cells[column] = error.to_string();
+        text.push_str(&(cells.join(",") + "\n"));
+    }
+    std::fs::write(&csv, text).unwrap();
+    let out = dir.join("replay.html");
+    assert!(view(&run, &out).status.success());
+    let [_, fault] = browser_replays();
+    let Some(browser) = browser() else { return };
+
+    // Decades on the error's axis (and 2 and 5 times them within one decade: the short run's
+    // error stays near 0.3 rad), nice linear ticks on the others and on every time axis.
+    let status = page_status(&browser, &plain, 0.0, &dir.join("profile-plain"));
+    assert_eq!(status.ticks("error-ticks"), ["1e-1", "2e-1", "5e-1", "1e0"]);
+    let status = page_status(&browser, &out, 0.0, &dir.join("profile-a"));
+    assert_eq!(status.ticks("error-ticks"), ["1e-4", "1e-3", "1e-2", "1e-1", "1e0"]);
+    let data = replay_data(&std::fs::read_to_string(&out).unwrap());
+    for plot in ["energy", "force"] {
+        let ticks = nice_ticks(&status.ticks(&format!("{plot}-ticks")), "");
+        // Within the plotted values' range, give or take a tenth of it.
+        let values = numbers(&data["frames"][plot]);
+        let lo = values.iter().copied().fold(f64::INFINITY, f64::min);
+        let hi = values.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let within = (lo - 0.1 * (hi - lo))..=(hi + 0.1 * (hi - lo));
+        assert!(ticks.iter().all(|t| within.contains(t)), "{plot}: {ticks:?} for [{lo}, {hi}]");
+    }
+    for plot in ["error", "energy", "force"] {
+        let times = nice_ticks(&status.ticks(&format!("{plot}-time-ticks")), " s");
+        assert!(times[0] >= 0.0 && times[times.len() - 1] <= 0.1 + 1e-9, "{times:?}");
+    }
+
+    // One legend entry per finger, each in a colour of its own, the colour of its f_i line.
+    let status = page_status(&browser, fault, 0.0, &dir.join("profile-b"));
+    let fingers = replay_data(&std::fs::read_to_string(fault).unwrap())["fingertips"]
+        .as_array()
+        .unwrap()
+        .len();
+    let legend = status.legend();
+    let names: Vec<String> = legend.iter().map(|e| e.0.clone()).collect();
+    assert_eq!(names, (1..=fingers).map(|i| format!("finger {i}")).collect::<Vec<_>>());
+    let (window, profile) = (status.viewport(), dir.join("profile-c"));
+    let shot = screenshot(&browser, fault, 0.0, window, "fault_plots.png", &profile);
+    let plot = status.screen_box("force-plot-box");
+    for (k, (name, colour)) in legend.iter().enumerate() {
+        assert!(legend[..k].iter().all(|e| e.1 != *colour), "{name}: {colour:?} again");
+        let drawn = shot.tinted(plot, *colour);
+        assert!(drawn > 20, "{name}: {drawn} pixels of {colour:?} in the f_i plot");
+    }
 }
 
 #[test]

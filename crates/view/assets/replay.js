@@ -34,14 +34,17 @@ const setPose = (object, p, offset = 0) => {
   object.quaternion.set(p[offset + 3], p[offset + 4], p[offset + 5], p[offset + 6]).normalize();
 };
 
-// Bodies: one group each, placed per frame; parts keep their pose in their body.
+// The robot: one group per body, placed per frame; parts keep their pose in their body (or
+// the world, in the robot's group).
+const robot = new THREE.Group();
+scene.add(robot);
 const bodyCount = F.bodies[0].length / 7;
 const bodies = Array.from({ length: bodyCount }, () => {
   const group = new THREE.Group();
-  scene.add(group);
+  robot.add(group);
   return group;
 });
-const bodyGroup = (b) => (b === null || b === undefined ? scene : bodies[b]);
+const bodyGroup = (b) => (b === null || b === undefined ? robot : bodies[b]);
 
 const zUp = (geometry) => geometry.rotateX(Math.PI / 2);
 function geometryOf(shape) {
@@ -188,14 +191,17 @@ const frameAt = (t) => {
   }
   return lo;
 };
+// The bodies, the object and R_d at frame k.
+function place(k) {
+  for (let b = 0; b < bodyCount; b++) setPose(bodies[b], F.bodies[k], 7 * b);
+  setPose(object, F.object[k]);
+  if (F.desired) setPose(ghost, F.desired[k]);
+}
 const centre = new THREE.Vector3();
 const contactPoint = new THREE.Vector3();
 function showFrame(k) {
   current = k;
-  const poses = F.bodies[k];
-  for (let b = 0; b < bodyCount; b++) setPose(bodies[b], poses, 7 * b);
-  setPose(object, F.object[k]);
-  if (F.desired) setPose(ghost, F.desired[k]);
+  place(k);
   const afterFault = fault !== null && time >= faultTime - 1e-9;
   for (const [i, c] of contacts.entries()) {
     const p = F.contacts[k];
@@ -251,34 +257,105 @@ $('time').addEventListener('input', (e) => { pause(); seek(Number(e.target.value
 $('play').addEventListener('click', () => (playing ? pause() : play()));
 $('speed').addEventListener('change', (e) => { speed = Number(e.target.value); });
 
-// The view: the hand and the object at the first frame.
+// The view: looking as `eye` does (a camera only for its axes: x right, y up, z toward the
+// viewer), the nearest camera whose field of view, shrunk by MARGIN, holds every drawn piece of
+// the robot, the object and R_d (the corners of their bounding boxes) at FIT_FRAMES + 1 frames
+// spread over the recording, the first and the last among them.
+const eye = new THREE.PerspectiveCamera();
+eye.up.set(0, 0, 1);
+eye.position.set(1.0, -1.35, 0.75);
+eye.lookAt(0, 0, 0);
+eye.updateMatrixWorld();
+const pieces = [];
+for (const root of [robot, object, ghost]) root.traverse((o) => { if (o.geometry) pieces.push(o); });
+for (const o of pieces) if (!o.geometry.boundingBox) o.geometry.computeBoundingBox();
+const MARGIN = 1.1;
+const FIT_FRAMES = Math.min(count - 1, 240);
+// The view is refitted as the canvas resizes until the user moves it.
+let framed = true;
+controls.addEventListener('start', () => { framed = false; });
 function resetView() {
-  setPose(object, F.object[0]);
-  const target = object.position.clone();
-  let radius = objectSize;
-  const p = F.contacts[0];
-  for (const [i, tip] of data.fingertips.entries()) {
-    radius = Math.max(radius, target.distanceTo(new THREE.Vector3(p[6 * i], p[6 * i + 1], p[6 * i + 2])) + tip.radius);
+  framed = true;
+  const tanV = Math.tan(THREE.MathUtils.degToRad(camera.fov / 2)) / MARGIN;
+  const tanH = tanV * camera.aspect;
+  // A corner (x, y, z) is in view of a camera at (cx, cy, Z) iff |x - cx| <= (Z - z) tanH and
+  // |y - cy| <= (Z - z) tanV: reach[] holds the largest x + z tanH, -x + z tanH, y + z tanV,
+  // -y + z tanV, depth the range of z.
+  const reach = [-Infinity, -Infinity, -Infinity, -Infinity];
+  const depth = [Infinity, -Infinity];
+  const p = new THREE.Vector3();
+  const toEye = new THREE.Matrix4();
+  for (let j = 0; j <= FIT_FRAMES; j++) {
+    place(Math.round((j * (count - 1)) / Math.max(FIT_FRAMES, 1)));
+    for (const root of [robot, object, ghost]) root.updateMatrixWorld();
+    for (const o of pieces) {
+      toEye.multiplyMatrices(eye.matrixWorldInverse, o.matrixWorld);
+      const { min, max } = o.geometry.boundingBox;
+      for (let c = 0; c < 8; c++) {
+        p.set(c & 1 ? max.x : min.x, c & 2 ? max.y : min.y, c & 4 ? max.z : min.z).applyMatrix4(toEye);
+        reach[0] = Math.max(reach[0], p.x + p.z * tanH);
+        reach[1] = Math.max(reach[1], -p.x + p.z * tanH);
+        reach[2] = Math.max(reach[2], p.y + p.z * tanV);
+        reach[3] = Math.max(reach[3], -p.y + p.z * tanV);
+        depth[0] = Math.min(depth[0], p.z);
+        depth[1] = Math.max(depth[1], p.z);
+      }
+    }
   }
-  const distance = (1.5 * radius) / Math.sin(THREE.MathUtils.degToRad(camera.fov / 2));
-  camera.position.copy(target).add(new THREE.Vector3(1.0, -1.35, 0.75).normalize().multiplyScalar(distance));
+  const z = Math.max((reach[0] + reach[1]) / (2 * tanH), (reach[2] + reach[3]) / (2 * tanV));
+  const [cx, cy] = [(reach[0] - reach[1]) / 2, (reach[2] - reach[3]) / 2];
+  // Orbit about the axis point halfway through the scene's depth.
+  const distance = Math.max(z - (depth[0] + depth[1]) / 2, 1e-3);
+  camera.position.set(cx, cy, z).applyMatrix4(eye.matrixWorld);
+  controls.target.set(cx, cy, z - distance).applyMatrix4(eye.matrixWorld);
   camera.near = distance / 100;
-  camera.far = distance * 100;
+  camera.far = 100 * (distance + depth[1] - depth[0]);
   camera.updateProjectionMatrix();
-  controls.target.copy(target);
   controls.update();
   showFrame(current);
 }
 $('reset').addEventListener('click', resetView);
 
-// Plots: attitude error, E, f_i against t, with the replay's cursor and the fault.
+// Plots: attitude error (log axis), E, f_i against t, with the replay's cursor and the fault.
 const plots = [
-  { canvas: $('plot-error'), title: 'attitude error (rad)', series: F.attitude_error ? [[F.attitude_error, 0xd62728]] : [] },
-  { canvas: $('plot-energy'), title: 'E (J)', series: [[F.energy, 0x1d2733]] },
-  { canvas: $('plot-force'), title: 'f_i (N)', series: data.fingertips.map((_, i) => [F.force.map((f) => f[i]), fingerColor(i)]) },
+  { key: 'error', canvas: $('plot-error'), title: 'attitude error (rad)', log: true, series: F.attitude_error ? [[F.attitude_error, 0xd62728]] : [] },
+  { key: 'energy', canvas: $('plot-energy'), title: 'E (J)', series: [[F.energy, 0x1d2733]] },
+  { key: 'force', canvas: $('plot-force'), title: 'f_i (N)', series: data.fingertips.map((_, i) => [F.force.map((f) => f[i]), fingerColor(i)]) },
 ];
 const css = (c) => `#${c.toString(16).padStart(6, '0')}`;
-const PAD = { left: 46, right: 8, top: 18, bottom: 18 };
+// The legend of the fingers' colours (f_i's lines, the fingertips' rims and contact dots).
+for (const [i, tip] of data.fingertips.entries()) {
+  const entry = document.createElement('span');
+  const swatch = document.createElement('i');
+  swatch.style.background = css(fingerColor(i));
+  entry.title = tip.link;
+  entry.append(swatch, `finger ${i + 1}`);
+  $('legend').append(entry);
+}
+const PAD = { left: 44, right: 10, top: 18, bottom: 18 };
+// Ticks [value, label] at 1, 2 or 5 × 10^k, about `space` px apart over [lo, hi] drawn `px` px long.
+function linearTicks(lo, hi, px, space, unit = '') {
+  const raw = Math.max(hi - lo, 1e-12) / Math.max(1, px / space);
+  const p = 10 ** Math.floor(Math.log10(raw));
+  const step = [1, 2, 5, 10].map((m) => m * p).find((s) => s >= raw * (1 - 1e-9));
+  const decimals = Math.max(0, -Math.floor(Math.log10(step) + 1e-9));
+  const ticks = [];
+  for (let k = Math.ceil(lo / step - 1e-9); k * step <= hi + step * 1e-9; k++) {
+    ticks.push([k * step, `${(k * step).toFixed(decimals)}${unit}`]);
+  }
+  return ticks;
+}
+// Log ticks at the decades of [lo, hi] (log10 values), every n-th one if they would crowd, and
+// at 2 and 5 times them too over a single decade.
+function logTicks(lo, hi, px) {
+  const every = Math.ceil((hi - lo) / Math.max(1, px / 14));
+  const mantissas = hi - lo === 1 ? [1, 2, 5] : [1];
+  const ticks = [];
+  for (let k = Math.ceil(lo / every) * every; k <= hi; k += every) {
+    for (const m of mantissas) if (k + Math.log10(m) <= hi) ticks.push([k + Math.log10(m), `${m}e${k}`]);
+  }
+  return ticks;
+}
 function drawPlot(plot) {
   const { canvas: c } = plot;
   const ratio = window.devicePixelRatio || 1;
@@ -288,35 +365,67 @@ function drawPlot(plot) {
   g.setTransform(ratio, 0, 0, ratio, 0, 0);
   const w = c.clientWidth;
   const h = c.clientHeight;
-  const values = plot.series.flatMap(([s]) => s);
-  let lo = Math.min(...values);
-  let hi = Math.max(...values);
+  // Plotted values: log10 on a log axis; values that map to no finite number (on a log axis
+  // those <= 0) are skipped.
+  const scale = plot.log ? Math.log10 : (v) => v;
+  const values = plot.series.flatMap(([s]) => s.map(scale)).filter(Number.isFinite);
+  let lo = values.length ? Math.min(...values) : 0;
+  let hi = values.length ? Math.max(...values) : 0;
+  if (plot.log) {
+    lo = Math.floor(lo);
+    hi = Math.ceil(hi);
+  } else {
+    const margin = 0.04 * (hi - lo);
+    lo -= margin;
+    hi += margin;
+  }
   if (!(hi > lo)) { lo -= 1; hi += 1; }
-  const x = (t) => PAD.left + ((t - t0) / Math.max(tEnd - t0, 1e-12)) * (w - PAD.left - PAD.right);
-  const y = (v) => h - PAD.bottom - ((v - lo) / (hi - lo)) * (h - PAD.top - PAD.bottom);
+  const [x0, y0, x1, y1] = [PAD.left, PAD.top, w - PAD.right, h - PAD.bottom];
+  const x = (t) => x0 + ((t - t0) / Math.max(tEnd - t0, 1e-12)) * (x1 - x0);
+  const y = (v) => y1 - ((v - lo) / (hi - lo)) * (y1 - y0);
   plot.x = x;
-  plot.fromX = (px) => t0 + ((px - PAD.left) / (w - PAD.left - PAD.right)) * (tEnd - t0);
+  plot.fromX = (px) => t0 + ((px - x0) / (x1 - x0)) * (tEnd - t0);
+  const yTicks = plot.log ? logTicks(lo, hi, y1 - y0) : linearTicks(lo, hi, y1 - y0, 24);
+  const xTicks = linearTicks(t0, tEnd, x1 - x0, 60, ' s');
+  plot.ticks = { y: yTicks.map(([, label]) => label), x: xTicks.map(([, label]) => label) };
   g.clearRect(0, 0, w, h);
-  g.fillStyle = '#1d2733';
   g.font = '11px system-ui, sans-serif';
-  g.fillText(plot.title, PAD.left, 12);
+  g.fillStyle = '#1d2733';
+  g.fillText(plot.title, x0, 12);
+  // Grid lines and tick labels: values left of the frame, times below it.
+  g.strokeStyle = '#eceff2';
+  g.beginPath();
+  for (const [v] of yTicks) { g.moveTo(x0, y(v)); g.lineTo(x1, y(v)); }
+  for (const [t] of xTicks) { g.moveTo(x(t), y0); g.lineTo(x(t), y1); }
+  g.stroke();
   g.strokeStyle = '#d5dbe1';
-  g.strokeRect(PAD.left, PAD.top, w - PAD.left - PAD.right, h - PAD.top - PAD.bottom);
+  g.strokeRect(x0, y0, x1 - x0, y1 - y0);
   g.fillStyle = '#5b6773';
-  // The fewest digits that tell the two ends apart.
-  let digits = 3;
-  while (digits < 8 && lo.toPrecision(digits) === hi.toPrecision(digits)) digits++;
-  for (const v of [lo, hi]) g.fillText(Number(v.toPrecision(digits)).toString(), 2, y(v) + 4);
-  g.fillText(`${t0.toFixed(2)} s`, PAD.left, h - 4);
-  g.fillText(`${tEnd.toFixed(2)} s`, w - PAD.right - 36, h - 4);
+  g.textAlign = 'right';
+  g.textBaseline = 'middle';
+  for (const [v, label] of yTicks) g.fillText(label, x0 - 4, y(v));
+  g.textAlign = 'center';
+  g.textBaseline = 'top';
+  for (const [t, label] of xTicks) {
+    const half = g.measureText(label).width / 2;
+    g.fillText(label, Math.max(x0 + half - 2, Math.min(x(t), w - half - 1)), y1 + 3);
+  }
+  [g.textAlign, g.textBaseline] = ['left', 'alphabetic'];
+  // The series, broken where a value is skipped.
   for (const [s, color] of plot.series) {
     g.strokeStyle = css(color);
     g.lineWidth = 1.4;
     g.beginPath();
-    s.forEach((v, k) => (k ? g.lineTo(x(F.t[k]), y(v)) : g.moveTo(x(F.t[k]), y(v))));
+    let drawing = false;
+    s.forEach((v, k) => {
+      const u = scale(v);
+      if (!Number.isFinite(u)) { drawing = false; return; }
+      if (drawing) g.lineTo(x(F.t[k]), y(u)); else g.moveTo(x(F.t[k]), y(u));
+      drawing = true;
+    });
     g.stroke();
   }
-  if (!plot.series.length) g.fillText('(no desired attitude)', PAD.left + 8, h / 2);
+  if (!plot.series.length) g.fillText('(no desired attitude)', x0 + 8, h / 2);
   plot.background = g.getImageData(0, 0, c.width, c.height);
 }
 function drawCursors() {
@@ -348,6 +457,7 @@ function resize() {
   renderer.setSize(w, h, false);
   camera.aspect = w / Math.max(h, 1);
   camera.updateProjectionMatrix();
+  if (framed) resetView();
   plots.forEach(drawPlot);
   drawCursors();
 }
@@ -382,7 +492,6 @@ function objectScreenBox() {
 
 const hash = new URLSearchParams(location.hash.slice(1));
 resize();
-resetView();
 seek(hash.has('t') ? Number(hash.get('t')) : t0);
 renderer.render(scene, camera);
 requestAnimationFrame(tick);
@@ -397,6 +506,16 @@ if (hash.has('test')) {
     body.frame = String(current);
     body.time = String(time);
     body.objectBox = objectScreenBox().join(',');
+    // The viewport the boxes are in, the camera's world-to-clip matrix (column-major), each
+    // plot's tick labels, the f_i plot's box.
+    body.viewport = `${window.innerWidth},${window.innerHeight}`;
+    body.camera = camera.projectionMatrix.clone().multiply(camera.matrixWorldInverse).elements.join(',');
+    for (const plot of plots) {
+      body[`${plot.key}Ticks`] = plot.ticks.y.join(';');
+      body[`${plot.key}TimeTicks`] = plot.ticks.x.join(';');
+    }
+    const r = $('plot-force').getBoundingClientRect();
+    body.forcePlotBox = [r.left, r.top, r.right, r.bottom].map(Math.round).join(',');
     body.status = window.replayErrors.length ? 'error' : 'ok';
   }));
 } else {
