@@ -1,10 +1,14 @@
 //! NumPy arrays in and out: shapes and values checked, with a `ValueError` naming the argument.
 
-use nalgebra::{DMatrix, Matrix3, Matrix3xX, Vector3};
+use nalgebra::{Matrix3, Matrix3xX, Vector3};
+use numpy::npyffi::npy_intp;
 use numpy::{
-    PyArray1, PyArray2, PyArrayDyn, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods,
+    Element, PY_ARRAY_API, PyArray1, PyArray2, PyArrayDescrMethods, PyArrayDyn, PyArrayMethods,
+    PyReadonlyArray1, PyUntypedArrayMethods,
 };
+use pyo3::exceptions::PyMemoryError;
 use pyo3::prelude::*;
+use std::ffi::c_int;
 
 use crate::value_error;
 
@@ -69,7 +73,7 @@ fn check_finite(name: &str, values: &[f64]) -> PyResult<()> {
 pub fn vector<'py>(obj: &Bound<'py, PyAny>, name: &str, len: usize) -> PyResult<Vector<'py>> {
     // The fast path: a float64 vector of the right length.
     let v = if let Ok(a) = obj.cast::<PyArray1<f64>>() {
-        let a = a.readonly();
+        let a = a.try_readonly().map_err(|e| value_error(format!("{name}: {e}")))?;
         if a.is_contiguous() { Vector::Borrowed(a) } else { Vector::Owned(a.as_array().to_vec()) }
     } else {
         let a = as_float_array(obj, name)?;
@@ -79,7 +83,8 @@ pub fn vector<'py>(obj: &Bound<'py, PyAny>, name: &str, len: usize) -> PyResult<
                 shape_text(a.shape())
             )));
         }
-        Vector::Owned(a.readonly().as_array().iter().copied().collect())
+        let a = a.try_readonly().map_err(|e| value_error(format!("{name}: {e}")))?;
+        Vector::Owned(a.as_array().iter().copied().collect())
     };
     let found = v.as_slice().len();
     if found != len {
@@ -105,6 +110,109 @@ pub fn bounded<'py>(
         ))),
         None => Ok(v),
     }
+}
+
+/// One state argument (`(len,)`) or a batch of them (`(k, len)`), copied out of the array so
+/// that the values checked are the values computed with, whatever other threads do.
+pub struct States {
+    name: &'static str,
+    len: usize,
+    /// The states one after the other (C order).
+    values: Vec<f64>,
+    /// `Some(k)` for a `(k, len)` batch.
+    pub batch: Option<usize>,
+}
+
+impl States {
+    /// How many states: 1 unless a batch.
+    pub fn count(&self) -> usize {
+        self.batch.unwrap_or(1)
+    }
+
+    /// State `k`.
+    pub fn row(&self, k: usize) -> &[f64] {
+        &self.values[k * self.len..(k + 1) * self.len]
+    }
+}
+
+/// The state argument `name` of length `len`, every element finite and within `±max`. Without
+/// `like` its shape decides, `(len,)` or a batch `(k, len)`; with it, it has `like`'s shape.
+pub fn states(
+    obj: &Bound<'_, PyAny>,
+    name: &'static str,
+    len: usize,
+    max: f64,
+    like: Option<&States>,
+) -> PyResult<States> {
+    let a = as_float_array(obj, name)?;
+    let shape = a.shape();
+    let wrong = |expected: String, hint: &str| {
+        value_error(format!("{name}: expected shape {expected}, got {}{hint}", shape_text(shape)))
+    };
+    let batch = match like.map(|first| (first.name, first.batch)) {
+        None => match *shape {
+            [n] if n == len => None,
+            [k, n] if n == len => Some(k),
+            [_] => return Err(wrong(format!("({len},)"), "")),
+            _ => return Err(wrong(format!("({len},)"), &format!("; a batch is (K, {len})"))),
+        },
+        Some((_, None)) if shape == [len] => None,
+        Some((_, None)) => return Err(wrong(format!("({len},)"), "")),
+        Some((_, Some(k))) if shape == [k, len] => Some(k),
+        Some((first, Some(k))) => {
+            return Err(wrong(format!("({k}, {len}) as {first} is a batch of {k}"), ""));
+        }
+    };
+    let ro = a.try_readonly().map_err(|e| value_error(format!("{name}: {e}")))?;
+    // (A broadcast view can be far larger than the memory behind it.)
+    let mut values = Vec::new();
+    values.try_reserve_exact(ro.len()).map_err(|_| {
+        PyMemoryError::new_err(format!(
+            "{name}: {} states do not fit in memory",
+            batch.unwrap_or(1)
+        ))
+    })?;
+    match ro.as_slice() {
+        Ok(s) if a.is_c_contiguous() => values.extend_from_slice(s),
+        _ => values.extend(ro.as_array().iter()),
+    }
+    let bad = |i: usize| -> String {
+        match batch {
+            None => format!("{name}[{i}]"),
+            Some(_) => format!("{name}[{}, {}]", i / len.max(1), i % len.max(1)),
+        }
+    };
+    if let Some(i) = values.iter().position(|x| !x.is_finite()) {
+        return Err(value_error(format!("{} = {} is not finite", bad(i), values[i])));
+    }
+    if let Some(i) = values.iter().position(|x| x.abs() > max) {
+        // As the command line says it.
+        return Err(value_error(format!(
+            "{} = {:e} is out of range (|x| ≤ {max:e})",
+            bad(i),
+            values[i]
+        )));
+    }
+    Ok(States { name, len, values, batch })
+}
+
+/// A new float64 array of zeros of `shape`, C order; numpy's `MemoryError` (or `ValueError`)
+/// for one too large, where `PyArray::zeros` would panic.
+pub fn zeros<'py>(py: Python<'py>, shape: &[usize]) -> PyResult<Bound<'py, PyArrayDyn<f64>>> {
+    let mut dims: Vec<npy_intp> = shape.iter().map(|&d| d as npy_intp).collect();
+    // SAFETY: as `PyArray::zeros`: `dims` holds `ndim` dimensions and the descriptor's new
+    // reference is stolen; the result is a new reference, or null with an exception set.
+    let array = unsafe {
+        let ptr = PY_ARRAY_API.PyArray_Zeros(
+            py,
+            dims.len() as c_int,
+            dims.as_mut_ptr(),
+            f64::get_dtype(py).into_dtype_ptr(),
+            0,
+        );
+        Bound::from_owned_ptr_or_err(py, ptr)?
+    };
+    Ok(array.cast_into::<PyArrayDyn<f64>>()?)
 }
 
 /// A bounded 3-vector argument, or zero when `None`.
@@ -144,10 +252,6 @@ pub fn array2<'py>(
     array
 }
 
-pub fn dmatrix<'py>(py: Python<'py>, m: &DMatrix<f64>) -> Bound<'py, PyArray2<f64>> {
-    array2(py, m.nrows(), m.ncols(), |i, j| m[(i, j)])
-}
-
 pub fn matrix3<'py>(py: Python<'py>, m: &Matrix3<f64>) -> Bound<'py, PyArray2<f64>> {
     array2(py, 3, 3, |i, j| m[(i, j)])
 }
@@ -165,7 +269,7 @@ pub fn matrix3_arg(obj: &Bound<'_, PyAny>, name: &str) -> PyResult<Matrix3<f64>>
             shape_text(a.shape())
         )));
     }
-    let ro = a.readonly();
+    let ro = a.try_readonly().map_err(|e| value_error(format!("{name}: {e}")))?;
     let view = ro.as_array();
     let m = Matrix3::from_fn(|i, j| view[[i, j]]);
     check_finite(name, m.as_slice())?;

@@ -1,6 +1,7 @@
 //! `import softgrasp`: the Python bindings of the softgrasp crates (docs/python.md).
 //!
-//! - `softgrasp.Model`: a URDF robot's kinematics and dynamics, NumPy arrays in and out;
+//! - `softgrasp.Model`: a URDF robot's kinematics and dynamics, NumPy arrays in and out, one
+//!   state or a batch; `softgrasp.Data`, its buffers for one thread; `softgrasp.ReferenceFrame`;
 //! - `softgrasp.Scenario`: a scenario file, run with the paper's controller or one written in
 //!   Python, into a `softgrasp.RunResult`;
 //! - `softgrasp.sweep`: a sweep file over the engine of `softgrasp sweep`.
@@ -14,6 +15,7 @@ use pyo3::exceptions::{PyException, PyUserWarning, PyValueError};
 use pyo3::prelude::*;
 
 mod convert;
+mod frames;
 mod model;
 mod run;
 mod sweep;
@@ -68,9 +70,9 @@ pub(crate) fn warn_all(py: Python<'_>, warnings: &[String]) -> PyResult<()> {
     Ok(())
 }
 
-/// The module `softgrasp`.
+/// The native module `softgrasp._softgrasp`, which the package `softgrasp` re-exports.
 #[pymodule]
-#[pyo3(name = "softgrasp")]
+#[pyo3(name = "_softgrasp")]
 fn softgrasp_python(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
@@ -79,6 +81,8 @@ fn softgrasp_python(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("FaultError", py.get_type::<FaultError>())?;
     m.add("SoftgraspWarning", py.get_type::<SoftgraspWarning>())?;
     m.add_class::<model::PyModel>()?;
+    m.add_class::<model::PyData>()?;
+    m.add_class::<frames::ReferenceFrame>()?;
     m.add_class::<run::PyScenario>()?;
     m.add_class::<run::RunResult>()?;
     m.add_class::<run::Fingertip>()?;

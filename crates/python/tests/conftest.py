@@ -3,11 +3,21 @@
 import json
 import os
 import subprocess
+import warnings
 from pathlib import Path
 
 import pytest
 
+import softgrasp
+
 ROOT = Path(__file__).resolve().parents[3]
+
+
+def load_model(urdf) -> "softgrasp.Model":
+    """A robot of the repository (a path relative to it), its loader warnings silenced."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", softgrasp.SoftgraspWarning)
+        return softgrasp.Model.from_urdf(ROOT / urdf)
 
 
 def cli_path() -> Path:

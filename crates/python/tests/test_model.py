@@ -1,13 +1,12 @@
 """softgrasp.Model against `softgrasp dynamics` (the CLI's JSON) on every shipped robot."""
 
-import warnings
 import zlib
 
 import numpy as np
 import pytest
 
 import softgrasp
-from conftest import ROOT, cli_error, dynamics_json
+from conftest import ROOT, cli_error, dynamics_json, load_model as load
 
 URDFS = sorted(
     str(p.relative_to(ROOT))
@@ -16,12 +15,6 @@ URDFS = sorted(
 )
 GRAVITY = [0.0, 0.0, -9.81]
 TOL = 1e-12
-
-
-def load(urdf):
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore", softgrasp.SoftgraspWarning)
-        return softgrasp.Model.from_urdf(ROOT / urdf)
 
 
 def close(actual, expected, tol=TOL):

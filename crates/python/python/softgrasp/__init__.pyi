@@ -4,15 +4,30 @@ See docs/python.md of the repository for the guide, the error types and measured
 """
 
 from os import PathLike
-from typing import Any, Dict, List, Optional, Protocol, Sequence, Tuple, Union
+from typing import Any, ClassVar, Dict, List, Literal, Optional, Protocol, Sequence, Tuple, Union, final
+
 
 import numpy as np
 import numpy.typing as npt
 
 __version__: str
+__all__ = [
+    "Data",
+    "FaultError",
+    "Fingertip",
+    "InputError",
+    "Model",
+    "ReferenceFrame",
+    "RunResult",
+    "Scenario",
+    "SoftgraspError",
+    "SoftgraspWarning",
+    "SweepResult",
+    "sweep",
+]
 
 _Path = Union[str, "PathLike[str]"]
-_Vector = Union[npt.NDArray[np.float64], Sequence[float]]
+_Vector = Union[npt.NDArray[np.float64], Sequence[float], Sequence[Sequence[float]]]
 _Array = npt.NDArray[np.float64]
 
 class SoftgraspError(Exception):
@@ -31,19 +46,47 @@ class FaultError(SoftgraspError):
 class SoftgraspWarning(UserWarning):
     """A loader or scenario warning (one line)."""
 
-class Model:
-    """A robot loaded from a URDF, with its preallocated buffers.
+@final
+class ReferenceFrame:
+    """Where a frame's spatial velocity is taken and in which axes, as Pinocchio's
+    ``pinocchio.ReferenceFrame`` (the same integer values): ``WORLD`` at the world origin in
+    world axes, ``LOCAL`` at the frame's origin in its own axes, ``LOCAL_WORLD_ALIGNED`` at the
+    frame's origin in world axes. Methods also take the names as strings."""
 
-    Methods take float64 arrays (or anything ``numpy.asarray`` converts) and return new
-    arrays; a wrong shape or a non-finite element raises ``ValueError`` naming the
-    argument. ``gravity=None`` means no gravity (as ``softgrasp dynamics`` without
-    ``--gravity``); pass e.g. ``[0, 0, -9.81]``.
+    WORLD: ClassVar["ReferenceFrame"]
+    LOCAL: ClassVar["ReferenceFrame"]
+    LOCAL_WORLD_ALIGNED: ClassVar["ReferenceFrame"]
+    def __int__(self) -> int: ...
+
+_Frame = Union[str, int]
+_ReferenceFrame = Union[ReferenceFrame, Literal["LOCAL", "WORLD", "LOCAL_WORLD_ALIGNED"]]
+
+@final
+class Data:
+    """The preallocated buffers of the algorithms for one ``Model`` (Pinocchio's ``Data``):
+    give each thread its own to run calls on one model in parallel."""
+
+    def __new__(cls, model: "Model") -> "Data":
+        """Buffers for ``model`` (as ``model.create_data()``)."""
+
+@final
+class Model:
+    """A robot loaded from a URDF: immutable, so threads share it, each with its own ``Data``.
+
+    Every algorithm takes float64 arrays (or anything ``numpy.asarray`` converts), one state
+    ``(n,)`` or a batch ``(K, n)``, and returns new arrays (with a leading axis of K for a
+    batch); a wrong shape or a non-finite element raises ``ValueError`` naming the argument.
+    ``gravity=None`` means no gravity (as ``softgrasp dynamics`` without ``--gravity``); pass
+    e.g. ``[0, 0, -9.81]``. ``data`` is a ``Data`` of this model (``create_data()``); without
+    it, calls share the model's own, one at a time. The GIL is released while Rust computes.
     """
 
     @staticmethod
     def from_urdf(path: _Path, strict: bool = False) -> "Model":
         """Load a URDF; ``strict=True`` refuses what otherwise loads with a warning.
         Raises ``InputError`` with the loader's one-line message."""
+    def create_data(self) -> Data:
+        """New buffers for this model's algorithms, for one thread."""
     @property
     def nq(self) -> int: ...
     @property
@@ -53,24 +96,66 @@ class Model:
     @property
     def joint_names(self) -> List[str]: ...
     @property
-    def frame_names(self) -> List[str]: ...
+    def frame_names(self) -> List[str]:
+        """Every link; a frame's id is its index here."""
     @property
     def warnings(self) -> List[str]: ...
-    def mass_matrix(self, q: _Vector) -> _Array:
-        """``H(q)``, (nv, nv), both triangles (CRBA)."""
-    def rnea(self, q: _Vector, v: _Vector, a: _Vector, gravity: Optional[_Vector] = None) -> _Array:
-        """Inverse dynamics ``tau = H a + h`` (nv,)."""
-    def nonlinear_effects(self, q: _Vector, v: _Vector, gravity: Optional[_Vector] = None) -> _Array:
-        """The bias ``h(q, v)`` (nv,)."""
-    def aba(self, q: _Vector, v: _Vector, tau: _Vector, gravity: Optional[_Vector] = None) -> _Array:
-        """Forward dynamics ``a = H^-1 (tau - h)`` (nv,)."""
-    def frame_placement(self, name: str, q: _Vector) -> _Array:
-        """World placement of a link, (4, 4) homogeneous ``[[R, p], [0, 1]]``."""
-    def frame_jacobian(self, name: str, q: _Vector) -> _Array:
-        """World-aligned Jacobian of a link's origin, (6, nv): linear rows, then angular."""
-    def frame_bias_acceleration(self, name: str, q: _Vector, v: _Vector) -> _Array:
-        """``J̇ v`` of a link's origin at ``a = 0``, (6,): linear, then angular; no gravity."""
+    def frame_id(self, name: str) -> int:
+        """The id of a link (its index in ``frame_names``); ``ValueError`` if unknown."""
+    def mass_matrix(self, q: _Vector, *, data: Optional[Data] = None) -> _Array:
+        """``H(q)``, (nv, nv), both triangles (CRBA); (K, nv, nv) for a batch."""
+    def rnea(
+        self,
+        q: _Vector,
+        v: _Vector,
+        a: _Vector,
+        gravity: Optional[_Vector] = None,
+        *,
+        data: Optional[Data] = None,
+    ) -> _Array:
+        """Inverse dynamics ``tau = H a + h``, (nv,); (K, nv) for a batch."""
+    def nonlinear_effects(
+        self, q: _Vector, v: _Vector, gravity: Optional[_Vector] = None, *, data: Optional[Data] = None
+    ) -> _Array:
+        """The bias ``h(q, v)``, (nv,); (K, nv) for a batch."""
+    def aba(
+        self,
+        q: _Vector,
+        v: _Vector,
+        tau: _Vector,
+        gravity: Optional[_Vector] = None,
+        *,
+        data: Optional[Data] = None,
+    ) -> _Array:
+        """Forward dynamics ``a = H^-1 (tau - h)``, (nv,); (K, nv) for a batch."""
+    def frame_placement(self, name: _Frame, q: _Vector, *, data: Optional[Data] = None) -> _Array:
+        """World placement of a link (name or id), (4, 4) homogeneous ``[[R, p], [0, 1]]``;
+        (K, 4, 4) for a batch."""
+    def frame_jacobian(
+        self,
+        name: _Frame,
+        q: _Vector,
+        reference_frame: _ReferenceFrame = ...,
+        *,
+        data: Optional[Data] = None,
+    ) -> _Array:
+        """Jacobian of a link (name or id) in ``reference_frame`` (default
+        ``LOCAL_WORLD_ALIGNED``), (6, nv): linear rows, then angular; (K, 6, nv) for a batch."""
+    def frame_bias_acceleration(
+        self,
+        name: _Frame,
+        q: _Vector,
+        v: _Vector,
+        reference_frame: _ReferenceFrame = ...,
+        *,
+        data: Optional[Data] = None,
+    ) -> _Array:
+        """``J̇ v`` of a link (name or id) at ``a = 0`` in ``reference_frame``, (6,): linear,
+        then angular; no gravity. The classical acceleration of its origin for
+        ``LOCAL_WORLD_ALIGNED`` (the default), the spatial one for ``WORLD`` and ``LOCAL``;
+        (K, 6) for a batch."""
 
+@final
 class Fingertip:
     """One fingertip's kinematics as a controller sees them (world frame, n joints)."""
 
@@ -107,6 +192,7 @@ class _Controller(Protocol):
     # Optional: ``def desired_attitude(self, t: float) -> Optional[_Array]`` adds the
     # ``Rd_*`` and ``attitude_error`` columns.
 
+@final
 class RunResult:
     """What a run produced."""
 
@@ -122,6 +208,7 @@ class RunResult:
     """Whether the run stopped before its end (Ctrl-C, or a controller's exception)."""
     def __len__(self) -> int: ...
 
+@final
 class Scenario:
     """A scenario file, validated, with its initial grasp solved."""
 
@@ -157,6 +244,7 @@ class Scenario:
         released; Ctrl-C (or a controller's exception) stops the run and raises with
         ``.result`` holding the record so far; ``raise_on_fault`` raises ``FaultError``."""
 
+@final
 class SweepResult:
     """The rows of a sweep."""
 

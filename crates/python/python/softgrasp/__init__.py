@@ -1,0 +1,35 @@
+"""Soft-fingertip grasp simulation and multibody dynamics (Python bindings of softgrasp).
+
+See docs/python.md of the repository for the guide, the error types and measured overheads.
+"""
+
+from ._softgrasp import (
+    Data,
+    FaultError,
+    Fingertip,
+    InputError,
+    Model,
+    ReferenceFrame,
+    RunResult,
+    Scenario,
+    SoftgraspError,
+    SoftgraspWarning,
+    SweepResult,
+    __version__,
+    sweep,
+)
+
+__all__ = [
+    "Data",
+    "FaultError",
+    "Fingertip",
+    "InputError",
+    "Model",
+    "ReferenceFrame",
+    "RunResult",
+    "Scenario",
+    "SoftgraspError",
+    "SoftgraspWarning",
+    "SweepResult",
+    "sweep",
+]
