@@ -3,6 +3,8 @@
 import json
 import os
 import subprocess
+import threading
+import time
 import warnings
 from pathlib import Path
 
@@ -65,3 +67,26 @@ def dynamics_json(urdf, q, v, a, gravity, frames):
 @pytest.fixture
 def root() -> Path:
     return ROOT
+
+
+def ticks_during(call):
+    """Runs `call()` while another Python thread ticks every millisecond: `(its result, the
+    seconds it took, the ticks during it)`. With the GIL held the other thread cannot tick."""
+    ticks = []
+    stop = threading.Event()
+
+    def count():
+        while not stop.is_set():
+            ticks.append(1)
+            time.sleep(0.001)
+
+    t = threading.Thread(target=count)
+    t.start()
+    try:
+        time.sleep(0.01)
+        before, started = len(ticks), time.monotonic()
+        result = call()
+        return result, time.monotonic() - started, len(ticks) - before
+    finally:
+        stop.set()
+        t.join()

@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import softgrasp
-from conftest import ROOT, cli_error, run_cli
+from conftest import ROOT, cli_error, run_cli, ticks_during
 
 PAPER = ROOT / "scenarios" / "paper.toml"
 
@@ -303,24 +303,7 @@ def test_the_gil_is_released_during_a_run():
     # Another Python thread keeps running while Rust integrates (with the GIL held it could
     # not tick at all during the run).
     converging = softgrasp.Scenario.load(ROOT / "scenarios" / "paper_converging.toml")
-    ticks = []
-    stop = threading.Event()
-
-    def count():
-        while not stop.is_set():
-            ticks.append(1)
-            time.sleep(0.001)
-
-    t = threading.Thread(target=count)
-    t.start()
-    try:
-        time.sleep(0.01)
-        before, started = len(ticks), time.monotonic()
-        result = converging.run(duration=30.0)
-        elapsed, during = time.monotonic() - started, len(ticks) - before
-    finally:
-        stop.set()
-        t.join()
+    result, elapsed, during = ticks_during(lambda: converging.run(duration=30.0))
     # Long enough for tens of ticks (0.25 to 0.31 s, 200 to 255 ticks, on an idle machine on
     # 2026-12-19, where the 5 s run this test used before took 0.125 s).
     assert result.fault is None and elapsed > 0.05, elapsed

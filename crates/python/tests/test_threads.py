@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import softgrasp
-from conftest import load_model
+from conftest import load_model, ticks_during
 
 GRAVITY = [0.0, 0.0, -9.81]
 
@@ -100,24 +100,7 @@ def test_the_gil_is_released_during_a_call(model, own_data):
     # could not tick at all during it).
     q = long_batch(model)
     data = model.create_data() if own_data else None
-    ticks = []
-    stop = threading.Event()
-
-    def count():
-        while not stop.is_set():
-            ticks.append(1)
-            time.sleep(0.001)
-
-    t = threading.Thread(target=count)
-    t.start()
-    try:
-        time.sleep(0.01)
-        before, started = len(ticks), time.monotonic()
-        model.mass_matrix(q, data=data)
-        elapsed, during = time.monotonic() - started, len(ticks) - before
-    finally:
-        stop.set()
-        t.join()
+    _, elapsed, during = ticks_during(lambda: model.mass_matrix(q, data=data))
     assert elapsed > 0.02, elapsed
     # At most one tick per ms; a quarter of that is far from the one or two a held GIL lets by.
     assert during > 0.25 * elapsed / 0.001, (during, elapsed)
