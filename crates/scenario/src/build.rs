@@ -412,17 +412,13 @@ impl Builder {
         })
     }
 
-    /// `[robot]`: the URDF (with at least one moving joint, each moving mass) and gravity.
+    /// `[robot]`: the URDF (with at least one moving joint) and gravity.
     fn robot(&self, spec: &ScenarioFile) -> Result<Robot, ScenarioError> {
         let urdf = self.dir.join(&spec.robot.urdf);
         let model =
             Model::from_urdf_file(&urdf).map_err(|e| self.err("robot.urdf", e.to_string()))?;
         if model.nv() == 0 {
             return Err(self.err("robot.urdf", format!("{} has no moving joints", urdf.display())));
-        }
-        if let Err(e) = model.check_invertible_mass_matrix() {
-            let reason = format!("{}: {e}: it cannot be simulated", urdf.display());
-            return Err(self.err("robot.urdf", reason));
         }
         let gravity = self.finite3("robot.gravity", spec.robot.gravity)?;
         Ok(Robot { model, urdf, gravity })
@@ -740,8 +736,15 @@ impl Builder {
         let links: Vec<&str> = spec.fingers.iter().map(|f| f.link.as_str()).collect();
         let at = |field: &'static str| move |e: SimError| self.err(field, e.to_string());
         let frames = System::finger_frames(&model, &links).map_err(at("fingers"))?;
+        // A joint that moves no mass is the robot's fault, the rest the fingers'.
         let mut system = System::new(model, frames, fingers.contact.clone())
-            .map_err(at("fingers"))?
+            .map_err(|e| match e {
+                SimError::MasslessJoint { .. } => {
+                    let urdf = self.dir.join(&spec.robot.urdf);
+                    self.err("robot.urdf", format!("{}: {e}", urdf.display()))
+                }
+                e => at("fingers")(e),
+            })?
             .with_gravity(gravity)
             .map_err(at("robot.gravity"))?;
         if let Some(alpha) = spec.simulation.baumgarte {

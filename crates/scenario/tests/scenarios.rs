@@ -340,7 +340,7 @@ fn urdf_warnings_are_kept_and_a_massless_joint_is_refused() {
     assert!(
         err.contains(": robot.urdf: ")
             && err.contains("massless.urdf: joint 'f1_j5' moves no mass at q = 0")
-            && err.ends_with("it cannot be simulated")
+            && err.ends_with("the robot cannot be simulated")
             && !err.contains('\n'),
         "{err}"
     );

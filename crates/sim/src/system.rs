@@ -3,7 +3,7 @@
 
 use nalgebra::Vector3;
 use softgrasp_contact::ContactModel;
-use softgrasp_multibody::{FrameId, Model};
+use softgrasp_multibody::{ForwardError, FrameId, Model};
 
 use crate::SimError;
 
@@ -93,8 +93,8 @@ impl System {
         fingers: Vec<Finger>,
         contact: ContactModel,
     ) -> Result<Self, SimError> {
-        if let Some(&k) = model.massless.first() {
-            return Err(SimError::MasslessJoint { joint: model.joints[k].name.clone() });
+        if let Err(ForwardError::MasslessJoint { joint }) = model.check_invertible_mass_matrix() {
+            return Err(SimError::MasslessJoint { joint });
         }
         if fingers.len() != contact.n_fingers() {
             return Err(SimError::DimensionMismatch {
