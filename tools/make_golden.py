@@ -10,7 +10,7 @@ state: the inputs, the mass matrix (`crba`), the bias `nonLinearEffects` and `rn
 gravity, and for a few links the placement (`oMf`), the LOCAL_WORLD_ALIGNED Jacobian and the
 classical bias acceleration at q̈ = 0 (the same calls as pin_crosscheck's PinRef.compute). Vectors
 and matrices are in Pinocchio's joint order, named by `joint_names` (continuous joints as angles);
-`crates/multibody/tests/golden.rs` maps them by name. Floats are written with repr (exact).
+`crates/multibody/tests/it/golden.rs` maps them by name. Floats are written with repr (exact).
 """
 
 import json

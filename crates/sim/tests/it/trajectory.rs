@@ -1,8 +1,6 @@
 //! Runs of the two-finger grasp: energy decay with `K_o = 0`, the squeeze settling, fault events.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_contact::ContactError;
 use softgrasp_multibody::Model;

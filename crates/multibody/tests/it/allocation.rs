@@ -1,15 +1,10 @@
 //! No algorithm allocates after `Data::new`, with and without mimic joints (the mimic ABA
 //! factorizes `H` in `Data`'s own storage).
 
-mod common;
-
-use common::{Rng, models, state};
+use crate::common::{Rng, models, state};
 use nalgebra::{Matrix3xX, Vector3};
 use softgrasp_multibody::{self as mb, Data, FrameId};
-use softgrasp_testkit::{CountingAllocator, allocations};
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+use softgrasp_testkit::allocations;
 
 #[test]
 fn algorithms_allocate_nothing() {

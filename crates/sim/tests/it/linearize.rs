@@ -4,9 +4,7 @@
 //! direction), the decay (and growth) along a mode at the rate its eigenvalue predicts, and the
 //! critical attitude gain.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::{DMatrix, DVector, Matrix3, Vector3};
 use softgrasp_sim::*;
 use softgrasp_spatial::so3;

@@ -1,13 +1,8 @@
 //! `compute_contacts` and `check_contacts` allocate nothing: counted by a global allocator.
 
-mod common;
-
-use common::Scenario;
+use crate::common::Scenario;
 use softgrasp_contact::{ContactData, check_contacts, compute_contacts};
-use softgrasp_testkit::{CountingAllocator, allocations};
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+use softgrasp_testkit::allocations;
 
 #[test]
 fn the_hot_path_does_not_allocate() {

@@ -1,20 +1,15 @@
 //! Dormand-Prince against fine RK4, and no heap allocation in `evaluate` or a simulator step
 //! (RK4, Dormand-Prince, Rosenbrock).
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::Vector3;
 use softgrasp_control::AttitudeTrajectory;
 use softgrasp_sim::{
     AdaptiveSettings, Diagnostics, Disturbance, Integration, SensorSettings, Simulator,
     compute_diagnostics,
 };
-use softgrasp_testkit::{CountingAllocator, allocations};
+use softgrasp_testkit::allocations;
 use std::ops::ControlFlow;
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
 
 #[test]
 fn evaluate_and_steps_do_not_allocate() {

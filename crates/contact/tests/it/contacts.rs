@@ -1,9 +1,7 @@
 //! Contact kinematics and forces against finite differences and independent formulas, at random
 //! admissible states of the synthetic kinematic model (tests/common).
 
-mod common;
-
-use common::{H, Rng, Scenario, paper_object, rel_err, rel_err_mat};
+use crate::common::{H, Rng, Scenario, paper_object, rel_err, rel_err_mat};
 use nalgebra::{DMatrix, DVector, Matrix3, Matrix3xX, Vector3};
 use softgrasp_contact::{
     ContactData, ContactError, ContactModel, Fingertip, FingertipKinematics, ObjectState,

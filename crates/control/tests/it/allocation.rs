@@ -3,10 +3,7 @@
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_contact::FingertipKinematics;
 use softgrasp_control::{ControlInput, Controller, PaperController, PaperGains, Terms};
-use softgrasp_testkit::{CountingAllocator, allocations};
-
-#[global_allocator]
-static GLOBAL: CountingAllocator = CountingAllocator;
+use softgrasp_testkit::allocations;
 
 #[test]
 fn torques_do_not_allocate() {

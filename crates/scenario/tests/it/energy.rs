@@ -240,7 +240,7 @@ impl Balance {
     }
 }
 
-/// Step of the five-point difference (as in crates/sim/tests/closed_loop.rs): its truncation
+/// Step of the five-point difference (as in crates/sim/tests/it/closed_loop.rs): its truncation
 /// error `h⁴ E⁽⁵⁾/30` is ~1e-10 of the rate for contact vibrations up to ~100 Hz, and the
 /// round-off of `E` (~1e-15 J per joule) divided by `12 h` is ~1e-11 W.
 const FD_STEP: f64 = 1e-5;

@@ -2,9 +2,7 @@
 //! power balance (docs/model.md §5), the nominal external forces of eqs. (36)-(38), the
 //! constraint acceleration and the integrator's group structure.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::{DVector, Matrix3, Vector3};
 use softgrasp_control::{ControlError, ControlInput, Controller};
 use softgrasp_spatial::so3;

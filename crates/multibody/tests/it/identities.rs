@@ -1,9 +1,7 @@
 //! Identities of the dynamics algorithms, on the project's robots and random trees: each
 //! algorithm checked against another, independent one or against finite differences.
 
-mod common;
-
-use common::{Rng, max_abs_diff, models, state};
+use crate::common::{Rng, max_abs_diff, models, state};
 use nalgebra::{DMatrix, DVector, Matrix3xX, Vector3};
 use softgrasp_multibody::{self as mb, BodyId, Data, FrameId, Model};
 use softgrasp_spatial::so3;

@@ -28,7 +28,7 @@ fn repo(path: &str) -> String {
 
 /// A fresh directory for one test's files.
 fn workdir(tag: &str) -> PathBuf {
-    scratch_dir(&format!("hostile-{tag}"))
+    scratch_dir(&format!("hostile-model-{tag}"))
 }
 
 fn write(dir: &Path, name: &str, text: &str) -> String {

@@ -1,9 +1,7 @@
 //! URDF loading: supported features are represented faithfully, unsupported ones refused with
 //! one line naming the file, the element and the reason.
 
-mod common;
-
-use common::{Rng, random_urdf, random_urdf_with_mimics, robot_files, state};
+use crate::common::{Rng, random_urdf, random_urdf_with_mimics, robot_files, state};
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_multibody::{self as mb, Data, LoadOptions, Model, ModelError};
 use softgrasp_spatial::so3;

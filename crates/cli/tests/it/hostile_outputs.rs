@@ -13,13 +13,16 @@ use softgrasp_testkit::{output_within, scratch_dir, sorted_names as names};
 const TIMEOUT: Duration = Duration::from_secs(60);
 /// The most a stopped run may take from the signal to its exit (they take well under one).
 const STOP_BOUND: Duration = Duration::from_secs(5);
+/// The duration of a run that a signal stops: 30,000 s at 10 ms steps, minutes of wall time
+/// even at 1000x real time (300 s once finished in 1.35 s, before its signal).
+const LONG_RUN: &str = "30000";
 
 fn repo(path: &str) -> String {
     format!("{}/../../{path}", env!("CARGO_MANIFEST_DIR"))
 }
 
 fn scratch(tag: &str) -> PathBuf {
-    scratch_dir(&format!("hostile-{tag}"))
+    scratch_dir(&format!("hostile-output-{tag}"))
 }
 
 fn spawn(args: &[&str]) -> Child {
@@ -113,8 +116,7 @@ fn an_interrupted_run_keeps_the_previous_complete_set() {
     let first = softgrasp(&["run", &converging, "--out", o, "--duration", "0.05"]);
     assert!(first.status.success(), "{}", stderr(&first));
     let complete = std::fs::read_to_string(out.join("summary.json")).unwrap();
-    // 300 s at 10 ms steps: far longer than the wait below on any machine.
-    let child = spawn(&["run", &converging, "--out", o, "--duration", "300"]);
+    let child = spawn(&["run", &converging, "--out", o, "--duration", LONG_RUN]);
     let sent = signal_after(&child, "INT", Duration::from_millis(1500));
     let result = finish(child, "interrupted run");
     assert!(sent.elapsed() < STOP_BOUND, "stopped {:?} after SIGINT", sent.elapsed());
@@ -183,7 +185,7 @@ fn dead_runs_leave_nothing_for_long_and_planted_links_are_refused() {
     let out = dir.join("run");
     let o = out.to_str().unwrap();
     let converging = repo("scenarios/paper_converging.toml");
-    let child = spawn(&["run", &converging, "--out", o, "--duration", "300"]);
+    let child = spawn(&["run", &converging, "--out", o, "--duration", LONG_RUN]);
     signal_after(&child, "KILL", Duration::from_millis(1500));
     let killed = finish(child, "killed run");
     assert_eq!(killed.status.code(), None, "killed by the signal");

@@ -1,9 +1,7 @@
 //! The attitude sensor: samples on their own clock, delivered after the latency and held
 //! (zero-order hold), seeded noise of the stated size, the same run for the same seed.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_control::PaperController;
 use softgrasp_sim::{AdaptiveSettings, Integration, SensorSettings, Simulator, State};

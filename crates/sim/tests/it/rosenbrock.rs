@@ -1,9 +1,7 @@
 //! The Rosenbrock-W method (ROS34PW2): its order with a fresh and with a reused Jacobian, and
 //! its stability on stiff damping where RK4 at the same step is unstable.
 
-mod common;
-
-use common::*;
+use crate::common::*;
 use nalgebra::Vector3;
 use softgrasp_sim::{Integration, ROS34PW2, Simulator, State};
 use std::ops::ControlFlow;

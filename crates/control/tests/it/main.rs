@@ -1,0 +1,10 @@
+//! The integration tests of softgrasp-control, one binary (a module per former test file):
+//! one link instead of one per file.
+
+// Counts allocations per thread, for the allocation tests (softgrasp_testkit::allocations).
+#[global_allocator]
+static GLOBAL: softgrasp_testkit::CountingAllocator = softgrasp_testkit::CountingAllocator;
+
+mod allocation;
+mod laws;
+mod trajectory;
