@@ -616,33 +616,21 @@ fn edited(input: &Input, edits: &[Edit]) -> Input {
     input
 }
 
+/// `cargo xtask fuzz`'s options.
+#[derive(clap::Args)]
 pub struct Options {
+    /// Cases to run.
+    #[arg(long, default_value_t = 10_000)]
     pub cases: u64,
+    /// Seed of the edits.
+    #[arg(long, default_value_t = 1)]
     pub seed: u64,
     /// Cases run at a time.
-    pub jobs: usize,
-    /// One family only (`scenario`, `urdf`, `sweep`, `view`).
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..=64))]
+    pub jobs: u64,
+    /// One family only.
+    #[arg(long, value_parser = FAMILIES)]
     pub family: Option<String>,
-}
-
-/// Parses `[--cases N] [--seed S] [--jobs J] [--family F]`.
-pub fn options(args: &[&str]) -> Result<Options, String> {
-    let mut o = Options { cases: 10_000, seed: 1, jobs: 1, family: None };
-    let mut it = args.iter();
-    while let Some(flag) = it.next() {
-        let value = it.next().ok_or_else(|| format!("{flag} needs a value"))?;
-        let number =
-            || value.parse::<u64>().map_err(|_| format!("{flag}: '{value}' is not a whole number"));
-        match *flag {
-            "--cases" => o.cases = number()?,
-            "--seed" => o.seed = number()?,
-            "--jobs" => o.jobs = number()?.clamp(1, 64) as usize,
-            "--family" if FAMILIES.contains(value) => o.family = Some(value.to_string()),
-            "--family" => return Err(format!("--family: '{value}' is not one of {FAMILIES:?}")),
-            _ => return Err(format!("unknown option {flag}")),
-        }
-    }
-    Ok(o)
 }
 
 /// Counts of one family's cases.
@@ -690,7 +678,7 @@ pub fn run(root: &Path, options: &Options) -> Result<(), String> {
     let start = Instant::now();
     let mut last_report = Instant::now();
     let (verdicts, results) = mpsc::channel();
-    let mut in_flight = 0usize;
+    let mut in_flight = 0u64;
     let mut next = 0u64;
     let mut hangs = 0;
     while next < options.cases || in_flight > 0 {

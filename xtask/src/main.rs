@@ -1,31 +1,8 @@
 //! `cargo xtask TASK`: workspace tasks that drive the release binary and the dev-only tools.
-//!
-//! - `crosscheck [PYTHON]`: every `robots/*.urdf` against Pinocchio (`tools/pin_crosscheck.py`,
-//!   with a Python that has the `pin` wheel; default the repository's `.venv/bin/python`, set
-//!   up by `sh tools/setup_venv.sh`).
-//! - `pin-bench`: Pinocchio's C++ kernels and `softgrasp bench` side by side on the robots
-//!   (`tools/pin_bench.sh`, needs `.venv/pin_timings` from `tools/setup_venv.sh`; see
-//!   `tools/README.md`).
-//! - `figures CSV [OUT_DIR]`: the paper's Figs. 6–10 and the energy, attitude-error and force
-//!   plots of one run's `timeseries.csv` (`docs/outputs.md`) as SVG and PNG files in `OUT_DIR`
-//!   (default: `figures/` beside the CSV).
-//! - `stability-map SWEEP_CSV [OUT_DIR]`: the outcome map of a two-parameter `softgrasp sweep`
-//!   (`stability_map.svg`, `.png`; default `OUT_DIR`: `figures/` beside the CSV).
-//! - `spectral-abscissa CSV [OUT_DIR]`: the heat map of an
-//!   `attitude_gain,damping_scale,spectral_abscissa` CSV with its zero contour.
-//! - `reproduce [--check | --bless]`: the paper's cases, the stability map two ways, their
-//!   figures and `REPORT.md` under `out/reproduce/` ([`reproduce`]); `--check` compares the key
-//!   numbers with `docs/reproduction.expected.json`, `--bless` rewrites it.
-//! - `robots [--check]`: writes (or checks) `robots/*.urdf` and the scaling hands.
-//! - `scaling`: evaluation and RK4-step cost against the number of fingers on the generated
-//!   hands, with the fitted exponent ([`scaling`]).
-//! - `work-precision`: final-state error against wall time of RK4 at several steps and
-//!   Dormand-Prince at several tolerances on the converging paper run ([`work_precision`]).
-//! - `doc-examples`: each library crate's doc example type-checked in a fresh project that
-//!   depends on that crate alone ([`doc_examples`]).
-//! - `fuzz [--cases N] [--seed S] [--jobs J] [--family F]`: structured fuzzing of the shipped
-//!   scenarios, robots, sweep files and run directories
-//!   through the library entry points ([`fuzz`]); not in CI.
+//! The tasks and their options are [`Task`]'s variants (`cargo xtask --help`): the paper's
+//! reproduction ([`reproduce`]), the generated robots ([`robots`]), figures ([`figures`]),
+//! the cost studies ([`scaling`], [`work_precision`]), the doc-example projects
+//! ([`doc_examples`]), the fuzzer ([`fuzz`]) and the Pinocchio cross-checks.
 
 mod doc_examples;
 mod figures;
@@ -35,17 +12,10 @@ mod robots;
 mod scaling;
 mod work_precision;
 
+use clap::Parser;
 use std::io::{BufRead, BufReader};
 use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode, Stdio};
-
-const USAGE: &str = "usage: cargo xtask crosscheck [PYTHON] | cargo xtask pin-bench | \
-                     cargo xtask figures CSV [OUT_DIR] | \
-                     cargo xtask stability-map SWEEP_CSV [OUT_DIR] | \
-                     cargo xtask spectral-abscissa CSV [OUT_DIR] | \
-                     cargo xtask reproduce [--check | --bless] | \
-                     cargo xtask robots [--check] | cargo xtask scaling | \
-                     cargo xtask work-precision | cargo xtask doc-examples | cargo xtask fuzz [--cases N] [--seed S] [--jobs J] [--family F]";
 
 fn root() -> PathBuf {
     let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -59,9 +29,14 @@ fn run(cmd: &mut Command) -> Result<(), String> {
     if status.success() { Ok(()) } else { Err(format!("{cmd:?} failed ({status})")) }
 }
 
-fn build_release() -> Result<(), String> {
+/// The CLI the tasks run: `cli` if given (as built), else the release binary, built first.
+fn softgrasp(cli: Option<PathBuf>) -> Result<PathBuf, String> {
+    if let Some(cli) = cli {
+        return Ok(cli);
+    }
     // Cargo's own progress: the first build of the binary takes minutes.
-    run(Command::new(env!("CARGO")).args(["build", "--release", "-p", "softgrasp-cli"]))
+    run(Command::new(env!("CARGO")).args(["build", "--release", "-p", "softgrasp-cli"]))?;
+    Ok(root().join("target/release/softgrasp"))
 }
 
 /// Run a command in `dir`, passing its stderr through; on failure, one line with the command,
@@ -145,43 +120,106 @@ fn robots() -> Result<Vec<String>, String> {
     Ok(files)
 }
 
+/// `cargo xtask TASK`: workspace tasks that drive the release binary and the dev-only tools.
+#[derive(Parser)]
+#[command(bin_name = "cargo xtask")]
+enum Task {
+    /// Every `robots/*.urdf` against Pinocchio (`tools/pin_crosscheck.py`).
+    Crosscheck {
+        /// A Python with the `pin` wheel (default: the repository's `.venv/bin/python`, set up
+        /// by `sh tools/setup_venv.sh`).
+        python: Option<PathBuf>,
+    },
+    /// Pinocchio's C++ kernels and `softgrasp bench` side by side on the robots
+    /// (`tools/pin_bench.sh`; needs `.venv/pin_timings` from `tools/setup_venv.sh`).
+    PinBench,
+    /// The paper's Figs. 6–10 and the energy, attitude-error and force plots of one run's
+    /// `timeseries.csv` as SVG and PNG files.
+    Figures {
+        csv: PathBuf,
+        /// Default: `figures/` beside the CSV.
+        out_dir: Option<PathBuf>,
+    },
+    /// The outcome map of a two-parameter `softgrasp sweep` (`stability_map.svg`, `.png`).
+    StabilityMap {
+        sweep_csv: PathBuf,
+        /// Default: `figures/` beside the CSV.
+        out_dir: Option<PathBuf>,
+    },
+    /// The heat map of an `attitude_gain,damping_scale,spectral_abscissa` CSV with its zero
+    /// contour.
+    SpectralAbscissa {
+        csv: PathBuf,
+        /// Default: `figures/` beside the CSV.
+        out_dir: Option<PathBuf>,
+    },
+    /// The paper's cases, the stability map two ways, their figures and `REPORT.md` under
+    /// `out/reproduce/`.
+    Reproduce {
+        /// Compare the key numbers with `docs/reproduction.expected.json`.
+        #[arg(long, conflicts_with = "bless")]
+        check: bool,
+        /// Rewrite `docs/reproduction.expected.json`.
+        #[arg(long)]
+        bless: bool,
+        /// Run this `softgrasp` binary instead of building the release one (CI passes the one
+        /// `cargo test` built).
+        #[arg(long)]
+        cli: Option<PathBuf>,
+    },
+    /// Write (or check) `robots/*.urdf` and the scaling hands.
+    Robots {
+        /// Check the files instead of writing them.
+        #[arg(long)]
+        check: bool,
+    },
+    /// Evaluation and RK4-step cost against the number of fingers on the generated hands.
+    Scaling {
+        /// Run this `softgrasp` binary instead of building the release one.
+        #[arg(long)]
+        cli: Option<PathBuf>,
+    },
+    /// Final-state error against wall time of RK4 and Dormand-Prince on the converging paper run.
+    WorkPrecision,
+    /// Each library crate's doc example type-checked in a fresh project that depends on that
+    /// crate alone.
+    DocExamples,
+    /// Structured fuzzing of the shipped scenarios, robots, sweep files and run directories
+    /// through the library entry points (not in CI).
+    Fuzz(fuzz::Options),
+}
+
 fn main() -> ExitCode {
-    let args: Vec<String> = std::env::args().skip(1).collect();
-    let result = match args.iter().map(String::as_str).collect::<Vec<_>>().as_slice() {
-        ["crosscheck", rest @ ..] if rest.len() <= 1 => {
-            let python =
-                rest.first().map(PathBuf::from).unwrap_or_else(|| root().join(".venv/bin/python"));
-            build_release().and_then(|()| {
+    let result = match Task::parse() {
+        Task::Crosscheck { python } => {
+            let python = python.unwrap_or_else(|| root().join(".venv/bin/python"));
+            softgrasp(None).and_then(|_| {
                 run(Command::new(python).arg("tools/pin_crosscheck.py").arg("robots/"))
             })
         }
-        ["pin-bench"] => build_release()
-            .and_then(|()| robots())
+        Task::PinBench => softgrasp(None)
+            .and_then(|_| robots())
             .and_then(|files| run(Command::new("bash").arg("tools/pin_bench.sh").args(files))),
-        [task @ ("figures" | "stability-map" | "spectral-abscissa"), csv, rest @ ..]
-            if rest.len() <= 1 =>
-        {
-            figures_task(task, Path::new(csv), rest.first().map(Path::new))
+        Task::Figures { csv, out_dir } => figures_task("figures", &csv, out_dir.as_deref()),
+        Task::StabilityMap { sweep_csv, out_dir } => {
+            figures_task("stability-map", &sweep_csv, out_dir.as_deref())
         }
-        ["reproduce", flag @ ..] if matches!(flag, [] | ["--check"] | ["--bless"]) => {
-            let mode = match flag {
-                ["--check"] => reproduce::Mode::Check,
-                ["--bless"] => reproduce::Mode::Bless,
+        Task::SpectralAbscissa { csv, out_dir } => {
+            figures_task("spectral-abscissa", &csv, out_dir.as_deref())
+        }
+        Task::Reproduce { check, bless, cli } => {
+            let mode = match (check, bless) {
+                (true, _) => reproduce::Mode::Check,
+                (_, true) => reproduce::Mode::Bless,
                 _ => reproduce::Mode::Report,
             };
-            build_release().and_then(|()| {
-                reproduce::run(&root(), &root().join("target/release/softgrasp"), mode)
-            })
+            softgrasp(cli).and_then(|cli| reproduce::run(&root(), &cli, mode))
         }
-        ["robots", flag @ ..] if matches!(flag, [] | ["--check"]) => {
-            robots::task(&root(), !flag.is_empty())
-        }
-        ["work-precision"] => work_precision::run(&root()),
-        ["scaling"] => build_release()
-            .and_then(|()| scaling::run(&root(), &root().join("target/release/softgrasp"))),
-        ["doc-examples"] => doc_examples::run(&root()),
-        ["fuzz", rest @ ..] => fuzz::options(rest).and_then(|o| fuzz::run(&root(), &o)),
-        _ => Err(USAGE.to_string()),
+        Task::Robots { check } => robots::task(&root(), check),
+        Task::WorkPrecision => work_precision::run(&root()),
+        Task::Scaling { cli } => softgrasp(cli).and_then(|cli| scaling::run(&root(), &cli)),
+        Task::DocExamples => doc_examples::run(&root()),
+        Task::Fuzz(options) => fuzz::run(&root(), &options),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
