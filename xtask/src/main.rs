@@ -1,6 +1,6 @@
 //! `cargo xtask TASK`: workspace tasks that drive the release binary and the dev-only tools.
 //! The tasks and their options are [`Task`]'s variants (`cargo xtask --help`): the paper's
-//! reproduction ([`reproduce`]), the generated robots ([`robots`]), figures ([`figures`]),
+//! reproduction ([`reproduce`]), the generated robots ([`mod@robots`]), figures ([`figures`]),
 //! the cost studies ([`scaling`], [`work_precision`]), the doc-example projects
 //! ([`doc_examples`]), the fuzzer ([`fuzz`]) and the Pinocchio cross-checks.
 
