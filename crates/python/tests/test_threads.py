@@ -127,17 +127,23 @@ def test_ctrl_c_stops_a_long_batch(model):
 
 def test_a_data_in_use_by_another_thread_is_refused(model):
     # While one thread computes a long batch in a Data, a call of another thread in the same
-    # Data raises instead of racing it.
+    # Data raises instead of racing it. Whichever of the two takes the Data first, the other
+    # is refused: the main thread's short calls while the batch runs, or the batch itself when
+    # a short call got there first (then the loop ends with it).
     data = model.create_data()
     q = long_batch(model)
-    worker = threading.Thread(target=model.mass_matrix, args=(q,), kwargs={"data": data})
     refused = []
-    worker.start()
-    while worker.is_alive():
+
+    def call(states):
         try:
-            model.mass_matrix(q[0], data=data)
+            model.mass_matrix(states, data=data)
         except ValueError as e:
             refused.append(str(e))
+
+    worker = threading.Thread(target=call, args=(q,))
+    worker.start()
+    while worker.is_alive():
+        call(q[0])
         time.sleep(0.001)
     worker.join()
     assert refused, "no call overlapped the long one"
