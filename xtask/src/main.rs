@@ -209,9 +209,9 @@ fn main() -> ExitCode {
         }
         Task::Reproduce { check, bless, cli } => {
             let mode = match (check, bless) {
-                (true, _) => reproduce::Mode::Check,
-                (_, true) => reproduce::Mode::Bless,
-                _ => reproduce::Mode::Report,
+                (true, _) => reproduce::KeyNumbers::Check,
+                (_, true) => reproduce::KeyNumbers::Bless,
+                _ => reproduce::KeyNumbers::Report,
             };
             softgrasp(cli).and_then(|cli| reproduce::run(&root(), &cli, mode))
         }

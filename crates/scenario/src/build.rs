@@ -658,7 +658,11 @@ impl Builder {
                 "initial.settle.joint_damping"
             }
         };
+        // Without the attitude term its gain and desired attitude act on nothing: neutral
+        // values, so that runs differing only in them share one settling phase (a sweep's
+        // `SettlingProblem`).
         let terms = Terms { attitude: false, ..controller.terms() };
+        (gains.attitude_gain, gains.R_d) = (0.0, Matrix3::identity());
         PaperController::new(gains, terms).map(Some).map_err(|e| match e {
             ControlError::InvalidGain { index: Some(i), value, expected, .. } => {
                 self.err(format!("{field}[{i}]"), format!("{} must be {expected}", Num(value)))

@@ -26,6 +26,7 @@
 mod build;
 mod error;
 mod exact;
+mod fields;
 mod file;
 mod ik;
 mod limits;
@@ -40,6 +41,7 @@ pub use build::{
     read_input,
 };
 pub use error::ScenarioError;
+pub use fields::{FIELDS, Field, column_label, field_label, fields_markdown_table};
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
 pub use limits::{BOUNDS, MAX_GRAVITY};
@@ -61,6 +63,6 @@ pub use summary::{
     ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary, resolved,
 };
 pub use sweep::{
-    ClassifySpec, MAX_JOBS, MAX_RUNS, Mode, Outcome, ParameterSpec, SampleSpec, Sweep, SweepFile,
-    SweepRow, csv_fields, jobs, shard,
+    ClassifySpec, MAX_JOBS, MAX_RUNS, Outcome, ParameterMode, ParameterSpec, SampleSpec, Sweep,
+    SweepFile, SweepRow, csv_fields, jobs, shard,
 };

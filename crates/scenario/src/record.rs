@@ -102,6 +102,16 @@ impl ColumnGroup {
         }
     }
 
+    /// The group's quantity with its unit, as a plot's title or axis reads it: `f [N]`,
+    /// `attitude error [rad]`, `R` (no unit).
+    pub fn title(&self) -> String {
+        if self.unit.is_empty() {
+            self.symbol.to_string()
+        } else {
+            format!("{} [{}]", self.symbol, self.unit)
+        }
+    }
+
     /// The group's column names for these joints and `n_fingers` fingers.
     pub fn names(&self, joints: &[&str], n_fingers: usize) -> Vec<String> {
         let fingers = 1..=n_fingers;

@@ -2,9 +2,9 @@
 
 use std::ops::ControlFlow;
 
-use crate::{Record, Scenario, SlipPolicy};
-use softgrasp_control::Controller;
-use softgrasp_sim::{Diagnostics, Fault, SimError, Simulator, State};
+use crate::{Record, Scenario, SettleSpec, SlipPolicy};
+use softgrasp_control::{Controller, PaperController};
+use softgrasp_sim::{Diagnostics, Fault, Integration, SimError, Simulator, State, System};
 
 /// The state attitude control starts from.
 #[derive(Debug, Clone)]
@@ -64,45 +64,84 @@ fn until(stop: Stop) -> ControlFlow<()> {
     if stop() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
 }
 
+/// Everything the settling phase reads, and nothing else: the system without what acts only
+/// on attitude control (the disturbances, on its clock; the sensor, which feeds the attitude
+/// term), the settling controller and settings, the IK state, the integrator and the step
+/// limit. A sweep shares one settling phase between runs whose problems print the same
+/// (`Debug`): a field settling reads is a field of this type, so no such key can leave one out.
+#[derive(Debug)]
+pub(crate) struct SettlingProblem<'s> {
+    system: System,
+    controller: &'s PaperController,
+    spec: &'s SettleSpec,
+    initial: &'s State,
+    integration: Integration,
+    step_limit: usize,
+}
+
+impl<'s> SettlingProblem<'s> {
+    /// The settling phase of `scenario`, if it has one.
+    pub(crate) fn of(scenario: &'s Scenario) -> Result<Option<Self>, SimError> {
+        let Some((spec, controller)) = scenario.settling() else { return Ok(None) };
+        let system = scenario.system.clone().with_disturbances(Vec::new())?.without_sensor();
+        Ok(Some(Self {
+            system,
+            controller,
+            spec,
+            initial: &scenario.initial,
+            integration: scenario.settling_integration,
+            step_limit: step_limit(scenario),
+        }))
+    }
+
+    /// Settles: until `‖v‖∞` falls below the tolerance or the maximum duration passes, or
+    /// `stop` says so. `Err` holds the fault event that ended it.
+    pub(crate) fn solve(self, stop: Stop) -> Result<Settled, SimError> {
+        let Self { system, controller, spec, initial, integration, step_limit } = self;
+        let mut sim =
+            Simulator::new(system, controller.clone(), integration, initial.clone(), 0.0)?
+                .with_step_limit(step_limit);
+        // Check about every 10 ms, a whole number of fixed steps.
+        let chunk = integration.fixed_step().map_or(0.01, |step| step * (0.01 / step).ceil());
+        // Up to the maximum duration, to rounding of the step grid.
+        let mut interrupted = false;
+        while sim.t() < spec.max_duration - 1e-9 * chunk {
+            let t1 = (sim.t() + chunk).min(spec.max_duration);
+            interrupted = !sim.run_until(t1, |_| until(stop))?;
+            if interrupted || sim.state().v.amax() < spec.velocity_tolerance {
+                break;
+            }
+        }
+        let max_velocity = sim.state().v.amax();
+        Ok(Settled {
+            state: sim.state().clone(),
+            duration: sim.t(),
+            max_velocity,
+            converged: max_velocity < spec.velocity_tolerance,
+            interrupted,
+        })
+    }
+}
+
+/// The state of a scenario without a settling phase: the IK state, at rest.
+fn unsettled(scenario: &Scenario) -> Settled {
+    Settled {
+        state: scenario.initial.clone(),
+        duration: 0.0,
+        max_velocity: 0.0,
+        converged: true,
+        interrupted: false,
+    }
+}
+
 /// The settling phase (grasp controller alone, damping scaled) until `‖v‖∞` falls below the
 /// tolerance or the maximum duration passes, or `stop` says so; without one, the IK state.
 /// `Err` holds the fault event that ended it.
 pub fn settle(scenario: &Scenario, stop: Stop) -> Result<Settled, SimError> {
-    let Some((spec, controller)) = scenario.settling() else {
-        return Ok(Settled {
-            state: scenario.initial.clone(),
-            duration: 0.0,
-            max_velocity: 0.0,
-            converged: true,
-            interrupted: false,
-        });
-    };
-    // Disturbances act on attitude control's clock, not while settling; its controller has
-    // no attitude term, so it needs no sensor.
-    let system = scenario.system.clone().with_disturbances(Vec::new())?.without_sensor();
-    let initial = scenario.initial.clone();
-    let integration = scenario.settling_integration;
-    let mut sim = Simulator::new(system, controller.clone(), integration, initial, 0.0)?
-        .with_step_limit(step_limit(scenario));
-    // Check about every 10 ms, a whole number of fixed steps.
-    let chunk = integration.fixed_step().map_or(0.01, |step| step * (0.01 / step).ceil());
-    // Up to the maximum duration, to rounding of the step grid.
-    let mut interrupted = false;
-    while sim.t() < spec.max_duration - 1e-9 * chunk {
-        let t1 = (sim.t() + chunk).min(spec.max_duration);
-        interrupted = !sim.run_until(t1, |_| until(stop))?;
-        if interrupted || sim.state().v.amax() < spec.velocity_tolerance {
-            break;
-        }
+    match SettlingProblem::of(scenario)? {
+        Some(problem) => problem.solve(stop),
+        None => Ok(unsettled(scenario)),
     }
-    let max_velocity = sim.state().v.amax();
-    Ok(Settled {
-        state: sim.state().clone(),
-        duration: sim.t(),
-        max_velocity,
-        converged: max_velocity < spec.velocity_tolerance,
-        interrupted,
-    })
 }
 
 /// The settling phase, then attitude control for `duration` seconds, recorded into `record`

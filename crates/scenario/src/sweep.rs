@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use softgrasp_message::{Num, one_line, quoted};
 
 use crate::exact::exact_option;
+use crate::run::SettlingProblem;
 use crate::{Record, Scenario, ScenarioError, Settled, Stop, run_settled, settle};
 use softgrasp_sim::SimError;
 use std::collections::HashMap;
@@ -56,7 +57,7 @@ pub struct ParameterSpec {
     /// `set` (default): the field takes the value; `scale`: every number of the field (an
     /// array's entries too) is multiplied by it.
     #[serde(default)]
-    pub mode: Mode,
+    pub mode: ParameterMode,
     /// Explicit values.
     #[serde(default)]
     pub values: Option<Vec<f64>>,
@@ -73,7 +74,7 @@ pub struct ParameterSpec {
 
 impl ParameterSpec {
     /// A parameter of one field.
-    pub fn of(field: &str, mode: Mode) -> Self {
+    pub fn of(field: &str, mode: ParameterMode) -> Self {
         let field = Some(field.to_string());
         Self { field, fields: None, mode, values: None, range: None, log_range: None, steps: None }
     }
@@ -93,8 +94,8 @@ impl ParameterSpec {
     pub fn column(&self) -> String {
         let names = self.paths().join("+");
         match self.mode {
-            Mode::Set => names,
-            Mode::Scale => format!("{names} (×)"),
+            ParameterMode::Set => names,
+            ParameterMode::Scale => format!("{names} (×)"),
         }
     }
 }
@@ -102,7 +103,7 @@ impl ParameterSpec {
 /// How a parameter changes its field.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
-pub enum Mode {
+pub enum ParameterMode {
     #[default]
     Set,
     Scale,
@@ -163,38 +164,13 @@ pub struct Sweep {
     /// Parameter values of each run, in run order.
     pub runs: Vec<Vec<f64>>,
     pub duration: f64,
-    /// Settling phases done so far, by what they depend on (runs that differ only in fields
-    /// settling does not use share one).
+    /// Settling phases done so far, by their problem's `Debug` text (runs that differ only in
+    /// values settling does not read share one).
     settled: Mutex<HashMap<String, SettledOnce>>,
 }
 
 /// One settling phase, done by the first run that needs it.
 type SettledOnce = Arc<OnceLock<Result<Settled, SimError>>>;
-
-/// The fields the settling phase does not read (it runs without the attitude term, records
-/// nothing, and takes `initial.settle.joint_damping` instead of `control.joint_damping` when
-/// given) removed from a scenario file: runs with the same key settle the same way.
-fn settling_key(mut table: toml::Table) -> String {
-    for key in ["name", "description"] {
-        table.remove(key);
-    }
-    let absolute = table
-        .get("initial")
-        .and_then(|i| i.get("settle"))
-        .is_some_and(|s| s.get("joint_damping").is_some());
-    if let Some(toml::Value::Table(control)) = table.get_mut("control") {
-        control.remove("attitude_gain");
-        control.remove("desired_attitude");
-        if absolute {
-            control.remove("joint_damping");
-        }
-    }
-    if let Some(toml::Value::Table(simulation)) = table.get_mut("simulation") {
-        simulation.remove("duration");
-        simulation.remove("record_rate");
-    }
-    toml::to_string(&table).unwrap_or_default()
-}
 
 /// How a run ended.
 #[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
@@ -370,18 +346,14 @@ impl Sweep {
         Scenario::from_table(self.table(index)?, &self.base)
     }
 
-    /// The settling phase of `scenario` (whose file is `table`), done once per key; one that
-    /// `stop` ended is not kept.
-    fn settle_once(
-        &self,
-        scenario: &Scenario,
-        table: toml::Table,
-        stop: Stop,
-    ) -> Result<Settled, SimError> {
-        let key = settling_key(table);
+    /// The settling phase of `scenario`, done once per settling problem (the runs whose
+    /// settling reads the same values share it); one that `stop` ended is not kept.
+    fn settle_once(&self, scenario: &Scenario, stop: Stop) -> Result<Settled, SimError> {
+        let Some(problem) = SettlingProblem::of(scenario)? else { return settle(scenario, stop) };
+        let key = format!("{problem:?}");
         let lock = || self.settled.lock().unwrap_or_else(|e| e.into_inner());
         let cell = Arc::clone(lock().entry(key.clone()).or_default());
-        let settled = cell.get_or_init(|| settle(scenario, stop)).clone();
+        let settled = cell.get_or_init(|| problem.solve(stop)).clone();
         if settled.as_ref().is_ok_and(|s| s.interrupted) {
             lock().remove(&key);
         }
@@ -405,11 +377,11 @@ impl Sweep {
             simulated_time: 0.0,
         };
         let built = self.table(index).and_then(|t| {
-            let scenario = Scenario::from_table(t.clone(), &self.base)?;
+            let scenario = Scenario::from_table(t, &self.base)?;
             scenario.check_steps(self.duration)?;
-            Ok((scenario, t))
+            Ok(scenario)
         });
-        let (scenario, table) = match built {
+        let scenario = match built {
             Ok(s) => s,
             Err(e) => {
                 row.outcome = Outcome::Invalid(e.to_string());
@@ -418,7 +390,7 @@ impl Sweep {
         };
         let tol = self.spec.classify.tolerance;
         let record = Record::new(&scenario.system, &scenario.controller);
-        let settled = self.settle_once(&scenario, table, stop);
+        let settled = self.settle_once(&scenario, stop);
         let outcome = run_settled(&scenario, settled, self.duration, record, stop, |_| {
             ControlFlow::Continue(())
         });
@@ -640,7 +612,12 @@ fn sample(axes: &[Axis], s: SampleSpec) -> Vec<Vec<f64>> {
 }
 
 /// Sets (or scales) the number(s) at the dotted `path` of a scenario table.
-pub fn apply(table: &mut toml::Table, path: &str, mode: Mode, value: f64) -> Result<(), String> {
+pub fn apply(
+    table: &mut toml::Table,
+    path: &str,
+    mode: ParameterMode,
+    value: f64,
+) -> Result<(), String> {
     let mut node: &mut toml::Value = table
         .get_mut(first_key(path)?)
         .ok_or_else(|| format!("{}: the base scenario has no such field", quoted(path)))?;
@@ -655,13 +632,15 @@ pub fn apply(table: &mut toml::Table, path: &str, mode: Mode, value: f64) -> Res
         let old = x.as_float().or_else(|| x.as_integer().map(|i| i as f64));
         let old = old.ok_or_else(|| format!("{} is not a number", quoted(path)))?;
         *x = toml::Value::Float(match mode {
-            Mode::Set => value,
-            Mode::Scale => old * value,
+            ParameterMode::Set => value,
+            ParameterMode::Scale => old * value,
         });
         Ok(())
     };
     match node {
-        toml::Value::Array(items) if mode == Mode::Scale => items.iter_mut().try_for_each(change),
+        toml::Value::Array(items) if mode == ParameterMode::Scale => {
+            items.iter_mut().try_for_each(change)
+        }
         x => change(x),
     }
 }
@@ -700,4 +679,42 @@ fn path_segments(path: &str) -> Result<Vec<Segment<'_>>, String> {
         }
     }
     Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Runs that differ only in what settling does not read (the attitude gain) share one
+    /// settling phase, and get the state a settling of their own gives; runs that differ in
+    /// what it reads (the grasp force) do not share.
+    #[test]
+    fn runs_share_a_settling_phase_only_when_settling_reads_the_same() {
+        let dir =
+            std::env::temp_dir().join(format!("softgrasp-settle-share-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let base =
+            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_balanced.toml");
+        let text = format!(
+            "base = {base:?}\nduration = 0.01\n\
+             [[parameters]]\nfield = \"control.attitude_gain\"\nvalues = [0.1, 0.2]\n\
+             [[parameters]]\nfield = \"control.desired_force\"\nvalues = [9.0, 10.0]\n\
+             [[parameters]]\nfield = \"initial.settle.max_duration\"\nvalues = [0.05]\n"
+        );
+        let path = dir.join("share.toml");
+        std::fs::write(&path, text).unwrap();
+        let sweep = Sweep::load(&path).unwrap();
+        std::fs::remove_dir_all(&dir).unwrap();
+        let stop = AtomicBool::new(false);
+        let rows = sweep.run_range(0..4, 1, &stop, |_| {}).unwrap();
+        assert_eq!(rows.len(), 4);
+        // Two grasp forces, two settling phases for four runs.
+        assert_eq!(sweep.settled.lock().unwrap().len(), 2);
+        // Run 2 (K_o 0.2, f_d 9) took run 0's settling phase; its own is the same state.
+        let scenario = sweep.scenario(2).unwrap();
+        let own = settle(&scenario, &|| false).unwrap();
+        let shared = sweep.settle_once(&scenario, &|| false).unwrap();
+        assert!(own.duration > 0.0);
+        assert_eq!((own.state, own.duration), (shared.state, shared.duration));
+    }
 }

@@ -184,11 +184,19 @@ pub fn evaluate<'w, C: Controller + ?Sized>(
 ) -> Result<&'w DVector<f64>, SimError> {
     let n = system.n_joints();
     let nv = n + 6;
-    if state.q.len() != n || state.v.len() != nv {
+    // The wrong one of the two lengths, named.
+    if state.q.len() != n {
         return Err(SimError::DimensionMismatch {
-            what: "state",
+            what: "state q",
             expected: n,
             found: state.q.len(),
+        });
+    }
+    if state.v.len() != nv {
+        return Err(SimError::DimensionMismatch {
+            what: "state v",
+            expected: nv,
+            found: state.v.len(),
         });
     }
     if !state.is_finite() {

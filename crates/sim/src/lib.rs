@@ -11,7 +11,8 @@
 //! - [`State`]: `(q, x, R; q̇, ẋ, ω)`, `R` on SO(3), `ω` in world coordinates.
 //! - [`evaluate`]: one closed-loop evaluation — kinematics, contacts (`A`, `Ȧ v`, `f_i`, twist),
 //!   control torque, and the constrained dynamics `M v̇ + h = τ - Aᵀ λ`,
-//!   `A v̇ = -Ȧ v - α A v`, by Cholesky of `M` and of the Schur complement `A M⁻¹ Aᵀ` (faer).
+//!   `A v̇ = -Ȧ v - α A v`, by the factorization `M = Lᵀ L` along the kinematic tree and a
+//!   Cholesky factorization (nalgebra's) of the Schur complement `A M⁻¹ Aᵀ`.
 //!   Allocates nothing.
 //! - [`Simulator`]: [`Simulator::step`] and [`Simulator::run_until`] with an observer, by
 //!   fixed-step RK4, Dormand-Prince 5(4) or the linearly implicit Rosenbrock-W method

@@ -318,9 +318,9 @@ $('reset').addEventListener('click', resetView);
 
 // Plots: attitude error (log axis), E, f_i against t, with the replay's cursor and the fault.
 const plots = [
-  { key: 'error', canvas: $('plot-error'), title: 'attitude error (rad)', log: true, series: F.attitude_error ? [[F.attitude_error, 0xd62728]] : [] },
-  { key: 'energy', canvas: $('plot-energy'), title: 'E (J)', series: [[F.energy, 0x1d2733]] },
-  { key: 'force', canvas: $('plot-force'), title: 'f_i (N)', series: data.fingertips.map((_, i) => [F.force.map((f) => f[i]), fingerColor(i)]) },
+  { key: 'error', canvas: $('plot-error'), title: data.titles.error, log: true, series: F.attitude_error ? [[F.attitude_error, 0xd62728]] : [] },
+  { key: 'energy', canvas: $('plot-energy'), title: data.titles.energy, series: [[F.energy, 0x1d2733]] },
+  { key: 'force', canvas: $('plot-force'), title: data.titles.force, series: data.fingertips.map((_, i) => [F.force.map((f) => f[i]), fingerColor(i)]) },
 ];
 const css = (c) => `#${c.toString(16).padStart(6, '0')}`;
 // The legend of the fingers' colours (f_i's lines, the fingertips' rims and contact dots).

@@ -6,7 +6,7 @@ use crate::input::Run;
 use crate::round;
 use crate::scene::{Fingertip, Part, Scene};
 use serde::Serialize;
-use softgrasp_scenario::FaultSummary;
+use softgrasp_scenario::{ATTITUDE_ERROR, ENERGY, FORCE, FaultSummary};
 
 const TEMPLATE: &str = include_str!("../assets/replay.html");
 const STYLE: &str = include_str!("../assets/replay.css");
@@ -65,6 +65,15 @@ struct Data<'r> {
     object: Object,
     frames: &'r Frames,
     warnings: &'r [String],
+    titles: Titles,
+}
+
+/// The plots' titles, from the record's column table: quantity and unit.
+#[derive(Serialize)]
+struct Titles {
+    error: String,
+    energy: String,
+    force: String,
 }
 
 #[derive(Serialize)]
@@ -91,6 +100,11 @@ pub fn render(run: &Run, scene: &Scene, frames: &Frames) -> Result<String, Strin
         object: Object { faces },
         frames,
         warnings: &scene.warnings,
+        titles: Titles {
+            error: ATTITUDE_ERROR.title(),
+            energy: ENERGY.title(),
+            force: FORCE.title(),
+        },
     };
     let data = serde_json::to_string(&data).map_err(|e| e.to_string())?.replace('<', "\\u003c");
     fill(

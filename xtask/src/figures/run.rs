@@ -94,10 +94,6 @@ impl<'a> Run<'a> {
 
 const XYZ: [&str; 3] = ["x", "y", "z"];
 
-fn label(symbol: &str, group: &ColumnGroup) -> String {
-    format!("{symbol} [{}]", group.unit)
-}
-
 /// Every figure of the run that its columns allow, each checked before any is drawn: file
 /// name (without extension) and figure.
 fn figures(
@@ -112,7 +108,7 @@ fn figures(
             LineFigure {
                 title: format!("{prefix}: {title}"),
                 x: x.clone(),
-                x_label: label(TIME.key, &TIME),
+                x_label: TIME.title(),
                 panels,
             },
         )
@@ -142,7 +138,7 @@ fn figures(
         out.push(figure(
             "fig7_delta_lambda_q",
             "Fig. 7, Δλ_q (eq. 36), one panel per limb",
-            run.limb_panels(&label("Δλ_q", &DELTA_LAMBDA_Q), &DELTA_LAMBDA_Q, limbs)?,
+            run.limb_panels(&DELTA_LAMBDA_Q.title(), &DELTA_LAMBDA_Q, limbs)?,
         ));
     }
     if run.has(&DELTA_LAMBDA_X)? && run.has(&DELTA_LAMBDA_W)? {
@@ -150,22 +146,22 @@ fn figures(
             "fig8_delta_lambda_x_w",
             "Fig. 8, Δλ_x (eq. 37) and Δλ_ω (eq. 38)",
             vec![
-                run.panel(label("Δλ_x", &DELTA_LAMBDA_X), &DELTA_LAMBDA_X, &XYZ)?,
-                run.panel(label("Δλ_ω", &DELTA_LAMBDA_W), &DELTA_LAMBDA_W, &XYZ)?,
+                run.panel(DELTA_LAMBDA_X.title(), &DELTA_LAMBDA_X, &XYZ)?,
+                run.panel(DELTA_LAMBDA_W.title(), &DELTA_LAMBDA_W, &XYZ)?,
             ],
         ));
     }
     out.push(figure(
         "fig9_joint_velocities",
         "Fig. 9, joint velocities, one panel per limb",
-        run.limb_panels(&label("dq/dt", &JOINT_VELOCITY), &JOINT_VELOCITY, limbs)?,
+        run.limb_panels(&JOINT_VELOCITY.title(), &JOINT_VELOCITY, limbs)?,
     ));
     out.push(figure(
         "fig10_object_velocities",
         "Fig. 10, object velocities (world frame)",
         vec![
-            run.panel(label("dx/dt", &OBJECT_VELOCITY), &OBJECT_VELOCITY, &XYZ)?,
-            run.panel(label("ω", &ANGULAR_VELOCITY), &ANGULAR_VELOCITY, &XYZ)?,
+            run.panel(OBJECT_VELOCITY.title(), &OBJECT_VELOCITY, &XYZ)?,
+            run.panel(ANGULAR_VELOCITY.title(), &ANGULAR_VELOCITY, &XYZ)?,
         ],
     ));
     let mut power = Panel::new("power [W]");
@@ -175,10 +171,10 @@ fn figures(
     out.push(figure(
         "energy",
         "total energy and dissipation",
-        vec![run.panel(label("E", &ENERGY), &ENERGY, &[""])?, power],
+        vec![run.panel(ENERGY.title(), &ENERGY, &[""])?, power],
     ));
     if run.has(&ATTITUDE_ERROR)? {
-        let mut error = Panel::new(format!("{} (log)", label("attitude error", &ATTITUDE_ERROR)));
+        let mut error = Panel::new(format!("{} (log)", ATTITUDE_ERROR.title()));
         error.log_y = true;
         error.add(ATTITUDE_ERROR.symbol, run.t, run.table.col(ATTITUDE_ERROR.key)?);
         out.push(figure(
@@ -192,8 +188,8 @@ fn figures(
         "forces",
         "fingertip normal forces and penetrations",
         vec![
-            run.panel(label("f_i", &FORCE), &FORCE, &fingers)?,
-            run.panel(label("Δr_i", &PENETRATION), &PENETRATION, &fingers)?,
+            run.panel(FORCE.title(), &FORCE, &fingers)?,
+            run.panel(PENETRATION.title(), &PENETRATION, &fingers)?,
         ],
     ));
     Ok(out)

@@ -6,6 +6,7 @@
 use std::path::{Path, PathBuf};
 
 use plotters::style::RGBColor;
+use softgrasp_scenario::column_label;
 
 use super::canvas;
 use super::legend::{Entry, Key};
@@ -19,7 +20,7 @@ const RUN: &str = "run";
 const OUTCOME: &str = "outcome";
 const FINAL_ERROR: &str = "final_error";
 
-/// Columns of a spectral-abscissa CSV.
+/// Columns of a spectral-abscissa CSV: `K_o` and the factor on `control.joint_damping`.
 const GAIN: &str = "attitude_gain";
 const DAMPING: &str = "damping_scale";
 const ABSCISSA: &str = "spectral_abscissa";
@@ -200,8 +201,8 @@ pub fn plot_stability_map(
     }
     let mut figure = MapFigure {
         title: format!("{title}: outcome of each run"),
-        x_label: fx.to_string(),
-        y_label: fy.to_string(),
+        x_label: column_label(fx),
+        y_label: column_label(fy),
         cells: Vec::new(),
         points: Vec::new(),
         curves: drawn,
@@ -256,8 +257,8 @@ pub fn plot_spectral_abscissa(csv: &Path, out_dir: &Path) -> Result<Vec<PathBuf>
             csv.file_name()
                 .map_or_else(|| csv.display().to_string(), |n| n.to_string_lossy().into())
         ),
-        x_label: GAIN.to_string(),
-        y_label: DAMPING.to_string(),
+        x_label: column_label("control.attitude_gain"),
+        y_label: column_label("control.joint_damping (×)"),
         cells: Vec::new(),
         points: Vec::new(),
         curves: Vec::new(),
@@ -329,7 +330,7 @@ mod tests {
         assert_eq!(colors.len(), Class::ALL.len(), "one colour per class");
     }
 
-    const HEADER: &str = "run,control.attitude_gain,control.joint_damping,outcome,initial_error,\
+    const HEADER: &str = "run,control.attitude_gain,control.joint_damping (×),outcome,initial_error,\
                           final_error,time_to_tolerance,max_energy_increase,initial_energy,\
                           final_energy,simulated_time";
 
@@ -376,8 +377,9 @@ mod tests {
             "fault: ContactLost (1)",
             "invalid (1)",
             "K_o* (linearization)",
-            "control.attitude_gain",
-            "control.joint_damping",
+            // The axes in physical terms, the damping as the factor it is.
+            "attitude gain K_o [N·m]",
+            "joint damping C (× base)",
         ] {
             assert!(texts.iter().any(|t| t == label), "no {label:?} in {texts:?}");
         }
@@ -459,6 +461,9 @@ mod tests {
         let texts = svg_texts(&svg);
         assert!(texts.iter().any(|t| t == "σ = 0"), "{texts:?}");
         assert!(texts.iter().any(|t| t.starts_with("σ = -")), "{texts:?}");
+        for axis in ["attitude gain K_o [N·m]", "joint damping C (× base)"] {
+            assert!(texts.iter().any(|t| t == axis), "no {axis:?} in {texts:?}");
+        }
         // The contour: black segments.
         assert!(svg.matches("stroke=\"#000000\"").count() >= 3);
         std::fs::remove_dir_all(&dir).unwrap();

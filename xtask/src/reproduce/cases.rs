@@ -8,7 +8,7 @@ use softgrasp_multibody::Model;
 use softgrasp_scenario::{
     ANGULAR_VELOCITY, ATTITUDE_ERROR, CONSTRAINT_RESIDUAL, DELTA_LAMBDA_Q, DELTA_LAMBDA_W,
     DELTA_LAMBDA_X, JOINT_DISSIPATION, JOINT_VELOCITY, NORMAL_DISSIPATION, OBJECT_VELOCITY,
-    OTHER_POWER, Scenario, Summary, TIME, TWIST_DISSIPATION,
+    OTHER_POWER, SUMMARY, Scenario, Summary, TIME, TIMESERIES, TWIST_DISSIPATION,
 };
 
 use crate::figures::{self, Table};
@@ -115,13 +115,13 @@ pub fn reproduce(case: &Case, root: &Path, bin: &Path, out: &Path) -> Result<Cas
     let mut cmd = Command::new(bin);
     cmd.arg("run").arg(root.join(case.scenario)).arg("--out").arg(&run_dir);
     crate::run_reporting(&mut cmd, root).map_err(|e| format!("{}: {e}", case.scenario))?;
-    let summary_path = run_dir.join("summary.json");
+    let summary_path = run_dir.join(SUMMARY);
     let summary: Summary = std::fs::read_to_string(&summary_path)
         .map_err(|e| e.to_string())
         .and_then(|s| serde_json::from_str(&s).map_err(|e| e.to_string()))
         .map_err(|e| format!("{}: {e}", summary_path.display()))?;
     let scenario = Scenario::load(root.join(case.scenario)).map_err(|e| e.to_string())?;
-    let csv = run_dir.join("timeseries.csv");
+    let csv = run_dir.join(TIMESERIES);
     let limbs = limbs(scenario.system.model());
     let figures_dir = out.join("figures").join(case.stem);
     let mut figures = figures::plot_run(&csv, &figures_dir, case.stem, &limbs)?;

@@ -22,7 +22,7 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use softgrasp_scenario::Sweep;
+use softgrasp_scenario::{SWEEP_CSV, Sweep};
 
 use crate::figures::{self, Table};
 use expected::Measured;
@@ -37,7 +37,7 @@ const NAMED_SCALES: [(f64, &str); 2] =
 
 /// What to do with the key numbers.
 #[derive(Clone, Copy, PartialEq, Eq)]
-pub enum Mode {
+pub enum KeyNumbers {
     /// Write them into the report only.
     Report,
     /// Also compare them with the committed values; a difference is an error.
@@ -56,7 +56,7 @@ pub struct SweepMap {
     pub final_energy: Vec<f64>,
 }
 
-pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
+pub fn run(root: &Path, bin: &Path, mode: KeyNumbers) -> Result<(), String> {
     let started = Instant::now();
     let out = root.join("out").join("reproduce");
     std::fs::create_dir_all(&out).map_err(|e| format!("{}: {e}", out.display()))?;
@@ -85,7 +85,7 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
     let mut cmd = Command::new(bin);
     cmd.arg("sweep").arg(root.join(SWEEP)).arg("--out").arg(&sweep_dir);
     crate::run_reporting(&mut cmd, root).map_err(|e| format!("{SWEEP}: {e}"))?;
-    let map = read_map(&sweep_dir.join("sweep.csv"))?;
+    let map = read_map(&sweep_dir.join(SWEEP_CSV))?;
 
     // 3. The map by linearization, on the sweep's own grid.
     let sweep = Sweep::load(root.join(SWEEP)).map_err(|e| e.to_string())?;
@@ -113,7 +113,7 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
     let curve: Vec<(f64, f64)> =
         linear.critical.iter().take(scales.len()).filter_map(|(s, k)| k.map(|k| (k, *s))).collect();
     let mut stability_figures = figures::plot_stability_map(
-        &sweep_dir.join("sweep.csv"),
+        &sweep_dir.join(SWEEP_CSV),
         &[("linearization: critical K_o* (spectral abscissa = 0)".to_string(), curve)],
         &figures_dir,
         "Stability map: K_o against the damping scale (x Table II)",
@@ -143,8 +143,8 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
 
     let expected_path = root.join(EXPECTED);
     match mode {
-        Mode::Report => {}
-        Mode::Bless => {
+        KeyNumbers::Report => {}
+        KeyNumbers::Bless => {
             let old = expected::read(&expected_path).unwrap_or_default();
             let new = expected::bless(&measured, &old);
             let text = serde_json::to_string_pretty(&new).map_err(|e| e.to_string())? + "\n";
@@ -152,7 +152,7 @@ pub fn run(root: &Path, bin: &Path, mode: Mode) -> Result<(), String> {
                 .map_err(|e| format!("{}: {e}", expected_path.display()))?;
             eprintln!("wrote {} key numbers to {}", measured.numbers.len(), EXPECTED);
         }
-        Mode::Check => {
+        KeyNumbers::Check => {
             // Eq. (25)'s claim where the map says the controller works: E(t_end) < E(0).
             if !energy.violations.is_empty() {
                 return Err(report::energy_line(&energy));

@@ -497,6 +497,11 @@ fn the_plots_have_ticks_the_error_on_a_log_axis_and_a_legend_names_the_fingers()
     std::fs::write(&csv, text).unwrap();
     let out = dir.join("replay.html");
     assert!(view(&run, &out).status.success());
+    // The plots' titles: the record's quantities with their units (its column table).
+    assert_eq!(
+        replay_data(&std::fs::read_to_string(&out).unwrap())["titles"],
+        serde_json::json!({ "error": "attitude error [rad]", "energy": "E [J]", "force": "f [N]" })
+    );
     let [_, fault] = browser_replays();
     let Some(browser) = browser() else { return };
 

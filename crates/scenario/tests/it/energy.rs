@@ -413,7 +413,9 @@ fn energy_never_rises_with_zero_attitude_gain() {
 /// `cargo xtask reproduce` makes on the paper's map).
 #[test]
 fn converged_sweep_cells_lose_energy() {
-    use softgrasp_scenario::{ClassifySpec, Mode, Outcome, ParameterSpec, Sweep, SweepFile};
+    use softgrasp_scenario::{
+        ClassifySpec, Outcome, ParameterMode, ParameterSpec, Sweep, SweepFile,
+    };
     let parameter = |field: &str, mode, values: &[f64]| ParameterSpec {
         values: Some(values.to_vec()),
         ..ParameterSpec::of(field, mode)
@@ -422,8 +424,8 @@ fn converged_sweep_cells_lose_energy() {
         base: path("scaling/hand_3.toml"),
         duration: Some(SWEEP_DURATION),
         parameters: vec![
-            parameter("control.attitude_gain", Mode::Set, &[0.1, 0.2, 0.4]),
-            parameter("control.joint_damping", Mode::Scale, &[1.0, 3.0]),
+            parameter("control.attitude_gain", ParameterMode::Set, &[0.1, 0.2, 0.4]),
+            parameter("control.joint_damping", ParameterMode::Scale, &[1.0, 3.0]),
         ],
         sample: None,
         classify: ClassifySpec { tolerance: 0.06 },

@@ -473,23 +473,36 @@ fn settling_takes_its_own_integrator() {
     assert!(err.contains("simulation.integrator.jacobian_steps: must be at least 1"), "{err}");
 }
 
+/// `docs/<file>` holds `table` exactly between its `<!-- <marker>:begin -->` and
+/// `<!-- <marker>:end -->` lines.
+fn assert_docs_hold(file: &str, marker: &str, table: &str) {
+    let docs = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs").join(file),
+    )
+    .unwrap();
+    let (begin, end) = (format!("<!-- {marker}:begin -->\n"), format!("<!-- {marker}:end -->"));
+    let start =
+        docs.find(&begin).unwrap_or_else(|| panic!("docs/{file}: no {begin}")) + begin.len();
+    let stop = docs[start..].find(&end).unwrap_or_else(|| panic!("docs/{file}: no {end}")) + start;
+    assert_eq!(
+        docs[start..stop],
+        *table,
+        "docs/{file}'s {marker} table is stale; replace it with:\n{table}"
+    );
+}
+
 /// `docs/outputs.md` holds the record's column table exactly as [`markdown_table`] writes it
 /// from the one column table the record is written from.
 #[test]
 fn the_docs_list_the_record_columns() {
-    let docs = std::fs::read_to_string(
-        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../../docs/outputs.md"),
-    )
-    .unwrap();
-    let (begin, end) = ("<!-- columns:begin -->\n", "<!-- columns:end -->");
-    let start = docs.find(begin).expect("docs/outputs.md: no columns:begin marker") + begin.len();
-    let stop = docs[start..].find(end).expect("docs/outputs.md: no columns:end marker") + start;
-    let table = softgrasp_scenario::markdown_table();
-    assert_eq!(
-        docs[start..stop],
-        table,
-        "docs/outputs.md's column table is stale; replace it with:\n{table}"
-    );
+    assert_docs_hold("outputs.md", "columns", &softgrasp_scenario::markdown_table());
+}
+
+/// `docs/sweeps.md` lists the scenario's fields with their symbols and units as
+/// [`softgrasp_scenario::FIELDS`] has them (the figures' axis labels).
+#[test]
+fn the_docs_list_the_scenario_fields() {
+    assert_docs_hold("sweeps.md", "fields", &softgrasp_scenario::fields_markdown_table());
 }
 
 /// A header is the groups' names in order; a controller without a desired attitude or the

@@ -5,6 +5,7 @@
 use crate::common::*;
 use nalgebra::{DVector, Matrix3, Vector3};
 use softgrasp_control::{ControlError, ControlInput, Controller};
+use softgrasp_sim::SimError;
 use softgrasp_spatial::so3;
 use softgrasp_testkit::five_point_derivative;
 
@@ -112,6 +113,21 @@ fn nominal_forces_match_the_equations_of_motion() {
     }
     assert!(checked >= 30);
     println!("delta lambda: {checked} states, worst relative mismatch {worst:e}");
+}
+
+/// A state of the wrong size is refused naming the wrong one of its two lengths.
+#[test]
+fn a_state_of_the_wrong_size_names_its_wrong_length() {
+    let mut s = setup(10.0, 0.05, Matrix3::identity(), 0.02, 0.01, 0.05);
+    let mut state = random_admissible_state(&mut s, &mut Rng::new(3), 0.3).unwrap();
+    let (n, nv) = (state.q.len(), state.v.len());
+    state.v = DVector::zeros(nv + 1);
+    let err = s.evaluate(&state).unwrap_err();
+    assert_eq!(err, SimError::DimensionMismatch { what: "state v", expected: nv, found: nv + 1 });
+    state.v = DVector::zeros(nv);
+    state.q = DVector::zeros(n - 1);
+    let err = s.evaluate(&state).unwrap_err();
+    assert_eq!(err, SimError::DimensionMismatch { what: "state q", expected: n, found: n - 1 });
 }
 
 /// The solve meets `A v̇ = -Ȧ v - α A v`, also off the constraint manifold, and the

@@ -1,0 +1,329 @@
+//! The scenario file's numbers in physical terms: what each field path means, its symbol and
+//! its unit, in one table ([`FIELDS`], listed in `docs/sweeps.md`). Figures label a sweep's
+//! axes with it ([`column_label`]): `attitude gain K_o [N·m]`, not `control.attitude_gain`.
+
+/// A number (or an array of numbers) of the scenario file.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Field {
+    /// Its dotted path without array indices: `fingers.depth` for `fingers[0].depth`. An
+    /// attitude's path names the attitude (`object.attitude`); its forms (`axis_angle`,
+    /// `quaternion`, `matrix`) follow it.
+    pub path: &'static str,
+    /// What it is, for a reader.
+    pub name: &'static str,
+    /// Its symbol in the paper or docs/model.md (empty if none).
+    pub symbol: &'static str,
+    /// SI unit (empty for a pure number).
+    pub unit: &'static str,
+}
+
+const fn field(
+    path: &'static str,
+    name: &'static str,
+    symbol: &'static str,
+    unit: &'static str,
+) -> Field {
+    Field { path, name, symbol, unit }
+}
+
+/// Every number of a scenario file, in the file's order.
+pub const FIELDS: &[Field] = &[
+    field("robot.gravity", "gravity", "g", "m/s²"),
+    field("object.mass", "object mass", "m", "kg"),
+    field("object.inertia", "object inertia", "I", "kg·m²"),
+    field("object.shape.cross_section", "prism side faces", "(Y_i, θ_ti)", "m, rad"),
+    field("object.shape.length", "prism length", "", "m"),
+    field("object.shape.normals", "face normals", "n", ""),
+    field("object.shape.offsets", "face offsets", "", "m"),
+    field("object.shape.vertices", "vertices", "", "m"),
+    field("object.position", "initial object position", "x", "m"),
+    field("object.attitude", "initial object attitude", "R", ""),
+    field("fingers.face", "pressed face", "", ""),
+    field("fingers.contact_point", "contact point on the face", "", "m"),
+    field("fingers.depth", "initial deformation", "r - Δr", "m"),
+    field("fingers.radius", "fingertip radius", "r", "m"),
+    field("fingers.stiffness", "fingertip stiffness", "k", "N/m²"),
+    field("fingers.damping_coefficient", "normal damping coefficient", "c_ξ", "N·s/m³"),
+    field("fingers.twist_viscosity", "twist viscosity", "b", "N·m·s/rad"),
+    field("fingers.friction", "friction coefficient", "μ", ""),
+    field("control.desired_force", "desired grasp force", "f_d", "N"),
+    field("control.joint_damping", "joint damping", "C", "N·m·s/rad"),
+    field("control.attitude_gain", "attitude gain", "K_o", "N·m"),
+    field("control.desired_attitude", "desired attitude", "R_d", ""),
+    field("control.trajectory.waypoints.t", "waypoint time", "", "s"),
+    field("control.trajectory.waypoints.attitude", "waypoint attitude", "R_d", ""),
+    field("control.trajectory.angular_velocity", "desired angular velocity", "ω_d", "rad/s"),
+    field("control.gravity_compensation.object_mass", "compensated object mass", "m̂", "kg"),
+    field("initial.q_guess", "inverse kinematics start", "q", "rad or m"),
+    field("initial.settle.max_duration", "longest settling", "", "s"),
+    field("initial.settle.damping_scale", "settling damping scale", "", "×"),
+    field("initial.settle.joint_damping", "settling joint damping", "C", "N·m·s/rad"),
+    field("initial.settle.velocity_tolerance", "settled velocity", "", "rad/s or m/s"),
+    field("initial.settle.step", "settling step", "h", "s"),
+    field("initial.settle.integrator.step", "settling step", "h", "s"),
+    field("initial.settle.integrator.jacobian_steps", "settling steps per Jacobian", "", ""),
+    field("initial.settle.integrator.rtol", "settling relative tolerance", "", ""),
+    field("initial.settle.integrator.atol", "settling absolute tolerance", "", ""),
+    field("initial.settle.integrator.max_step", "settling largest step", "", "s"),
+    field("simulation.duration", "duration", "", "s"),
+    field("simulation.record_rate", "record rate", "", "Hz"),
+    field("simulation.integrator.step", "integration step", "h", "s"),
+    field("simulation.integrator.jacobian_steps", "steps per Jacobian", "", ""),
+    field("simulation.integrator.rtol", "relative tolerance", "", ""),
+    field("simulation.integrator.atol", "absolute tolerance", "", ""),
+    field("simulation.integrator.max_step", "largest step", "", "s"),
+    field("simulation.baumgarte", "drift correction", "α", "1/s"),
+    field("simulation.face_margin", "face margin", "", "m"),
+    field("simulation.max_steps", "most integration steps", "", ""),
+    field("sensor.rate", "attitude sensor rate", "", "Hz"),
+    field("sensor.latency", "attitude sensor latency", "", "s"),
+    field("sensor.noise", "attitude sensor noise", "σ", "rad"),
+    field("sensor.seed", "attitude sensor seed", "", ""),
+    field("disturbance.start", "disturbance start", "", "s"),
+    field("disturbance.duration", "disturbance duration", "", "s"),
+    field("disturbance.force", "disturbance force", "F_d", "N"),
+    field("disturbance.torque", "disturbance torque", "T_d", "N·m"),
+];
+
+/// The forms of an attitude field and the unit of each.
+const ATTITUDE_FORMS: [(&str, &str); 3] =
+    [("axis_angle", "rad"), ("quaternion", ""), ("matrix", "")];
+
+/// The field at `path` (`fingers[1].depth`, `object.attitude.axis_angle[2]`) and, for an
+/// attitude, its form's unit.
+fn field_of(path: &str) -> Option<(&'static Field, &'static str)> {
+    let bare = without_indices(path);
+    if let Some(f) = FIELDS.iter().find(|f| f.path == bare) {
+        return Some((f, f.unit));
+    }
+    let (parent, form) = bare.rsplit_once('.')?;
+    let (_, unit) = ATTITUDE_FORMS.iter().find(|(name, _)| *name == form)?;
+    FIELDS.iter().find(|f| f.path == parent).map(|f| (f, *unit))
+}
+
+/// `path` in physical terms: name, symbol, the finger or entry, unit:
+/// `fingers[1].depth` → `initial deformation r - Δr, finger 2 [m]`,
+/// `control.joint_damping[3]` → `joint damping C[3] [N·m·s/rad]`. A path that is not a field
+/// is returned as it is.
+pub fn field_label(path: &str) -> String {
+    let Some((field, unit)) = field_of(path) else {
+        return path.to_string();
+    };
+    let mut label = field.name.to_string();
+    if !field.symbol.is_empty() {
+        label = format!("{label} {}", field.symbol);
+    }
+    // `fingers[i]` names a finger (1-based, as the record's columns); other indices an entry.
+    let mut rest = path;
+    while let Some(open) = rest.find('[') {
+        let Some(close) = rest[open..].find(']').map(|c| c + open) else { break };
+        let index = &rest[open + 1..close];
+        match (rest[..open].ends_with("fingers"), index.parse::<usize>()) {
+            (true, Ok(i)) => label = format!("{label}, finger {}", i + 1),
+            _ => label = format!("{label}[{index}]"),
+        }
+        rest = &rest[close + 1..];
+    }
+    if unit.is_empty() { label } else { format!("{label} [{unit}]") }
+}
+
+/// A `sweep.csv` parameter column ([`crate::ParameterSpec::column`]) in physical terms: its
+/// paths' labels joined by `and`, a scale factor's as `(× base)` instead of a unit:
+/// `control.joint_damping (×)` → `joint damping C (× base)`.
+pub fn column_label(column: &str) -> String {
+    let (paths, scale) = match column.strip_suffix(" (×)") {
+        Some(paths) => (paths, true),
+        None => (column, false),
+    };
+    let labels: Vec<String> = paths
+        .split('+')
+        .map(|path| {
+            let label = field_label(path);
+            match (scale, label.rfind(" [")) {
+                (true, Some(unit)) if label.ends_with(']') => label[..unit].to_string(),
+                _ => label,
+            }
+        })
+        .collect();
+    let joined = labels.join(" and ");
+    if scale { format!("{joined} (× base)") } else { joined }
+}
+
+/// The table of `docs/sweeps.md`: one line per field.
+pub fn fields_markdown_table() -> String {
+    let mut s = String::from("| field | what | symbol | unit |\n|---|---|---|---|\n");
+    for f in FIELDS {
+        let code = |t: &str| if t.is_empty() { String::new() } else { format!("`{t}`") };
+        s.push_str(&format!("| `{}` | {} | {} | {} |\n", f.path, f.name, code(f.symbol), f.unit));
+    }
+    s
+}
+
+/// `path` with every `[i]` removed.
+fn without_indices(path: &str) -> String {
+    let mut bare = String::with_capacity(path.len());
+    let mut depth = 0usize;
+    for c in path.chars() {
+        match c {
+            '[' => depth += 1,
+            ']' => depth = depth.saturating_sub(1),
+            c if depth == 0 => bare.push(c),
+            _ => {}
+        }
+    }
+    bare
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn paths_read_in_physical_terms() {
+        assert_eq!(field_label("control.attitude_gain"), "attitude gain K_o [N·m]");
+        assert_eq!(field_label("fingers[1].depth"), "initial deformation r - Δr, finger 2 [m]");
+        assert_eq!(field_label("control.joint_damping[3]"), "joint damping C[3] [N·m·s/rad]");
+        assert_eq!(field_label("fingers[0].friction"), "friction coefficient μ, finger 1");
+        assert_eq!(
+            field_label("control.desired_attitude.axis_angle[2]"),
+            "desired attitude R_d[2] [rad]"
+        );
+        assert_eq!(field_label("object.attitude.quaternion"), "initial object attitude R");
+        assert_eq!(field_label("no.such.field"), "no.such.field");
+        assert_eq!(column_label("control.joint_damping (×)"), "joint damping C (× base)");
+        assert_eq!(
+            column_label("object.mass+object.inertia (×)"),
+            "object mass m and object inertia I (× base)"
+        );
+        assert_eq!(column_label("sensor.latency"), "attitude sensor latency [s]");
+    }
+
+    #[test]
+    fn every_path_is_listed_once() {
+        for (k, f) in FIELDS.iter().enumerate() {
+            assert!(!f.path.contains('['), "{}", f.path);
+            assert!(FIELDS[..k].iter().all(|g| g.path != f.path), "{} twice", f.path);
+        }
+    }
+
+    /// The number paths of `value` under `path`, array entries and tables included.
+    fn number_paths(path: &str, value: &toml::Value, out: &mut Vec<String>) {
+        match value {
+            toml::Value::Float(_) | toml::Value::Integer(_) => out.push(path.to_string()),
+            toml::Value::Array(items) => {
+                for (i, item) in items.iter().enumerate() {
+                    number_paths(&format!("{path}[{i}]"), item, out);
+                }
+            }
+            toml::Value::Table(table) => {
+                for (key, value) in table {
+                    let sub = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
+                    number_paths(&sub, value, out);
+                }
+            }
+            _ => {}
+        }
+    }
+
+    /// Every number a scenario file can hold has an entry: files with every optional field
+    /// set and every variant of each enum (a struct literal per type, so that a new field
+    /// fails to compile here until it is given a value, and then this test until [`FIELDS`]
+    /// lists it).
+    #[test]
+    fn every_number_of_the_schema_is_listed() {
+        use crate::file::*;
+        let rotations = [
+            AttitudeSpec::AxisAngle([0.1, 0.0, 0.0]),
+            AttitudeSpec::Quaternion([1.0, 0.0, 0.0, 0.0]),
+            AttitudeSpec::Matrix([[1.0, 0.0, 0.0], [0.0, 1.0, 0.0], [0.0, 0.0, 1.0]]),
+        ];
+        let shapes = [
+            ShapeSpec::Prism { cross_section: vec![[0.1, 0.0]], length: 0.1 },
+            ShapeSpec::Planes { normals: vec![[1.0, 0.0, 0.0]], offsets: vec![0.1] },
+            ShapeSpec::Vertices { vertices: vec![[0.1, 0.0, 0.0]] },
+        ];
+        let integrators = [
+            IntegratorSpec::Rk4 { step: 1e-3 },
+            IntegratorSpec::Rosenbrock { step: 1e-3, jacobian_steps: Some(5) },
+            IntegratorSpec::DormandPrince { rtol: 1e-6, atol: 1e-9, max_step: Some(1e-2) },
+        ];
+        let trajectories = [
+            TrajectorySpec::Waypoints {
+                waypoints: vec![WaypointSpec { t: 1.0, attitude: rotations[0].clone() }],
+            },
+            TrajectorySpec::Rate { angular_velocity: [0.0, 0.0, 0.1] },
+        ];
+        let inertias = [InertiaSpec::Diagonal([1.0; 3]), InertiaSpec::Full([[1.0, 0.0, 0.0]; 3])];
+        let mut paths = Vec::new();
+        for k in 0..3 {
+            let file = ScenarioFile {
+                name: Some("all".into()),
+                description: None,
+                robot: RobotSpec { urdf: "hand.urdf".into(), gravity: [0.0, 0.0, -9.81] },
+                object: ObjectSpec {
+                    mass: 1.0,
+                    inertia: Some(inertias[k % 2].clone()),
+                    shape: shapes[k].clone(),
+                    position: [0.0; 3],
+                    attitude: rotations[k].clone(),
+                },
+                fingers: vec![FingerSpec {
+                    link: "tip".into(),
+                    face: 0,
+                    contact_point: [0.0; 2],
+                    depth: 0.01,
+                    radius: 0.02,
+                    stiffness: 1e5,
+                    damping_coefficient: 1e3,
+                    twist_viscosity: Some(1e-3),
+                    friction: Some(0.5),
+                }],
+                control: ControlSpec {
+                    desired_force: 1.0,
+                    joint_damping: vec![0.1],
+                    attitude_gain: 0.1,
+                    desired_attitude: rotations[k].clone(),
+                    terms: Some(TermsSpec { grasp: true, damping: true, attitude: true }),
+                    trajectory: Some(trajectories[k % 2].clone()),
+                    gravity_compensation: Some(GravityCompensationSpec { object_mass: 1.0 }),
+                },
+                initial: InitialSpec {
+                    q_guess: Some(vec![0.0]),
+                    settle: Some(SettleSpec {
+                        max_duration: 1.0,
+                        damping_scale: 2.0,
+                        joint_damping: Some(vec![0.2]),
+                        velocity_tolerance: 1e-3,
+                        step: Some(1e-3),
+                        integrator: Some(integrators[(k + 1) % 3].clone()),
+                    }),
+                },
+                simulation: SimulationSpec {
+                    duration: 1.0,
+                    record_rate: 100.0,
+                    integrator: integrators[k].clone(),
+                    baumgarte: Some(10.0),
+                    face_margin: Some(0.0),
+                    max_steps: Some(1000),
+                    on_slip: Some(SlipPolicy::Stop),
+                },
+                sensor: Some(SensorSpec { rate: 100.0, latency: 0.01, noise: 1e-3, seed: 1 }),
+                disturbances: vec![DisturbanceSpec {
+                    start: 0.1,
+                    duration: 0.1,
+                    force: [1.0, 0.0, 0.0],
+                    torque: [0.0, 0.0, 0.1],
+                }],
+            };
+            let value = toml::Value::try_from(&file).unwrap();
+            number_paths("", &value, &mut paths);
+        }
+        let missing: Vec<&String> = paths.iter().filter(|p| field_of(p).is_none()).collect();
+        assert!(missing.is_empty(), "numbers without an entry in FIELDS: {missing:?}");
+        // And no entry names a path the schema does not have.
+        for f in FIELDS {
+            let found = paths.iter().any(|p| field_of(p).is_some_and(|(g, _)| g.path == f.path));
+            assert!(found, "{} is not a number of the schema", f.path);
+        }
+    }
+}
