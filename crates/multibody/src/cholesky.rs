@@ -19,15 +19,19 @@ use crate::{Data, Model};
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 #[error("the mass matrix is not positive definite (pivot {pivot:e} at coordinate {coordinate})")]
 pub struct NotPositiveDefinite {
+    /// The coordinate (row of `H`) whose pivot failed.
     pub coordinate: usize,
+    /// The pivot, `L_ii²` before its square root.
     pub pivot: f64,
 }
 
 /// Why [`factor_mass_matrix`] failed.
 #[derive(Debug, Clone, Copy, PartialEq, thiserror::Error)]
 pub enum FactorError {
+    /// An argument's length does not fit the model.
     #[error(transparent)]
     Size(#[from] SizeError),
+    /// `H` is not positive definite.
     #[error(transparent)]
     NotPositiveDefinite(NotPositiveDefinite),
 }

@@ -26,6 +26,7 @@ pub struct Data {
     /// Articulated-body inertias and bias forces in world coordinates, and the joint terms
     /// `U`, `D`, `u` and world velocities and accelerations (ABA).
     pub articulated: Vec<Matrix6<f64>>,
+    /// Articulated-body bias force `pᴬ` of each body, in world coordinates (ABA).
     pub articulated_bias: Vec<Force>,
     pub(crate) aba_u_vec: Vec<Vector6<f64>>,
     pub(crate) aba_d: Vec<f64>,
@@ -53,6 +54,7 @@ pub struct Data {
 }
 
 impl Data {
+    /// Zeroed results and workspaces sized for `model`.
     pub fn new(model: &Model) -> Self {
         let (nb, nv) = (model.nbodies(), model.nv());
         Self {

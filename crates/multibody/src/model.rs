@@ -7,9 +7,15 @@ use softgrasp_spatial::{Inertia, Transform};
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum JointKind {
     /// Rotation about the axis (URDF `revolute` and `continuous`).
-    Revolute { axis: Vector3<f64> },
+    Revolute {
+        /// The unit rotation axis, in the body frame.
+        axis: Vector3<f64>,
+    },
     /// Translation along the axis (URDF `prismatic`).
-    Prismatic { axis: Vector3<f64> },
+    Prismatic {
+        /// The unit translation axis, in the body frame.
+        axis: Vector3<f64>,
+    },
 }
 
 /// A joint's motion in the form its placement is computed from: rotations about the joint
@@ -47,9 +53,13 @@ impl JointMotion {
 /// Joint limits as given in the URDF; absent ones are infinite.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct JointLimits {
+    /// Lowest position, rad or m (`-∞` for none).
     pub lower: f64,
+    /// Highest position, rad or m (`+∞` for none).
     pub upper: f64,
+    /// Largest effort, N·m or N.
     pub effort: f64,
+    /// Largest speed, rad/s or m/s.
     pub velocity: f64,
 }
 
@@ -64,6 +74,7 @@ pub struct BodyId(pub usize);
 /// algorithms).
 #[derive(Clone, Debug, PartialEq)]
 pub struct JointInfo {
+    /// The URDF joint's name.
     pub name: String,
     /// Name of the URDF link moved by this joint (the body's own link).
     pub link: String,
@@ -71,8 +82,11 @@ pub struct JointInfo {
     pub body: BodyId,
     /// `continuous` in the URDF: a revolute joint without position limits.
     pub continuous: bool,
+    /// The URDF `<limit>`.
     pub limits: JointLimits,
+    /// The URDF `<dynamics damping>`, N·m·s/rad or N·s/m (0 when absent).
     pub damping: f64,
+    /// The URDF `<dynamics friction>`, N·m or N (0 when absent).
     pub friction: f64,
 }
 
@@ -80,6 +94,7 @@ pub struct JointInfo {
 /// `multiplier · q[master] + offset` (and its rate `multiplier · q̇[master]`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct MimicJoint {
+    /// The URDF joint's name.
     pub name: String,
     /// Name of the URDF link moved by this joint.
     pub link: String,
@@ -87,7 +102,9 @@ pub struct MimicJoint {
     pub body: BodyId,
     /// The coordinate it follows (an index into `q`, `v`, [`Model::joints`]).
     pub master: usize,
+    /// The `<mimic multiplier>` (1 when absent).
     pub multiplier: f64,
+    /// The `<mimic offset>`, rad or m (0 when absent).
     pub offset: f64,
     /// Its own URDF limits (as data only).
     pub limits: JointLimits,
@@ -100,7 +117,10 @@ pub struct FrameId(pub usize);
 /// A URDF link as a frame: fixed on `body` (or on the world when `None`) at `x_BF`.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Frame {
+    /// The URDF link's name.
     pub name: String,
+    /// The body the frame is fixed on, `None` for the world (the root link and the links fixed
+    /// to it).
     pub body: Option<BodyId>,
     /// Placement of the frame in its body's frame.
     pub x_BF: Transform,
@@ -115,11 +135,13 @@ pub struct Frame {
 /// descriptive data in [`JointInfo`] (per coordinate) and [`MimicJoint`].
 #[derive(Clone, Debug)]
 pub struct Model {
+    /// The URDF `<robot name>`.
     pub name: String,
     /// Parent body of each body, `None` for bodies attached to the world.
     pub parents: Vec<Option<BodyId>>,
     /// Placement of each joint frame (= body frame at q = 0) in the parent body frame.
     pub x_parent_joint: Vec<Transform>,
+    /// The motion each body's joint allows.
     pub kinds: Vec<JointKind>,
     /// How each joint's placement is computed (specialized for coordinate axes).
     pub(crate) motions: Vec<JointMotion>,
@@ -129,6 +151,7 @@ pub struct Model {
     pub coordinates: Vec<usize>,
     /// Per body: joint value = `multiplier · q[coordinate] + offset`.
     pub multipliers: Vec<f64>,
+    /// Per body: the offset of that sum, rad or m (0 but for `<mimic>` joints).
     pub offsets: Vec<f64>,
     /// The independent joints, in coordinate order (length `nv`).
     pub joints: Vec<JointInfo>,
@@ -138,6 +161,7 @@ pub struct Model {
     /// when strict). Kinematics, Jacobians, `H` and inverse dynamics are defined; `H` is
     /// singular, so forward dynamics ([`crate::aba`]) and a simulation refuse such a model.
     pub massless: Vec<usize>,
+    /// Every URDF link as a frame, the root link first ([`FrameId`] indexes it).
     pub frames: Vec<Frame>,
     /// What the loader accepted but found doubtful (one line each, naming the file and the
     /// link), e.g. an inertia that breaks the triangle inequality. The library never prints.
@@ -170,6 +194,7 @@ impl Model {
         self.frames.iter().position(|f| f.name == name).map(FrameId)
     }
 
+    /// The frame `id` (panics if `id` is out of range).
     pub fn frame(&self, id: FrameId) -> &Frame {
         &self.frames[id.0]
     }

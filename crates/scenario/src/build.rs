@@ -32,6 +32,7 @@ pub const SINGULAR_GRASP_RATIO: f64 = 1e-6;
 pub struct Scenario {
     /// The scenario file, as given.
     pub path: PathBuf,
+    /// `name`, or the file stem when the file gives none.
     pub name: String,
     /// Every parameter as read (defaults filled in by [`Scenario::resolved_spec`]).
     pub spec: ScenarioFile,
@@ -47,9 +48,13 @@ pub struct Scenario {
     pub(crate) settling_integration: Integration,
     /// At rest at the IK solution: the state before any settling phase.
     pub initial: State,
+    /// The initial grasp's inverse kinematics: joint angles, residual, conditioning.
     pub grasp: GraspSolution,
+    /// The attitude-control phase's integrator (`simulation.integrator`).
     pub integration: Integration,
+    /// How long attitude control runs, s (`simulation.duration`).
     pub duration: f64,
+    /// Time between recorded rows, s (`1 / simulation.record_rate`).
     pub record_interval: f64,
     /// Most integration steps of each phase ([`Scenario::check_steps`]).
     pub max_steps: u64,

@@ -11,15 +11,23 @@ pub struct ScenarioFile {
     /// A short name (default: the file stem).
     #[serde(default)]
     pub name: Option<String>,
+    /// Free text about the scenario (copied into `scenario.resolved.json`; the run does not use
+    /// it).
     #[serde(default)]
     pub description: Option<String>,
+    /// `[robot]`: the URDF and gravity.
     pub robot: RobotSpec,
+    /// `[object]`: the grasped body.
     pub object: ObjectSpec,
     /// One entry per finger, in the controller's finger order.
     pub fingers: Vec<FingerSpec>,
+    /// `[control]`: the paper's law and its gains.
     pub control: ControlSpec,
+    /// `[initial]`: how the initial state is found (default: IK from zero joint angles, no
+    /// settling).
     #[serde(default)]
     pub initial: InitialSpec,
+    /// `[simulation]`: duration, record rate and integrator.
     pub simulation: SimulationSpec,
     /// How the controller measures the attitude (default: exactly, at once).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -64,6 +72,7 @@ pub struct DisturbanceSpec {
     pub torque: [f64; 3],
 }
 
+/// `[robot]`: the hand-arm and the gravity it moves in.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct RobotSpec {
@@ -79,8 +88,11 @@ pub struct RobotSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case", deny_unknown_fields)]
 pub enum AttitudeSpec {
+    /// Rotation vector (unit axis times angle), rad: `R = exp([x, y, z])`.
     AxisAngle(#[serde(deserialize_with = "exact")] [f64; 3]),
+    /// Unit quaternion `[w, x, y, z]` (norm 1 to 1e-6).
     Quaternion(#[serde(deserialize_with = "exact")] [f64; 4]),
+    /// Rotation matrix by rows (orthonormal with determinant 1 to 1e-9).
     Matrix(#[serde(deserialize_with = "exact")] [[f64; 3]; 3]),
 }
 
@@ -96,18 +108,25 @@ impl Default for AttitudeSpec {
 pub enum ShapeSpec {
     /// The paper's prism: side faces `(Y_i, θ_ti)` (m, rad; Fig. 5) and the length along `y`.
     Prism {
+        /// Per side face `[Y_i, θ_ti]`: its distance from the centre of mass, m, and the
+        /// external angle at the vertex before it, rad (Table I).
         #[serde(deserialize_with = "exact")]
         cross_section: Vec<[f64; 2]>,
+        /// Length along the object's `y` axis, m.
         length: f64,
     },
     /// Faces `nᵀ p = offset` with outward normals.
     Planes {
+        /// Outward normal `n` of each face, object frame (need not be unit).
         #[serde(deserialize_with = "exact")]
         normals: Vec<[f64; 3]>,
+        /// `offset` of each face, `> 0` (its distance from the centre of mass, m, for a unit
+        /// normal); one per normal.
         offsets: Vec<f64>,
     },
     /// The convex hull of these vertices.
     Vertices {
+        /// The hull's corners, object frame, m.
         #[serde(deserialize_with = "exact")]
         vertices: Vec<[f64; 3]>,
     },
@@ -118,17 +137,22 @@ pub enum ShapeSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(untagged)]
 pub enum InertiaSpec {
+    /// Principal moments `[a, b, c]` about the object's axes, kg·m².
     Diagonal(#[serde(deserialize_with = "exact")] [f64; 3]),
+    /// The matrix by rows, object frame, kg·m².
     Full(#[serde(deserialize_with = "exact")] [[f64; 3]; 3]),
 }
 
+/// `[object]`: the grasped rigid body and its initial pose.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObjectSpec {
     /// kg.
     pub mass: f64,
+    /// Rotational inertia about the centre of mass (default: that of a uniform density).
     #[serde(default)]
     pub inertia: Option<InertiaSpec>,
+    /// `[object.shape]`: the convex shape.
     pub shape: ShapeSpec,
     /// Initial centre of mass, world, m.
     #[serde(deserialize_with = "exact")]
@@ -138,6 +162,8 @@ pub struct ObjectSpec {
     pub attitude: AttitudeSpec,
 }
 
+/// `[[fingers]]`: one finger's fingertip link, the face it presses and where, and its soft
+/// contact's parameters (Table I).
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct FingerSpec {
@@ -166,14 +192,19 @@ pub struct FingerSpec {
     pub friction: Option<f64>,
 }
 
+/// `[control.terms]`: which terms of the paper's law act.
 #[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct TermsSpec {
+    /// Grasping `A_s Σ_j J_0jᵀ (x_d - x_0j)` (eq. 16).
     pub grasp: bool,
+    /// Damping `-C q̇` (eq. 16).
     pub damping: bool,
+    /// Attitude regulation `u_o` (eq. 18).
     pub attitude: bool,
 }
 
+/// `[control]`: the paper's law (eqs. 16-19) and its gains.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct ControlSpec {
@@ -202,10 +233,14 @@ pub struct ControlSpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "kind", rename_all = "snake_case", deny_unknown_fields)]
 pub enum TrajectorySpec {
+    /// Through waypoints along geodesics at constant rate, the last one held.
     Waypoints {
+        /// The waypoints, in time order.
         waypoints: Vec<WaypointSpec>,
     },
+    /// A constant angular velocity: `R_d(t) = exp(t ω_d) R_d`.
     Rate {
+        /// `ω_d`, rad/s, world.
         #[serde(deserialize_with = "exact")]
         angular_velocity: [f64; 3],
     },
@@ -215,8 +250,9 @@ pub enum TrajectorySpec {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct WaypointSpec {
-    /// s, after the previous waypoint's.
+    /// Its time, s, from the start of attitude control (later than the previous waypoint's).
     pub t: f64,
+    /// The desired attitude `R_d` reached at `t`.
     pub attitude: AttitudeSpec,
 }
 
@@ -291,10 +327,12 @@ fn one() -> f64 {
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(tag = "method", rename_all = "snake_case", deny_unknown_fields)]
 pub enum IntegratorSpec {
+    /// Classical fourth-order Runge-Kutta with a fixed step.
     Rk4 {
         /// s.
         step: f64,
     },
+    /// The linearly implicit ROS34PW2 with a fixed step.
     Rosenbrock {
         /// s.
         step: f64,
@@ -303,8 +341,11 @@ pub enum IntegratorSpec {
         #[serde(default, skip_serializing_if = "Option::is_none")]
         jacobian_steps: Option<usize>,
     },
+    /// Dormand-Prince 5(4) with error control.
     DormandPrince {
+        /// Relative tolerance.
         rtol: f64,
+        /// Absolute tolerance (rad, m, rad/s, m/s alike), `> 0`.
         atol: f64,
         /// Largest step, s (default 1e-2).
         #[serde(default)]
@@ -312,6 +353,7 @@ pub enum IntegratorSpec {
     },
 }
 
+/// `[simulation]`: duration, record rate, integrator and solver settings of the run.
 #[derive(Debug, Clone, PartialEq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SimulationSpec {
@@ -319,6 +361,7 @@ pub struct SimulationSpec {
     pub duration: f64,
     /// Rows per second in `timeseries.csv`.
     pub record_rate: f64,
+    /// The run's integrator (the settling phase's too, unless `initial.settle` gives its own).
     pub integrator: IntegratorSpec,
     /// Drift correction `α` of `A v̇ = -Ȧv - α A v`, 1/s (default [`softgrasp_sim::DEFAULT_BAUMGARTE`]).
     #[serde(default)]

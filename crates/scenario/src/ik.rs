@@ -6,9 +6,11 @@ use softgrasp_multibody::{self as mb, Data, FrameId, Model, SizeError};
 /// Outcome of [`solve_grasp`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct GraspSolution {
+    /// The joint angles found.
     pub q: DVector<f64>,
     /// Largest distance of a fingertip centre from its target, m.
     pub residual: f64,
+    /// Levenberg-Marquardt iterations done (rejected steps included).
     pub iterations: usize,
     /// Smallest and largest singular values of the stacked fingertip Jacobian `[J_01; …; J_0N]`.
     pub jacobian_singular_values: (f64, f64),

@@ -31,6 +31,7 @@ pub enum Repeat {
 /// When a group is in the record: always, or only for controllers that provide its data.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Presence {
+    /// In every record.
     Always,
     /// The controller regulates a desired attitude ([`Controller::desired_attitude`]).
     DesiredAttitude,
@@ -49,11 +50,17 @@ pub enum Presence {
 
 /// What one row is computed from.
 pub struct RowInput<'a> {
+    /// Time of the row, s.
     pub t: f64,
+    /// The state at `t`.
     pub state: &'a State,
+    /// The workspace evaluated at `state` (contact forces, multipliers, accelerations).
     pub ws: &'a Workspace,
+    /// The diagnostics at `state` (energies, dissipation, residuals, Δλ).
     pub diag: &'a Diagnostics,
+    /// Number of joints `n`.
     pub n_joints: usize,
+    /// `R_d(t)`, `None` for a controller without a desired attitude.
     pub desired_attitude: Option<Matrix3<f64>>,
     /// The largest power-balance residual since the previous row.
     pub power_residual: f64,
@@ -66,9 +73,13 @@ pub struct ColumnGroup {
     /// The quantity's name for a reader (`Δλ_q`, `attitude error`): figures label their
     /// series with [`ColumnGroup::label`].
     pub symbol: &'static str,
+    /// How the group repeats (per joint, axis, matrix entry or finger).
     pub repeat: Repeat,
+    /// The columns' unit (`"N"`, `"rad or m"`), empty for none.
     pub unit: &'static str,
+    /// What the columns hold, as `docs/outputs.md`'s column table says it.
     pub meaning: &'static str,
+    /// When the group is in the record.
     pub presence: Presence,
     /// Appends the group's values for one row.
     values: fn(&RowInput<'_>, &mut Vec<f64>),
@@ -776,19 +787,29 @@ fn write_batches(
 /// What the summary needs from the rows, kept as they pass.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct RowStats {
+    /// Rows recorded.
     pub rows: usize,
+    /// Time of the first row, s.
     pub first_t: Option<f64>,
+    /// Time of the last row, s.
     pub last_t: Option<f64>,
+    /// Attitude error at the first row, rad (`None` without a desired attitude).
     pub first_attitude_error: Option<f64>,
+    /// Attitude error at the last row, rad (`None` without a desired attitude).
     pub last_attitude_error: Option<f64>,
+    /// `E` at the first row, J.
     pub first_energy: Option<f64>,
+    /// `E` at the last row, J.
     pub last_energy: Option<f64>,
     /// Largest rise of `E` between consecutive rows (0 if it never rises).
     pub max_energy_increase: f64,
     /// Largest `|E|` of any row.
     pub max_abs_energy: f64,
+    /// The largest `constraint_residual` (`‖A v‖₂`) of any row, m/s.
     pub max_constraint_residual: f64,
+    /// The largest `power_residual` of any row, W.
     pub max_power_residual: f64,
+    /// The largest `dl_mismatch` of any row (the paper's law only).
     pub max_delta_lambda_mismatch: Option<f64>,
     /// The largest attitude error of any row, rad.
     pub max_attitude_error: Option<f64>,
@@ -803,8 +824,11 @@ pub struct RowStats {
 /// A slip margin at one step: `μ_i f_i - |(λ_iX, λ_iZ)|` (N) of finger `finger` (from 0).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct SlipEvent {
+    /// Time of the step, s.
     pub t: f64,
+    /// The finger (index from 0).
     pub finger: usize,
+    /// The slip margin, N.
     pub margin: f64,
 }
 
@@ -876,6 +900,7 @@ impl Record {
         &self.header
     }
 
+    /// Number of columns.
     pub fn width(&self) -> usize {
         self.header.len()
     }
@@ -885,6 +910,7 @@ impl Record {
         self.stats.rows
     }
 
+    /// Whether no row has been recorded.
     pub fn is_empty(&self) -> bool {
         self.stats.rows == 0
     }

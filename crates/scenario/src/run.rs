@@ -9,6 +9,7 @@ use softgrasp_sim::{Diagnostics, Fault, Integration, SimError, Simulator, State,
 /// The state attitude control starts from.
 #[derive(Debug, Clone)]
 pub struct Settled {
+    /// The state at the settling phase's end (the IK state, at rest, without one).
     pub state: State,
     /// How long the settling phase ran, s (0 without one).
     pub duration: f64,
@@ -24,7 +25,9 @@ pub struct Settled {
 /// Which part of a run a fault event stopped.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Phase {
+    /// The optional settling phase before attitude control.
     Settling,
+    /// Attitude control, the recorded phase.
     AttitudeControl,
 }
 
@@ -40,6 +43,7 @@ impl Phase {
 
 /// What a run produced: the record up to its end, its fault or its interruption.
 pub struct RunOutcome {
+    /// The rows of attitude control and their statistics.
     pub record: Record,
     /// The settling phase's end (the IK state if it faulted).
     pub settled: Settled,

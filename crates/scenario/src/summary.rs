@@ -17,23 +17,28 @@ pub struct Summary {
     /// Attitude error at the first and the last row, rad (absent for a controller without a
     /// desired attitude, or without rows).
     pub initial_attitude_error: Option<f64>,
+    /// Attitude error at the last row, rad (absent when `initial_attitude_error` is).
     pub final_attitude_error: Option<f64>,
     /// The largest attitude error of any row, rad.
     #[serde(default)]
     pub max_attitude_error: Option<f64>,
     /// `E` at the first and the last row, J.
     pub initial_energy: Option<f64>,
+    /// `E` at the last row, J (absent without rows).
     pub final_energy: Option<f64>,
     /// No rise of `E` between rows above [`ENERGY_TOLERANCE`] of its largest magnitude.
     pub energy_non_increasing: bool,
     /// The largest rise of `E` between consecutive rows, J.
     pub max_energy_increase: f64,
+    /// The largest `constraint_residual` (`‖A v‖₂`) of any row, m/s.
     pub max_constraint_residual: f64,
+    /// The largest `power_residual` of any row, W.
     pub max_power_residual: f64,
     /// Largest Δλ mismatch (the paper's law only).
     pub max_delta_lambda_mismatch: Option<f64>,
     /// Time of the last row, s.
     pub simulated_time: f64,
+    /// Rows of `timeseries.csv`.
     pub rows: usize,
     /// Integration steps of attitude control.
     pub steps: usize,
@@ -42,6 +47,7 @@ pub struct Summary {
     /// Simulated time (settling included) over wall time (at least 1 ns, the clock's
     /// resolution, so that the ratio is finite and JSON holds a number).
     pub realtime_ratio: f64,
+    /// The settling phase.
     pub settling: SettlingSummary,
     /// The fault event that stopped the run, if any.
     pub fault: Option<FaultSummary>,
@@ -75,9 +81,12 @@ pub struct SlipSummary {
 /// The settling phase of a [`Summary`].
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct SettlingSummary {
+    /// How long it ran, s (0 without one).
     pub duration: f64,
     /// `‖v‖∞` at its end (absent when it faulted).
     pub max_velocity: Option<f64>,
+    /// Whether the velocities fell below `initial.settle.velocity_tolerance` (true without a
+    /// settling phase).
     pub converged: bool,
 }
 
@@ -92,6 +101,7 @@ pub struct FaultSummary {
     pub finger: Option<usize>,
     /// `"settling"` or `"attitude_control"`.
     pub phase: String,
+    /// The error message (the `Display` of the `SimError`).
     pub message: String,
 }
 

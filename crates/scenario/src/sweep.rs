@@ -104,8 +104,10 @@ impl ParameterSpec {
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ParameterMode {
+    /// The field takes the value.
     #[default]
     Set,
+    /// Every number of the field (an array's entries too) is multiplied by the value.
     Scale,
 }
 
@@ -113,7 +115,9 @@ pub enum ParameterMode {
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
 #[serde(deny_unknown_fields)]
 pub struct SampleSpec {
+    /// Number of runs drawn.
     pub count: usize,
+    /// Seed of the ChaCha8 stream the values are drawn from.
     pub seed: u64,
 }
 
@@ -154,7 +158,9 @@ pub fn jobs(requested: Option<usize>) -> Result<usize, String> {
 /// A validated sweep: the base scenario's text and every run's parameter values.
 #[derive(Debug)]
 pub struct Sweep {
+    /// The sweep file, as given.
     pub path: PathBuf,
+    /// The sweep file's contents, as read.
     pub spec: SweepFile,
     /// The base scenario file.
     pub base: PathBuf,
@@ -163,6 +169,8 @@ pub struct Sweep {
     columns: Vec<String>,
     /// Parameter values of each run, in run order.
     pub runs: Vec<Vec<f64>>,
+    /// Simulated seconds of attitude control per run (the sweep's `duration`, else the base
+    /// scenario's).
     pub duration: f64,
     /// Settling phases done so far, by their problem's `Debug` text (runs that differ only in
     /// values settling does not read share one).
@@ -204,16 +212,23 @@ impl Outcome {
 /// One run's row of `sweep.csv`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SweepRow {
+    /// The run's index (column `run`), in run order from 0.
     pub index: usize,
+    /// The run's parameter values, one per parameter (factors for a `scale` parameter).
     pub values: Vec<f64>,
+    /// How the run ended.
     pub outcome: Outcome,
+    /// Attitude error at the first row, rad (NaN without one).
     pub initial_error: f64,
+    /// Attitude error at the last row, rad (NaN without one).
     pub final_error: f64,
     /// First time after which the attitude error stays below the tolerance (NaN if never).
     pub time_to_tolerance: f64,
     /// Largest rise of `E` between records, J.
     pub max_energy_increase: f64,
+    /// `E` at the first row, J (NaN without rows).
     pub initial_energy: f64,
+    /// `E` at the last row, J (NaN without rows).
     pub final_energy: f64,
     /// Time the run reached, s.
     pub simulated_time: f64,

@@ -33,6 +33,7 @@ pub struct Workspace {
     pub compensation: DVector<f64>,
     /// The disturbance pulses' force and torque on the object at the evaluated time, world.
     pub disturbance_force_W: Vector3<f64>,
+    /// The pulses' torque on the object at the evaluated time, N·m, world.
     pub disturbance_torque_W: Vector3<f64>,
     /// The object's inertia in world axes, `I_W = R Ī Rᵀ` (the last block of
     /// `M = blockdiag(H, m I₃, I_W)`; `H` is `multibody.mass_matrix`).

@@ -35,21 +35,40 @@ pub enum Fault {
     /// A block of the KKT system is singular (not positive definite, or its pivot ratio
     /// `min L_ii² / max L_ii²` fell below the tolerance; 0 if the factorization broke down).
     #[error("singular {block} (pivot ratio {pivot_ratio:e})")]
-    SingularKkt { block: KktBlock, pivot_ratio: f64 },
+    SingularKkt {
+        /// The block that failed to factor.
+        block: KktBlock,
+        /// Its `min L_ii² / max L_ii²` (0 if the factorization broke down).
+        pivot_ratio: f64,
+    },
     /// The adaptive integrator needed a step below its minimum.
     #[error("step size {h:e} s fell below the minimum")]
-    StepSizeUnderflow { h: f64 },
+    StepSizeUnderflow {
+        /// The step size the error control asked for, s.
+        h: f64,
+    },
     /// A state component, a force or an acceleration is NaN or infinite.
     #[error("{what} is not finite")]
-    NonFinite { what: &'static str },
+    NonFinite {
+        /// What is not finite, e.g. `"state"` or `"accelerations"`.
+        what: &'static str,
+    },
     /// The run took as many steps as its limit ([`crate::Simulator::with_step_limit`]).
     #[error("the limit of {limit} integration steps was reached")]
-    StepLimit { limit: usize },
+    StepLimit {
+        /// The step limit that was reached.
+        limit: usize,
+    },
     /// A contact needs more friction than its coefficient gives: the slip margin
     /// `μ f - |(λ_X, λ_Z)|` (N) went negative ([`crate::System::with_friction`]; raised by a
     /// runner that stops on it).
     #[error("finger {} would slip: friction margin {} N", .finger + 1, Num(*.margin))]
-    WouldSlip { finger: usize, margin: f64 },
+    WouldSlip {
+        /// The slipping finger (index from 0).
+        finger: usize,
+        /// Its slip margin `μ f - |(λ_X, λ_Z)|`, N (negative).
+        margin: f64,
+    },
 }
 
 impl Fault {
@@ -83,19 +102,41 @@ impl Fault {
 pub enum SimError {
     /// A URDF link named as a fingertip frame does not exist.
     #[error("the robot has no link named {name:?} (fingertip frame of finger {})", .finger + 1)]
-    NoSuchFrame { finger: usize, name: String },
+    NoSuchFrame {
+        /// The finger whose fingertip frame it is (index from 0).
+        finger: usize,
+        /// The link name that was not found.
+        name: String,
+    },
     /// The robot has a joint that moves no mass ([`softgrasp_multibody::Model::massless`]):
     /// its mass matrix is singular, so its dynamics cannot be integrated.
     #[error(
         "joint '{joint}' moves no mass at q = 0: the mass matrix is singular, so the robot cannot be simulated"
     )]
-    MasslessJoint { joint: String },
+    MasslessJoint {
+        /// The joint's name.
+        joint: String,
+    },
     /// An input has the wrong size.
     #[error("{what}: expected {expected}, found {found}")]
-    DimensionMismatch { what: &'static str, expected: usize, found: usize },
+    DimensionMismatch {
+        /// The input, e.g. `"state q"` or `"fingers"`.
+        what: &'static str,
+        /// The size it must have.
+        expected: usize,
+        /// The size it has.
+        found: usize,
+    },
     /// A parameter is out of its range.
     #[error("parameter {name} = {} is out of range ({expected})", Num(*.value))]
-    InvalidParameter { name: &'static str, value: f64, expected: &'static str },
+    InvalidParameter {
+        /// The parameter's name, e.g. `"gravity"`.
+        name: &'static str,
+        /// The value given.
+        value: f64,
+        /// The range it must lie in, in words, e.g. `"finite, >= 0"`.
+        expected: &'static str,
+    },
     /// The contact model rejected its input (sizes).
     #[error("contact model: {0}")]
     Contact(ContactError),
@@ -105,11 +146,23 @@ pub enum SimError {
     /// An iterative analysis did not converge: the equilibrium Newton iteration
     /// ([`crate::find_equilibrium`]), the eigenvalue solver, or a gain bisection.
     #[error("{what} did not converge after {iterations} iterations (residual {})", Num(*.residual))]
-    NotConverged { what: &'static str, iterations: usize, residual: f64 },
+    NotConverged {
+        /// The analysis, e.g. `"equilibrium Newton iteration"`.
+        what: &'static str,
+        /// The iterations done (0 for a solver that reports none).
+        iterations: usize,
+        /// The residual norm at the end (NaN for a solver that reports none).
+        residual: f64,
+    },
     /// A fault event at time `t`: the run stops there, and whatever was recorded before stays
     /// with the caller.
     #[error("t = {} s: {source}", time(.t))]
-    Fault { t: f64, source: Fault },
+    Fault {
+        /// The simulation time of the event, s.
+        t: f64,
+        /// What went wrong.
+        source: Fault,
+    },
 }
 
 /// A time for messages: to the picosecond, without the step grid's rounding noise

@@ -833,8 +833,11 @@ impl Default for StabilitySettings {
 /// An equilibrium, the linearization there and its spectrum.
 #[derive(Debug, Clone)]
 pub struct Stability {
+    /// The equilibrium found by [`find_equilibrium`].
     pub equilibrium: Equilibrium,
+    /// The closed loop linearized there ([`linearize_checked`]).
     pub linearization: Linearization,
+    /// The spectrum of that linearization.
     pub spectrum: Spectrum,
 }
 

@@ -13,7 +13,10 @@ use crate::{Fault, SimError, State, System, Workspace};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Integration {
     /// Classical fourth-order Runge-Kutta with a fixed step, s.
-    Rk4 { step: f64 },
+    Rk4 {
+        /// The time step, s.
+        step: f64,
+    },
     /// Dormand-Prince 5(4) with error control.
     DormandPrince(AdaptiveSettings),
     /// The linearly implicit ROS34PW2 (a Rosenbrock-W method of order 3, L-stable) with a
@@ -23,7 +26,12 @@ pub enum Integration {
     /// comes from forward differences (`2(n+6)` evaluations) every `jacobian_steps` steps (at
     /// least 1), and after [`Simulator::set_state`] or [`Simulator::controller_mut`], and is
     /// reused in between.
-    Rosenbrock { step: f64, jacobian_steps: usize },
+    Rosenbrock {
+        /// The time step, s.
+        step: f64,
+        /// The steps between Jacobian updates (at least 1).
+        jacobian_steps: usize,
+    },
 }
 
 /// Error control of [`Integration::DormandPrince`].

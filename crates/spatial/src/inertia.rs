@@ -12,12 +12,16 @@ use std::ops::{Add, AddAssign};
 /// the same frame add componentwise, and a massless body needs no special case.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Inertia {
+    /// `m`, kg.
     pub mass: f64,
+    /// `h = m p_FoCom_F`, kg·m.
     pub first_moment: Vector3<f64>,
+    /// The rotational inertia about Fo, in F, kg·m².
     pub inertia_o: Matrix3<f64>,
 }
 
 impl Inertia {
+    /// The inertia of a massless body.
     pub fn zeros() -> Self {
         Self::default()
     }

@@ -7,22 +7,28 @@ use std::ops::{Add, AddAssign, Mul, Neg, Sub, SubAssign};
 /// origin of the frame it is expressed in (or the corresponding accelerations).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Motion {
+    /// `ω`: the angular velocity (or acceleration).
     pub angular: Vector3<f64>,
+    /// `v`: the velocity (or acceleration) of the point at the frame origin.
     pub linear: Vector3<f64>,
 }
 
 /// A spatial force vector `(n, f)`: moment about the frame origin and force.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct Force {
+    /// `n`: the moment about the frame origin.
     pub angular: Vector3<f64>,
+    /// `f`: the force.
     pub linear: Vector3<f64>,
 }
 
 impl Motion {
+    /// The motion `(ω, v)` = `(angular, linear)`.
     pub const fn new(angular: Vector3<f64>, linear: Vector3<f64>) -> Self {
         Self { angular, linear }
     }
 
+    /// The zero motion.
     pub fn zeros() -> Self {
         Self::default()
     }
@@ -51,6 +57,7 @@ impl Motion {
         self.angular.dot(&f.angular) + self.linear.dot(&f.linear)
     }
 
+    /// The 6-vector `(ω, v)`, angular part first.
     pub fn to_vector6(&self) -> Vector6<f64> {
         Vector6::new(
             self.angular.x,
@@ -62,24 +69,29 @@ impl Motion {
         )
     }
 
+    /// From a 6-vector `(ω, v)`, angular part first.
     pub fn from_vector6(v: &Vector6<f64>) -> Self {
         Self::new(v.fixed_rows::<3>(0).into(), v.fixed_rows::<3>(3).into())
     }
 }
 
 impl Force {
+    /// The force `(n, f)` = `(angular, linear)`.
     pub const fn new(angular: Vector3<f64>, linear: Vector3<f64>) -> Self {
         Self { angular, linear }
     }
 
+    /// The zero force.
     pub fn zeros() -> Self {
         Self::default()
     }
 
+    /// The 6-vector `(n, f)`, angular part first.
     pub fn to_vector6(&self) -> Vector6<f64> {
         Motion::new(self.angular, self.linear).to_vector6()
     }
 
+    /// From a 6-vector `(n, f)`, angular part first.
     pub fn from_vector6(v: &Vector6<f64>) -> Self {
         let m = Motion::from_vector6(v);
         Self::new(m.angular, m.linear)

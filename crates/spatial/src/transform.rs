@@ -10,7 +10,9 @@ use std::ops::Mul;
 /// the monogram rule `X_AB * X_BC = X_AC`.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Transform {
+    /// `R_AB`: B's axes in A coordinates.
     pub rotation: Matrix3<f64>,
+    /// `p_AoBo_A`: B's origin from A's, in A coordinates.
     pub translation: Vector3<f64>,
 }
 
@@ -21,10 +23,12 @@ impl Default for Transform {
 }
 
 impl Transform {
+    /// The placement with `rotation = R_AB` and `translation = p_AoBo_A`.
     pub const fn new(rotation: Matrix3<f64>, translation: Vector3<f64>) -> Self {
         Self { rotation, translation }
     }
 
+    /// The identity placement (B coincides with A).
     pub fn identity() -> Self {
         Self::new(Matrix3::identity(), Vector3::zeros())
     }

@@ -6,10 +6,12 @@ use nalgebra::{DVector, Matrix3, Matrix3xX, Rotation3, Vector3};
 pub struct Rng(u64);
 
 impl Rng {
+    /// The generator seeded by `seed` (any value, 0 included).
     pub fn new(seed: u64) -> Self {
         Self(seed.wrapping_mul(0x9E37_79B9_7F4A_7C15) | 1)
     }
 
+    /// The next 64 uniformly distributed bits.
     pub fn next_u64(&mut self) -> u64 {
         self.0 ^= self.0 >> 12;
         self.0 ^= self.0 << 25;

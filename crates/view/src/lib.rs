@@ -47,7 +47,9 @@ pub const DEFAULT_FILE_NAME: &str = softgrasp_scenario::REPLAY;
 /// Why a replay could not be made: the file and the reason (the field or column named in it).
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ViewError {
+    /// The path of the file (or the run directory) at fault.
     pub file: String,
+    /// Why it was refused, on one line.
     pub reason: String,
 }
 
@@ -69,6 +71,7 @@ impl std::error::Error for ViewError {}
 /// A replay page and what went into it.
 #[derive(Debug, Clone)]
 pub struct Replay {
+    /// The self-contained HTML page.
     pub html: String,
     /// Frames embedded (the record's rows, decimated).
     pub frames: usize,
