@@ -210,7 +210,7 @@ pub(crate) fn anchor(path: &Path) -> PathBuf {
     real.parent().unwrap_or(Path::new(".")).to_path_buf()
 }
 
-/// Every number finite and within its bound ([`crate::limits::BOUNDS`]).
+/// Every number finite and within its field's bound ([`crate::FIELDS`]).
 fn check_ranges(table: &toml::Table, file: &str) -> Result<(), ScenarioError> {
     crate::limits::check(table).map_err(|(field, reason)| ScenarioError::Invalid {
         file: file.to_string(),

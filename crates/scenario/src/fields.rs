@@ -1,9 +1,21 @@
-//! The scenario file's numbers in physical terms: what each field path means, its symbol and
-//! its unit, in one table ([`FIELDS`], listed in `docs/sweeps.md`). Figures label a sweep's
-//! axes with it ([`column_label`]): `attitude gain K_o [N·m]`, not `control.attitude_gain`.
+//! The scenario file's numbers, in one table ([`FIELDS`], listed in `docs/limits.md`): what
+//! each field path means, its symbol, its unit and the largest magnitude it may have. The
+//! loader checks every number against its field's bound before anything else (`limits.rs`);
+//! figures label a sweep's axes with it ([`column_label`]): `attitude gain K_o [N·m]`, not
+//! `control.attitude_gain`.
+
+use softgrasp_multibody::{MAX_ANGLE, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_RATE};
+
+/// Largest gravity component accepted, m/s² (a scenario's and `softgrasp dynamics --gravity`).
+pub const MAX_GRAVITY: f64 = 1e3;
+/// Largest attitude sensor rate, Hz.
+pub const MAX_SENSOR_RATE: f64 = 1e4;
+/// Largest attitude sensor latency, s. The sensor's samples in flight, `rate × latency`, are
+/// preallocated: at most 1e6.
+pub const MAX_LATENCY: f64 = 100.0;
 
 /// A number (or an array of numbers) of the scenario file.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Field {
     /// Its dotted path without array indices: `fingers.depth` for `fingers[0].depth`. An
     /// attitude's path names the attitude (`object.attitude`); its forms (`axis_angle`,
@@ -15,6 +27,10 @@ pub struct Field {
     pub symbol: &'static str,
     /// SI unit (empty for a pure number).
     pub unit: &'static str,
+    /// The largest `|x|` of each of its numbers (an array's entries too); `None`: only
+    /// finite (durations and steps, bounded by the step count; indices, seeds and counts,
+    /// bounded by their type).
+    pub max: Option<f64>,
 }
 
 const fn field(
@@ -22,67 +38,104 @@ const fn field(
     name: &'static str,
     symbol: &'static str,
     unit: &'static str,
+    max: Option<f64>,
 ) -> Field {
-    Field { path, name, symbol, unit }
+    Field { path, name, symbol, unit, max }
 }
 
 /// Every number of a scenario file, in the file's order.
 pub const FIELDS: &[Field] = &[
-    field("robot.gravity", "gravity", "g", "m/s²"),
-    field("object.mass", "object mass", "m", "kg"),
-    field("object.inertia", "object inertia", "I", "kg·m²"),
-    field("object.shape.cross_section", "prism side faces", "(Y_i, θ_ti)", "m, rad"),
-    field("object.shape.length", "prism length", "", "m"),
-    field("object.shape.normals", "face normals", "n", ""),
-    field("object.shape.offsets", "face offsets", "", "m"),
-    field("object.shape.vertices", "vertices", "", "m"),
-    field("object.position", "initial object position", "x", "m"),
-    field("object.attitude", "initial object attitude", "R", ""),
-    field("fingers.face", "pressed face", "", ""),
-    field("fingers.contact_point", "contact point on the face", "", "m"),
-    field("fingers.depth", "initial deformation", "r - Δr", "m"),
-    field("fingers.radius", "fingertip radius", "r", "m"),
-    field("fingers.stiffness", "fingertip stiffness", "k", "N/m²"),
-    field("fingers.damping_coefficient", "normal damping coefficient", "c_ξ", "N·s/m³"),
-    field("fingers.twist_viscosity", "twist viscosity", "b", "N·m·s/rad"),
-    field("fingers.friction", "friction coefficient", "μ", ""),
-    field("control.desired_force", "desired grasp force", "f_d", "N"),
-    field("control.joint_damping", "joint damping", "C", "N·m·s/rad"),
-    field("control.attitude_gain", "attitude gain", "K_o", "N·m"),
-    field("control.desired_attitude", "desired attitude", "R_d", ""),
-    field("control.trajectory.waypoints.t", "waypoint time", "", "s"),
-    field("control.trajectory.waypoints.attitude", "waypoint attitude", "R_d", ""),
-    field("control.trajectory.angular_velocity", "desired angular velocity", "ω_d", "rad/s"),
-    field("control.gravity_compensation.object_mass", "compensated object mass", "m̂", "kg"),
-    field("initial.q_guess", "inverse kinematics start", "q", "rad or m"),
-    field("initial.settle.max_duration", "longest settling", "", "s"),
-    field("initial.settle.damping_scale", "settling damping scale", "", "×"),
-    field("initial.settle.joint_damping", "settling joint damping", "C", "N·m·s/rad"),
-    field("initial.settle.velocity_tolerance", "settled velocity", "", "rad/s or m/s"),
-    field("initial.settle.step", "settling step", "h", "s"),
-    field("initial.settle.integrator.step", "settling step", "h", "s"),
-    field("initial.settle.integrator.jacobian_steps", "settling steps per Jacobian", "", ""),
-    field("initial.settle.integrator.rtol", "settling relative tolerance", "", ""),
-    field("initial.settle.integrator.atol", "settling absolute tolerance", "", ""),
-    field("initial.settle.integrator.max_step", "settling largest step", "", "s"),
-    field("simulation.duration", "duration", "", "s"),
-    field("simulation.record_rate", "record rate", "", "Hz"),
-    field("simulation.integrator.step", "integration step", "h", "s"),
-    field("simulation.integrator.jacobian_steps", "steps per Jacobian", "", ""),
-    field("simulation.integrator.rtol", "relative tolerance", "", ""),
-    field("simulation.integrator.atol", "absolute tolerance", "", ""),
-    field("simulation.integrator.max_step", "largest step", "", "s"),
-    field("simulation.baumgarte", "drift correction", "α", "1/s"),
-    field("simulation.face_margin", "face margin", "", "m"),
-    field("simulation.max_steps", "most integration steps", "", ""),
-    field("sensor.rate", "attitude sensor rate", "", "Hz"),
-    field("sensor.latency", "attitude sensor latency", "", "s"),
-    field("sensor.noise", "attitude sensor noise", "σ", "rad"),
-    field("sensor.seed", "attitude sensor seed", "", ""),
-    field("disturbance.start", "disturbance start", "", "s"),
-    field("disturbance.duration", "disturbance duration", "", "s"),
-    field("disturbance.force", "disturbance force", "F_d", "N"),
-    field("disturbance.torque", "disturbance torque", "T_d", "N·m"),
+    field("robot.gravity", "gravity", "g", "m/s²", Some(MAX_GRAVITY)),
+    field("object.mass", "object mass", "m", "kg", Some(MAX_MASS)),
+    field("object.inertia", "object inertia", "I", "kg·m²", Some(MAX_INERTIA)),
+    field(
+        "object.shape.cross_section",
+        "prism side faces",
+        "(Y_i, θ_ti)",
+        "m, rad",
+        Some(MAX_LENGTH),
+    ),
+    field("object.shape.length", "prism length", "", "m", Some(MAX_LENGTH)),
+    field("object.shape.normals", "face normals", "n", "", Some(MAX_LENGTH)),
+    field("object.shape.offsets", "face offsets", "", "m", Some(MAX_LENGTH)),
+    field("object.shape.vertices", "vertices", "", "m", Some(MAX_LENGTH)),
+    field("object.position", "initial object position", "x", "m", Some(MAX_LENGTH)),
+    field("object.attitude", "initial object attitude", "R", "", Some(MAX_ANGLE)),
+    field("fingers.face", "pressed face", "", "", None),
+    field("fingers.contact_point", "contact point on the face", "", "m", Some(MAX_LENGTH)),
+    field("fingers.depth", "initial deformation", "r - Δr", "m", Some(MAX_LENGTH)),
+    field("fingers.radius", "fingertip radius", "r", "m", Some(MAX_LENGTH)),
+    field("fingers.stiffness", "fingertip stiffness", "k", "N/m²", Some(MAX_RATE)),
+    field(
+        "fingers.damping_coefficient",
+        "normal damping coefficient",
+        "c_ξ",
+        "N·s/m³",
+        Some(MAX_RATE),
+    ),
+    field("fingers.twist_viscosity", "twist viscosity", "b", "N·m·s/rad", Some(MAX_RATE)),
+    field("fingers.friction", "friction coefficient", "μ", "", Some(MAX_RATE)),
+    field("control.desired_force", "desired grasp force", "f_d", "N", Some(MAX_RATE)),
+    field("control.joint_damping", "joint damping", "C", "N·m·s/rad", Some(MAX_RATE)),
+    field("control.attitude_gain", "attitude gain", "K_o", "N·m", Some(MAX_RATE)),
+    field("control.desired_attitude", "desired attitude", "R_d", "", Some(MAX_ANGLE)),
+    field("control.trajectory.waypoints.t", "waypoint time", "", "s", None),
+    field("control.trajectory.waypoints.attitude", "waypoint attitude", "R_d", "", Some(MAX_ANGLE)),
+    field(
+        "control.trajectory.angular_velocity",
+        "desired angular velocity",
+        "ω_d",
+        "rad/s",
+        Some(MAX_RATE),
+    ),
+    field(
+        "control.gravity_compensation.object_mass",
+        "compensated object mass",
+        "m̂",
+        "kg",
+        Some(MAX_MASS),
+    ),
+    field("initial.q_guess", "inverse kinematics start", "q", "rad or m", Some(MAX_ANGLE)),
+    field("initial.settle.max_duration", "longest settling", "", "s", None),
+    field("initial.settle.damping_scale", "settling damping scale", "", "×", Some(MAX_RATE)),
+    field(
+        "initial.settle.joint_damping",
+        "settling joint damping",
+        "C",
+        "N·m·s/rad",
+        Some(MAX_RATE),
+    ),
+    field(
+        "initial.settle.velocity_tolerance",
+        "settled velocity",
+        "",
+        "rad/s or m/s",
+        Some(MAX_RATE),
+    ),
+    field("initial.settle.step", "settling step", "h", "s", None),
+    field("initial.settle.integrator.step", "settling step", "h", "s", None),
+    field("initial.settle.integrator.jacobian_steps", "settling steps per Jacobian", "", "", None),
+    field("initial.settle.integrator.rtol", "settling relative tolerance", "", "", Some(MAX_RATE)),
+    field("initial.settle.integrator.atol", "settling absolute tolerance", "", "", Some(MAX_RATE)),
+    field("initial.settle.integrator.max_step", "settling largest step", "", "s", None),
+    field("simulation.duration", "duration", "", "s", None),
+    field("simulation.record_rate", "record rate", "", "Hz", Some(MAX_RATE)),
+    field("simulation.integrator.step", "integration step", "h", "s", None),
+    field("simulation.integrator.jacobian_steps", "steps per Jacobian", "", "", None),
+    field("simulation.integrator.rtol", "relative tolerance", "", "", Some(MAX_RATE)),
+    field("simulation.integrator.atol", "absolute tolerance", "", "", Some(MAX_RATE)),
+    field("simulation.integrator.max_step", "largest step", "", "s", None),
+    field("simulation.baumgarte", "drift correction", "α", "1/s", Some(MAX_RATE)),
+    field("simulation.face_margin", "face margin", "", "m", Some(MAX_LENGTH)),
+    field("simulation.max_steps", "most integration steps", "", "", None),
+    field("sensor.rate", "attitude sensor rate", "", "Hz", Some(MAX_SENSOR_RATE)),
+    field("sensor.latency", "attitude sensor latency", "", "s", Some(MAX_LATENCY)),
+    field("sensor.noise", "attitude sensor noise", "σ", "rad", Some(MAX_ANGLE)),
+    field("sensor.seed", "attitude sensor seed", "", "", None),
+    field("disturbance.start", "disturbance start", "", "s", None),
+    field("disturbance.duration", "disturbance duration", "", "s", None),
+    field("disturbance.force", "disturbance force", "F_d", "N", Some(MAX_RATE)),
+    field("disturbance.torque", "disturbance torque", "T_d", "N·m", Some(MAX_RATE)),
 ];
 
 /// The forms of an attitude field and the unit of each.
@@ -91,7 +144,7 @@ const ATTITUDE_FORMS: [(&str, &str); 3] =
 
 /// The field at `path` (`fingers[1].depth`, `object.attitude.axis_angle[2]`) and, for an
 /// attitude, its form's unit.
-fn field_of(path: &str) -> Option<(&'static Field, &'static str)> {
+pub(crate) fn field_of(path: &str) -> Option<(&'static Field, &'static str)> {
     let bare = without_indices(path);
     if let Some(f) = FIELDS.iter().find(|f| f.path == bare) {
         return Some((f, f.unit));
@@ -149,12 +202,15 @@ pub fn column_label(column: &str) -> String {
     if scale { format!("{joined} (× base)") } else { joined }
 }
 
-/// The table of `docs/sweeps.md`: one line per field.
+/// The table of `docs/limits.md`: one line per field.
 pub fn fields_markdown_table() -> String {
-    let mut s = String::from("| field | what | symbol | unit |\n|---|---|---|---|\n");
+    let mut s =
+        String::from("| field | what | symbol | unit | largest \\|x\\| |\n|---|---|---|---|---|\n");
     for f in FIELDS {
         let code = |t: &str| if t.is_empty() { String::new() } else { format!("`{t}`") };
-        s.push_str(&format!("| `{}` | {} | {} | {} |\n", f.path, f.name, code(f.symbol), f.unit));
+        let max = f.max.map_or_else(|| "finite".to_string(), |m| format!("{m:e}"));
+        let (path, name, symbol, unit) = (f.path, f.name, code(f.symbol), f.unit);
+        s.push_str(&format!("| `{path}` | {name} | {symbol} | {unit} | {max} |\n"));
     }
     s
 }

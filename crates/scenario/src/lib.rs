@@ -41,10 +41,12 @@ pub use build::{
     read_input,
 };
 pub use error::ScenarioError;
-pub use fields::{FIELDS, Field, column_label, field_label, fields_markdown_table};
+pub use fields::{
+    FIELDS, Field, MAX_GRAVITY, MAX_LATENCY, MAX_SENSOR_RATE, column_label, field_label,
+    fields_markdown_table,
+};
 pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
-pub use limits::{BOUNDS, MAX_GRAVITY};
 pub use output::{
     INTERRUPTED_SUFFIX, MARKER, REPLAY, RESOLVED, RunDir, RunLock, SUMMARY, SWEEP_CSV, SWEEP_JSON,
     TIMESERIES, pretty_json, write_run_files, write_timeseries,

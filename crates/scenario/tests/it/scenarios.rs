@@ -498,11 +498,11 @@ fn the_docs_list_the_record_columns() {
     assert_docs_hold("outputs.md", "columns", &softgrasp_scenario::markdown_table());
 }
 
-/// `docs/sweeps.md` lists the scenario's fields with their symbols and units as
-/// [`softgrasp_scenario::FIELDS`] has them (the figures' axis labels).
+/// `docs/limits.md` lists the scenario's fields with their symbols, units and bounds as
+/// [`softgrasp_scenario::FIELDS`] has them (the loader's bounds, the figures' axis labels).
 #[test]
 fn the_docs_list_the_scenario_fields() {
-    assert_docs_hold("sweeps.md", "fields", &softgrasp_scenario::fields_markdown_table());
+    assert_docs_hold("limits.md", "fields", &softgrasp_scenario::fields_markdown_table());
 }
 
 /// A header is the groups' names in order; a controller without a desired attitude or the
