@@ -243,6 +243,13 @@ impl Sweep {
         let read = |reason: String| ScenarioError::Read { file: file.clone(), reason };
         let text = crate::build::read_input(path).map_err(read)?;
         let spec: SweepFile = toml::from_str(&text).map_err(|e| read(one_line(&e.to_string())))?;
+        Self::from_spec(spec, path)
+    }
+
+    /// Validate a sweep given as a value, as [`Sweep::load`] does a file's: `path` names it in
+    /// errors, and its `base` is relative to `path`'s directory (the file need not exist).
+    pub fn from_spec(spec: SweepFile, path: &Path) -> Result<Self, ScenarioError> {
+        let file = path.display().to_string();
         let invalid = |field: String, reason: String| ScenarioError::Invalid {
             file: file.clone(),
             field,
@@ -705,21 +712,23 @@ mod tests {
     /// what it reads (the grasp force) do not share.
     #[test]
     fn runs_share_a_settling_phase_only_when_settling_reads_the_same() {
-        let dir =
-            std::env::temp_dir().join(format!("softgrasp-settle-share-{}", std::process::id()));
-        std::fs::create_dir_all(&dir).unwrap();
-        let base =
-            Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios/paper_balanced.toml");
-        let text = format!(
-            "base = {base:?}\nduration = 0.01\n\
-             [[parameters]]\nfield = \"control.attitude_gain\"\nvalues = [0.1, 0.2]\n\
-             [[parameters]]\nfield = \"control.desired_force\"\nvalues = [9.0, 10.0]\n\
-             [[parameters]]\nfield = \"initial.settle.max_duration\"\nvalues = [0.05]\n"
-        );
-        let path = dir.join("share.toml");
-        std::fs::write(&path, text).unwrap();
-        let sweep = Sweep::load(&path).unwrap();
-        std::fs::remove_dir_all(&dir).unwrap();
+        let parameter = |field: &str, values: &[f64]| ParameterSpec {
+            values: Some(values.to_vec()),
+            ..ParameterSpec::of(field, ParameterMode::Set)
+        };
+        let spec = SweepFile {
+            base: "paper_balanced.toml".into(),
+            duration: Some(0.01),
+            parameters: vec![
+                parameter("control.attitude_gain", &[0.1, 0.2]),
+                parameter("control.desired_force", &[9.0, 10.0]),
+                parameter("initial.settle.max_duration", &[0.05]),
+            ],
+            sample: None,
+            classify: ClassifySpec::default(),
+        };
+        let scenarios = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../scenarios");
+        let sweep = Sweep::from_spec(spec, &scenarios.join("share.toml")).unwrap();
         let stop = AtomicBool::new(false);
         let rows = sweep.run_range(0..4, 1, &stop, |_| {}).unwrap();
         assert_eq!(rows.len(), 4);

@@ -430,12 +430,7 @@ fn converged_sweep_cells_lose_energy() {
         sample: None,
         classify: ClassifySpec { tolerance: 0.06 },
     };
-    let dir = std::env::temp_dir().join(format!("softgrasp-energy-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
-    let sweep_path = dir.join("map.toml");
-    std::fs::write(&sweep_path, toml::to_string(&file).unwrap()).unwrap();
-    let sweep = Sweep::load(&sweep_path).unwrap();
-    std::fs::remove_dir_all(&dir).unwrap();
+    let sweep = Sweep::from_spec(file, &path("energy_map.toml")).unwrap();
     let stop = std::sync::atomic::AtomicBool::new(false);
     let rows = sweep.run_range(0..sweep.runs.len(), 1, &stop, |_| {}).unwrap();
     let mut converged = 0;
