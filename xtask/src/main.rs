@@ -32,7 +32,8 @@ fn run(cmd: &mut Command) -> Result<(), String> {
 /// The CLI the tasks run: `cli` if given (as built), else the release binary, built first.
 fn softgrasp(cli: Option<PathBuf>) -> Result<PathBuf, String> {
     if let Some(cli) = cli {
-        return Ok(cli);
+        // Absolute: the tasks run it from other directories.
+        return std::fs::canonicalize(&cli).map_err(|e| format!("--cli {}: {e}", cli.display()));
     }
     // Cargo's own progress: the first build of the binary takes minutes.
     run(Command::new(env!("CARGO")).args(["build", "--release", "-p", "softgrasp-cli"]))?;

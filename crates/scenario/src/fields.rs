@@ -149,9 +149,11 @@ pub(crate) fn field_of(path: &str) -> Option<(&'static Field, &'static str)> {
     if let Some(f) = FIELDS.iter().find(|f| f.path == bare) {
         return Some((f, f.unit));
     }
+    // An attitude's form: `object.attitude.axis_angle`.
     let (parent, form) = bare.rsplit_once('.')?;
     let (_, unit) = ATTITUDE_FORMS.iter().find(|(name, _)| *name == form)?;
-    FIELDS.iter().find(|f| f.path == parent).map(|f| (f, *unit))
+    let attitude = FIELDS.iter().find(|f| f.path == parent && f.path.ends_with("attitude"))?;
+    Some((attitude, *unit))
 }
 
 /// `path` in physical terms: name, symbol, the finger or entry, unit:
@@ -246,6 +248,8 @@ mod tests {
         );
         assert_eq!(field_label("object.attitude.quaternion"), "initial object attitude R");
         assert_eq!(field_label("no.such.field"), "no.such.field");
+        // Only an attitude has forms.
+        assert_eq!(field_label("robot.gravity.axis_angle"), "robot.gravity.axis_angle");
         assert_eq!(column_label("control.joint_damping (×)"), "joint damping C (× base)");
         assert_eq!(
             column_label("object.mass+object.inertia (×)"),
@@ -282,9 +286,11 @@ mod tests {
     }
 
     /// Every number a scenario file can hold has an entry: files with every optional field
-    /// set and every variant of each enum (a struct literal per type, so that a new field
-    /// fails to compile here until it is given a value, and then this test until [`FIELDS`]
-    /// lists it).
+    /// set and every variant of each enum. A struct literal per type, so that a new field
+    /// fails to compile here until it is given a value; an exhaustive match per enum giving
+    /// each variant its place in the list, so that a new variant fails to compile until it
+    /// has one, and the test until it is listed; then the test fails until [`FIELDS`] has the
+    /// new numbers.
     #[test]
     fn every_number_of_the_schema_is_listed() {
         use crate::file::*;
@@ -310,6 +316,56 @@ mod tests {
             TrajectorySpec::Rate { angular_velocity: [0.0, 0.0, 0.1] },
         ];
         let inertias = [InertiaSpec::Diagonal([1.0; 3]), InertiaSpec::Full([[1.0, 0.0, 0.0]; 3])];
+        // Each list holds every variant, in this order.
+        let places = |v: Vec<usize>| assert_eq!(v, (0..v.len()).collect::<Vec<_>>());
+        places(
+            rotations
+                .iter()
+                .map(|r| match r {
+                    AttitudeSpec::AxisAngle(_) => 0,
+                    AttitudeSpec::Quaternion(_) => 1,
+                    AttitudeSpec::Matrix(_) => 2,
+                })
+                .collect(),
+        );
+        places(
+            shapes
+                .iter()
+                .map(|s| match s {
+                    ShapeSpec::Prism { .. } => 0,
+                    ShapeSpec::Planes { .. } => 1,
+                    ShapeSpec::Vertices { .. } => 2,
+                })
+                .collect(),
+        );
+        places(
+            integrators
+                .iter()
+                .map(|i| match i {
+                    IntegratorSpec::Rk4 { .. } => 0,
+                    IntegratorSpec::Rosenbrock { .. } => 1,
+                    IntegratorSpec::DormandPrince { .. } => 2,
+                })
+                .collect(),
+        );
+        places(
+            trajectories
+                .iter()
+                .map(|t| match t {
+                    TrajectorySpec::Waypoints { .. } => 0,
+                    TrajectorySpec::Rate { .. } => 1,
+                })
+                .collect(),
+        );
+        places(
+            inertias
+                .iter()
+                .map(|i| match i {
+                    InertiaSpec::Diagonal(_) => 0,
+                    InertiaSpec::Full(_) => 1,
+                })
+                .collect(),
+        );
         let mut paths = Vec::new();
         for k in 0..3 {
             let file = ScenarioFile {

@@ -68,9 +68,9 @@ fn until(stop: Stop) -> ControlFlow<()> {
     if stop() { ControlFlow::Break(()) } else { ControlFlow::Continue(()) }
 }
 
-/// Everything the settling phase reads, and nothing else: the system without what acts only
-/// on attitude control (the disturbances, on its clock; the sensor, which feeds the attitude
-/// term), the settling controller and settings, the IK state, the integrator and the step
+/// Everything the settling phase reads, and nothing else: the system without what only
+/// attitude control uses (the disturbances, on its clock; the sensor, which feeds the attitude
+/// term; the friction coefficients, for its slip margins), the settling controller and settings, the IK state, the integrator and the step
 /// limit. A sweep shares one settling phase between runs whose problems print the same
 /// (`Debug`): a field settling reads is a field of this type, so no such key can leave one out
 /// (every type in it derives `Debug`, which prints every field, each number to its last digit).
@@ -88,7 +88,8 @@ impl<'s> SettlingProblem<'s> {
     /// The settling phase of `scenario`, if it has one.
     pub(crate) fn of(scenario: &'s Scenario) -> Result<Option<Self>, SimError> {
         let Some((spec, controller)) = scenario.settling() else { return Ok(None) };
-        let system = scenario.system.clone().with_disturbances(Vec::new())?.without_sensor();
+        let system = scenario.system.clone().with_disturbances(Vec::new())?;
+        let system = system.without_sensor().without_friction();
         Ok(Some(Self {
             system,
             controller,

@@ -172,9 +172,34 @@ pub struct Sweep {
     /// Simulated seconds of attitude control per run (the sweep's `duration`, else the base
     /// scenario's).
     pub duration: f64,
-    /// Settling phases done so far, by their problem's `Debug` text (runs that differ only in
-    /// values settling does not read share one).
-    settled: Mutex<HashMap<String, SettledOnce>>,
+    /// Settling phases done so far, by their problem's digest ([`settling_key`]; runs that
+    /// differ only in values settling does not read share one).
+    settled: Mutex<HashMap<SettlingKey, SettledOnce>>,
+}
+
+/// A 128-bit digest of a settling problem's `Debug` text.
+type SettlingKey = (u64, u64);
+
+/// The digest of `problem`'s `Debug` text (every value settling reads, each number to its
+/// last digit), streamed through two SipHash states started apart: the text of a large robot
+/// runs to tens of kB, and a sweep keeps one key per distinct settling phase.
+/// `None` if formatting failed (no derived `Debug` does): that problem is then not shared.
+fn settling_key(problem: &SettlingProblem<'_>) -> Option<SettlingKey> {
+    use std::fmt::Write;
+    use std::hash::{DefaultHasher, Hasher};
+    struct Digest(DefaultHasher, DefaultHasher);
+    impl Write for Digest {
+        fn write_str(&mut self, text: &str) -> std::fmt::Result {
+            self.0.write(text.as_bytes());
+            self.1.write(text.as_bytes());
+            Ok(())
+        }
+    }
+    let mut apart = DefaultHasher::new();
+    apart.write_u64(0x9e37_79b9_7f4a_7c15);
+    let mut digest = Digest(DefaultHasher::new(), apart);
+    write!(digest, "{problem:?}").ok()?;
+    Some((digest.0.finish(), digest.1.finish()))
 }
 
 /// One settling phase, done by the first run that needs it.
@@ -372,9 +397,9 @@ impl Sweep {
     /// settling reads the same values share it); one that `stop` ended is not kept.
     fn settle_once(&self, scenario: &Scenario, stop: Stop) -> Result<Settled, SimError> {
         let Some(problem) = SettlingProblem::of(scenario)? else { return settle(scenario, stop) };
-        let key = format!("{problem:?}");
+        let Some(key) = settling_key(&problem) else { return problem.solve(stop) };
         let lock = || self.settled.lock().unwrap_or_else(|e| e.into_inner());
-        let cell = Arc::clone(lock().entry(key.clone()).or_default());
+        let cell = Arc::clone(lock().entry(key).or_default());
         let settled = cell.get_or_init(|| problem.solve(stop)).clone();
         if settled.as_ref().is_ok_and(|s| s.interrupted) {
             lock().remove(&key);

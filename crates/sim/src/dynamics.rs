@@ -185,21 +185,7 @@ pub fn evaluate<'w, C: Controller + ?Sized>(
 ) -> Result<&'w DVector<f64>, SimError> {
     let n = system.n_joints();
     let nv = n + 6;
-    // The wrong one of the two lengths, named.
-    if state.q.len() != n {
-        return Err(SimError::DimensionMismatch {
-            what: "state q",
-            expected: n,
-            found: state.q.len(),
-        });
-    }
-    if state.v.len() != nv {
-        return Err(SimError::DimensionMismatch {
-            what: "state v",
-            expected: nv,
-            found: state.v.len(),
-        });
-    }
+    state.check_dimensions(n)?;
     if !state.is_finite() {
         return Err(SimError::fault(t, Fault::NonFinite { what: "state" }));
     }

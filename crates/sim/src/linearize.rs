@@ -280,19 +280,6 @@ impl<'a, C: Controller + ?Sized> Field<'a, C> {
     }
 }
 
-/// Refuses a state whose sizes do not fit `system`.
-fn check_size(system: &System, state: &State) -> Result<(), SimError> {
-    let n = system.n_joints();
-    if state.q.len() != n || state.v.len() != n + 6 {
-        return Err(SimError::DimensionMismatch {
-            what: "state joints",
-            expected: n,
-            found: state.q.len(),
-        });
-    }
-    Ok(())
-}
-
 /// The same state at rest.
 fn at_rest(state: &State) -> State {
     let mut s = state.clone();
@@ -339,7 +326,7 @@ pub fn find_equilibrium<C: Controller + ?Sized>(
     settings: &EquilibriumSettings,
 ) -> Result<Equilibrium, SimError> {
     settings.validate()?;
-    check_size(system, guess)?;
+    guess.check_dimensions(system.n_joints())?;
     let nq = system.n_generalized();
     let r_d = controller.desired_attitude(t);
     let mut state = at_rest(guess);
@@ -621,7 +608,7 @@ fn differences<C: Controller + ?Sized>(
             expected: "finite, > 0",
         });
     }
-    check_size(system, state)?;
+    state.check_dimensions(system.n_joints())?;
     let mut field = Field::new(system, controller, t);
     field.eval(state)?;
     let rate = field.rate.norm();

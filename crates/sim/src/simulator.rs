@@ -259,10 +259,7 @@ impl<C: Controller> Simulator<C> {
     /// there, and evaluates. On an error the simulation keeps its previous state (the sensor
     /// has started over all the same).
     pub fn set_state(&mut self, state: &State, t: f64) -> Result<(), SimError> {
-        if (state.q.len(), state.v.len()) != (self.state.q.len(), self.state.v.len()) {
-            let (n, found) = (self.state.q.len(), state.q.len());
-            return Err(SimError::DimensionMismatch { what: "state joints", expected: n, found });
-        }
+        state.check_dimensions(self.state.q.len())?;
         self.stepper.ws.start_sensor(t, &state.R_WO, self.integration.longest_step());
         self.stepper.evaluate(state, t)?;
         self.invalidate_jacobian();

@@ -3,6 +3,8 @@
 use nalgebra::{DVector, DVectorView, Matrix3, Vector3};
 use softgrasp_contact::ObjectState;
 
+use crate::SimError;
+
 /// Positions `(q, x, R)` and velocities `v = (q̇, ẋ, ω)` of the closed-loop system (model
 /// notes §1).
 ///
@@ -59,6 +61,19 @@ impl State {
         self.p_WO = other.p_WO;
         self.R_WO = other.R_WO;
         self.v.copy_from(&other.v);
+    }
+    /// Refuses a state whose sizes do not fit a robot of `n_joints` joints, naming the wrong
+    /// one of its two lengths (`q`: `n_joints`, `v`: `n_joints + 6`).
+    pub(crate) fn check_dimensions(&self, n_joints: usize) -> Result<(), SimError> {
+        let mismatch =
+            |what, expected, found| SimError::DimensionMismatch { what, expected, found };
+        if self.q.len() != n_joints {
+            return Err(mismatch("state q", n_joints, self.q.len()));
+        }
+        if self.v.len() != n_joints + 6 {
+            return Err(mismatch("state v", n_joints + 6, self.v.len()));
+        }
+        Ok(())
     }
 
     /// Whether every component is finite.

@@ -242,6 +242,12 @@ impl System {
         self
     }
 
+    /// Without friction coefficients: no slip margins (the dynamics never read them).
+    pub fn without_friction(mut self) -> Self {
+        self.friction = None;
+        self
+    }
+
     /// With external wrench pulses on the object (start finite, duration finite and `> 0`,
     /// force and torque finite).
     pub fn with_disturbances(mut self, pulses: Vec<Disturbance>) -> Result<Self, SimError> {

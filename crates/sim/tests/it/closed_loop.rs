@@ -115,15 +115,20 @@ fn nominal_forces_match_the_equations_of_motion() {
     println!("delta lambda: {checked} states, worst relative mismatch {worst:e}");
 }
 
-/// A state of the wrong size is refused naming the wrong one of its two lengths.
+/// A state of the wrong size is refused naming the wrong one of its two lengths, by the
+/// evaluation, by the simulator's `set_state` and by the linearization.
 #[test]
 fn a_state_of_the_wrong_size_names_its_wrong_length() {
     let mut s = setup(10.0, 0.05, Matrix3::identity(), 0.02, 0.01, 0.05);
-    let mut state = random_admissible_state(&mut s, &mut Rng::new(3), 0.3).unwrap();
+    let good = random_admissible_state(&mut s, &mut Rng::new(3), 0.3).unwrap();
+    let mut state = good.clone();
     let (n, nv) = (state.q.len(), state.v.len());
     state.v = DVector::zeros(nv + 1);
-    let err = s.evaluate(&state).unwrap_err();
-    assert_eq!(err, SimError::DimensionMismatch { what: "state v", expected: nv, found: nv + 1 });
+    let wrong_v = SimError::DimensionMismatch { what: "state v", expected: nv, found: nv + 1 };
+    assert_eq!(s.evaluate(&state).unwrap_err(), wrong_v);
+    assert_eq!(s.simulator(&good, 1e-3).set_state(&state, 0.0).unwrap_err(), wrong_v);
+    let err = softgrasp_sim::linearize(&s.system, &mut s.controller, &state, 0.0, 1e-6);
+    assert_eq!(err.unwrap_err(), wrong_v);
     state.v = DVector::zeros(nv);
     state.q = DVector::zeros(n - 1);
     let err = s.evaluate(&state).unwrap_err();
