@@ -70,10 +70,11 @@ fn until(stop: Stop) -> ControlFlow<()> {
 
 /// Everything the settling phase reads, and nothing else: the system without what only
 /// attitude control uses (the disturbances, on its clock; the sensor, which feeds the attitude
-/// term; the friction coefficients, for its slip margins), the settling controller and settings, the IK state, the integrator and the step
-/// limit. A sweep shares one settling phase between runs whose problems print the same
-/// (`Debug`): a field settling reads is a field of this type, so no such key can leave one out
-/// (every type in it derives `Debug`, which prints every field, each number to its last digit).
+/// term; the friction coefficients, for its slip margins), the settling controller and
+/// settings, the IK state, the integrator and the step limit. A sweep shares one settling
+/// phase between runs whose problems have the same `Debug` text (by its digest): a field
+/// settling reads is a field of this type, so no such key can leave one out (every type in it
+/// derives `Debug`, which prints every field, each number to its last digit).
 #[derive(Debug)]
 pub(crate) struct SettlingProblem<'s> {
     system: System,
