@@ -263,4 +263,13 @@ mod tests {
             "{err}"
         );
     }
+
+    /// `--cli PATH` is used as an absolute path; a missing one is named.
+    #[test]
+    fn a_given_cli_is_made_absolute_or_refused() {
+        let cli = softgrasp(Some(PathBuf::from("Cargo.toml"))).unwrap();
+        assert!(cli.is_absolute() && cli.ends_with("xtask/Cargo.toml"), "{}", cli.display());
+        let err = softgrasp(Some(PathBuf::from("no/such/softgrasp"))).unwrap_err();
+        assert!(err.starts_with("--cli no/such/softgrasp: "), "{err}");
+    }
 }

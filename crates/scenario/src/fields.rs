@@ -4,6 +4,7 @@
 //! figures label a sweep's axes with it ([`column_label`]): `attitude gain K_o [N·m]`, not
 //! `control.attitude_gain`.
 
+use softgrasp_message::quoted;
 use softgrasp_multibody::{MAX_ANGLE, MAX_INERTIA, MAX_LENGTH, MAX_MASS, MAX_RATE};
 
 /// Largest gravity component accepted, m/s² (a scenario's and `softgrasp dynamics --gravity`).
@@ -145,13 +146,23 @@ const ATTITUDE_FORMS: [(&str, &str); 3] =
 /// The field at `path` (`fingers[1].depth`, `object.attitude.axis_angle[2]`) and, for an
 /// attitude, its form's unit.
 pub(crate) fn field_of(path: &str) -> Option<(&'static Field, &'static str)> {
-    let bare = without_indices(path);
+    // Its keys, without the indices.
+    let segments = path_segments(path).ok()?;
+    let keys: Vec<&str> = segments
+        .iter()
+        .filter_map(|s| match s {
+            Segment::Key(k) => Some(*k),
+            Segment::Index(_) => None,
+        })
+        .collect();
+    let bare = keys.join(".");
     if let Some(f) = FIELDS.iter().find(|f| f.path == bare) {
         return Some((f, f.unit));
     }
     // An attitude's form: `object.attitude.axis_angle`.
-    let (parent, form) = bare.rsplit_once('.')?;
-    let (_, unit) = ATTITUDE_FORMS.iter().find(|(name, _)| *name == form)?;
+    let (form, parent) = keys.split_last()?;
+    let (_, unit) = ATTITUDE_FORMS.iter().find(|(name, _)| name == form)?;
+    let parent = parent.join(".");
     let attitude = FIELDS.iter().find(|f| f.path == parent && f.path.ends_with("attitude"))?;
     Some((attitude, *unit))
 }
@@ -169,15 +180,13 @@ pub fn field_label(path: &str) -> String {
         label = format!("{label} {}", field.symbol);
     }
     // `fingers[i]` names a finger (1-based, as the record's columns); other indices an entry.
-    let mut rest = path;
-    while let Some(open) = rest.find('[') {
-        let Some(close) = rest[open..].find(']').map(|c| c + open) else { break };
-        let index = &rest[open + 1..close];
-        match (rest[..open].ends_with("fingers"), index.parse::<usize>()) {
-            (true, Ok(i)) => label = format!("{label}, finger {}", i + 1),
-            _ => label = format!("{label}[{index}]"),
+    let mut key = "";
+    for segment in path_segments(path).unwrap_or_default() {
+        match segment {
+            Segment::Key(k) => key = k,
+            Segment::Index(i) if key == "fingers" => label = format!("{label}, finger {}", i + 1),
+            Segment::Index(i) => label = format!("{label}[{i}]"),
         }
-        rest = &rest[close + 1..];
     }
     if unit.is_empty() { label } else { format!("{label} [{unit}]") }
 }
@@ -217,19 +226,34 @@ pub fn fields_markdown_table() -> String {
     s
 }
 
-/// `path` with every `[i]` removed.
-fn without_indices(path: &str) -> String {
-    let mut bare = String::with_capacity(path.len());
-    let mut depth = 0usize;
-    for c in path.chars() {
-        match c {
-            '[' => depth += 1,
-            ']' => depth = depth.saturating_sub(1),
-            c if depth == 0 => bare.push(c),
-            _ => {}
+/// One step of a field path: a table's key or an array's index.
+pub(crate) enum Segment<'a> {
+    Key(&'a str),
+    Index(usize),
+}
+
+/// `a.b[2].c` → `a`, `b`, `2`, `c`.
+pub(crate) fn path_segments(path: &str) -> Result<Vec<Segment<'_>>, String> {
+    let bad = || {
+        format!("{}: not a field path like control.attitude_gain or fingers[0].depth", quoted(path))
+    };
+    let mut out = Vec::new();
+    for part in path.split('.') {
+        let (key, mut rest) = part.split_once('[').map_or((part, ""), |(k, r)| (k, r));
+        if key.is_empty() || !key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
+            return Err(bad());
+        }
+        out.push(Segment::Key(key));
+        while !rest.is_empty() {
+            let (index, after) = rest.split_once(']').ok_or_else(bad)?;
+            out.push(Segment::Index(index.parse().map_err(|_| bad())?));
+            rest = after.strip_prefix('[').unwrap_or(after);
+            if !after.is_empty() && !after.starts_with('[') {
+                return Err(bad());
+            }
         }
     }
-    bare
+    Ok(out)
 }
 
 #[cfg(test)]
@@ -263,25 +287,6 @@ mod tests {
         for (k, f) in FIELDS.iter().enumerate() {
             assert!(!f.path.contains('['), "{}", f.path);
             assert!(FIELDS[..k].iter().all(|g| g.path != f.path), "{} twice", f.path);
-        }
-    }
-
-    /// The number paths of `value` under `path`, array entries and tables included.
-    fn number_paths(path: &str, value: &toml::Value, out: &mut Vec<String>) {
-        match value {
-            toml::Value::Float(_) | toml::Value::Integer(_) => out.push(path.to_string()),
-            toml::Value::Array(items) => {
-                for (i, item) in items.iter().enumerate() {
-                    number_paths(&format!("{path}[{i}]"), item, out);
-                }
-            }
-            toml::Value::Table(table) => {
-                for (key, value) in table {
-                    let sub = if path.is_empty() { key.clone() } else { format!("{path}.{key}") };
-                    number_paths(&sub, value, out);
-                }
-            }
-            _ => {}
         }
     }
 
@@ -427,8 +432,11 @@ mod tests {
                     torque: [0.0, 0.0, 0.1],
                 }],
             };
-            let value = toml::Value::try_from(&file).unwrap();
-            number_paths("", &value, &mut paths);
+            let table = toml::Table::try_from(&file).unwrap();
+            let Ok(()) = crate::limits::for_each_number(&table, &mut |path, _| {
+                paths.push(path.to_string());
+                Ok::<(), std::convert::Infallible>(())
+            });
         }
         let missing: Vec<&String> = paths.iter().filter(|p| field_of(p).is_none()).collect();
         assert!(missing.is_empty(), "numbers without an entry in FIELDS: {missing:?}");

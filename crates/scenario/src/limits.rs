@@ -11,36 +11,42 @@ use crate::fields::field_of;
 /// `(field path, reason)`, e.g. `("object.mass", "1e300 is out of range (|x| ≤ 1e6)")`. A
 /// path that is no field (the schema refuses it next) need only be finite.
 pub(crate) fn check(table: &toml::Table) -> Result<(), (String, String)> {
-    for (key, value) in table {
-        check_value(key, value)?;
-    }
-    Ok(())
+    for_each_number(table, &mut |path, x| {
+        if !x.is_finite() {
+            return Err((path.to_string(), format!("{} is not a finite number", Num(x))));
+        }
+        match field_of(path).and_then(|(field, _)| field.max) {
+            Some(max) if x.abs() > max => {
+                Err((path.to_string(), format!("{} is out of range (|x| ≤ {max:e})", Num(x))))
+            }
+            _ => Ok(()),
+        }
+    })
 }
 
-fn check_value(path: &str, value: &toml::Value) -> Result<(), (String, String)> {
-    let x = match value {
-        toml::Value::Float(x) => *x,
-        toml::Value::Integer(i) => *i as f64,
-        toml::Value::Array(items) => {
-            for (i, item) in items.iter().enumerate() {
-                check_value(&format!("{path}[{i}]"), item)?;
-            }
-            return Ok(());
-        }
+/// Calls `f(path, x)` for every number of `table` (an integer as its value), by its field
+/// path (`fingers[1].radius`, `robot.gravity[2]`), in order, until `f` returns an error.
+pub(crate) fn for_each_number<E>(
+    table: &toml::Table,
+    f: &mut impl FnMut(&str, f64) -> Result<(), E>,
+) -> Result<(), E> {
+    table.iter().try_for_each(|(key, value)| visit(key, value, f))
+}
+
+fn visit<E>(
+    path: &str,
+    value: &toml::Value,
+    f: &mut impl FnMut(&str, f64) -> Result<(), E>,
+) -> Result<(), E> {
+    match value {
+        toml::Value::Float(x) => f(path, *x),
+        toml::Value::Integer(i) => f(path, *i as f64),
+        toml::Value::Array(items) => items
+            .iter()
+            .enumerate()
+            .try_for_each(|(i, item)| visit(&format!("{path}[{i}]"), item, f)),
         toml::Value::Table(table) => {
-            for (key, value) in table {
-                check_value(&format!("{path}.{key}"), value)?;
-            }
-            return Ok(());
-        }
-        _ => return Ok(()),
-    };
-    if !x.is_finite() {
-        return Err((path.to_string(), format!("{} is not a finite number", Num(x))));
-    }
-    match field_of(path).and_then(|(field, _)| field.max) {
-        Some(max) if x.abs() > max => {
-            Err((path.to_string(), format!("{} is out of range (|x| ≤ {max:e})", Num(x))))
+            table.iter().try_for_each(|(key, value)| visit(&format!("{path}.{key}"), value, f))
         }
         _ => Ok(()),
     }

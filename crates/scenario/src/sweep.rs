@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use softgrasp_message::{Num, one_line, quoted};
 
 use crate::exact::exact_option;
+use crate::fields::{Segment, path_segments};
 use crate::run::SettlingProblem;
 use crate::{Record, Scenario, ScenarioError, Settled, Stop, run_settled, settle};
 use softgrasp_sim::SimError;
@@ -692,40 +693,11 @@ pub fn apply(
     }
 }
 
-enum Segment<'a> {
-    Key(&'a str),
-    Index(usize),
-}
-
 fn first_key(path: &str) -> Result<&str, String> {
     match path_segments(path)?.first() {
         Some(Segment::Key(k)) => Ok(k),
         _ => Err(format!("{}: a field path starts with a name", quoted(path))),
     }
-}
-
-/// `a.b[2].c` → `a`, `b`, `2`, `c`.
-fn path_segments(path: &str) -> Result<Vec<Segment<'_>>, String> {
-    let bad = || {
-        format!("{}: not a field path like control.attitude_gain or fingers[0].depth", quoted(path))
-    };
-    let mut out = Vec::new();
-    for part in path.split('.') {
-        let (key, mut rest) = part.split_once('[').map_or((part, ""), |(k, r)| (k, r));
-        if key.is_empty() || !key.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
-            return Err(bad());
-        }
-        out.push(Segment::Key(key));
-        while !rest.is_empty() {
-            let (index, after) = rest.split_once(']').ok_or_else(bad)?;
-            out.push(Segment::Index(index.parse().map_err(|_| bad())?));
-            rest = after.strip_prefix('[').unwrap_or(after);
-            if !after.is_empty() && !after.starts_with('[') {
-                return Err(bad());
-            }
-        }
-    }
-    Ok(out)
 }
 
 #[cfg(test)]
