@@ -233,7 +233,7 @@ fn run_dir_files(path: &Path, work: &Path) -> Result<Vec<(&'static str, String)>
     let mut outcome = softgrasp_scenario::run(&scenario, duration, record, &|| false, |_| {
         ControlFlow::Continue(())
     });
-    outcome.record.finish()?;
+    outcome.record.finish().map_err(|e| e.to_string())?;
     let summary = Summary::new(&scenario, &outcome, 0.0);
     softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)?;
     dir.commit(true)?;

@@ -152,7 +152,7 @@ fn closed_loop(path: &Path, json: bool) -> Result<(), String> {
                 ControlFlow::Continue(())
             });
         // Until the writer thread has written every row.
-        outcome.record.finish()?;
+        outcome.record.finish().map_err(|e| e.to_string())?;
         runs.push(clock.elapsed().as_secs_f64());
         black_box(outcome.record.len());
         let clock = Instant::now();

@@ -4,7 +4,9 @@
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_contact::FingertipKinematics;
 
-use crate::{ControlError, PaperController};
+use softgrasp_record::ColumnGroup;
+
+use crate::{ControlError, PlantState};
 
 /// What a controller may see at time `t`: the joint state, the fingertip kinematics and the
 /// measured object attitude. Nothing about the object's mass, shape, position or contact
@@ -45,7 +47,7 @@ pub struct EnergyTerms {
 /// Only [`Controller::torques`] is required. The other methods feed the diagnostics, with
 /// defaults that suit any controller: no stored potential (the energy `E` is then kinetic,
 /// elastic and gravitational only, and the controller's power `q̇ᵀu` enters the balance as
-/// [`EnergyTerms::other`]), no desired attitude, and not the paper's law.
+/// [`EnergyTerms::other`]), no desired attitude, and no diagnostic columns of its own.
 pub trait Controller {
     /// Writes the joint torques `u` (length n) for `input`.
     fn torques(&mut self, input: &ControlInput<'_>, u: &mut [f64]) -> Result<(), ControlError>;
@@ -70,9 +72,19 @@ pub trait Controller {
         None
     }
 
-    /// The paper's law, when this controller is it (or wraps it): the nominal external forces
-    /// of eqs. (35)-(38) are defined in its gains.
-    fn paper(&self) -> Option<&PaperController> {
-        None
+    /// The record's columns this controller adds (its diagnostics), in record order; none
+    /// unless it declares some. Each group's [`ColumnGroup::presence`] is
+    /// [`Presence::Controller`](softgrasp_record::Presence::Controller).
+    fn diagnostic_columns(&self) -> &[ColumnGroup] {
+        &[]
+    }
+
+    /// Writes the values of [`Controller::diagnostic_columns`] at `plant` into `out`, one per
+    /// column name in order (`out.len()` is their count for the plant's joints and fingers).
+    /// Called for every recorded row, never for the torques: the diagnostics may read the
+    /// true state and the contact forces. Must not allocate (a run's rows allocate nothing).
+    fn diagnostics(&self, plant: &PlantState<'_>, out: &mut [f64]) {
+        let _ = plant;
+        out.fill(f64::NAN);
     }
 }

@@ -6,7 +6,10 @@
 //! into joint torques. It never sees the object's mass, shape, position or contact forces.
 //! Its optional [`Controller::energy`] tells the simulator's energy balance which potentials it
 //! stores and which power it dissipates; a controller that declares nothing still gets an exact
-//! balance, with its power `q̇ᵀu` as an input.
+//! balance, with its power `q̇ᵀu` as an input. Its optional [`Controller::diagnostic_columns`]
+//! and [`Controller::diagnostics`] add columns of its own to the record, computed at each
+//! row from the [`PlantState`] (the true state and contact forces, which its torques never
+//! see): the simulator and the record know controllers by this trait alone.
 //!
 //! [`PaperController`] is the paper's law `u = u_s + u_o`:
 //! - stable grasping (eqs. 16-17): `u_s = A_s Σ_j J_0jᵀ (x_d - x_0j) - C q̇`,
@@ -14,7 +17,8 @@
 //! - attitude regulation (eq. 18): `u_o = K_o Σ_j J_Ωjᵀ Σ_k (r_k × r_kd)`,
 //!   with `Σ_k r_k × r_kd = -B` of eq. (23).
 //!
-//! Its three terms (grasp, damping, attitude) live in separate buffers and can be switched off
+//! Its diagnostic columns ([`PAPER_COLUMNS`]) are the nominal external forces `Δλ_∞` of eqs.
+//! (35)-(38), computed two ways. Its three terms (grasp, damping, attitude) live in separate buffers and can be switched off
 //! with [`Terms`]. The potentials [`grasp_potential`] `V_s` and [`attitude_potential`] `V_o`, and
 //! the coupling power [`attitude_coupling_power`] `D`, serve the energy identity of the model
 //! notes §5: the grasping part of `u_s` is `-∂V_s/∂q`, and `q̇ᵀ u_o = -dV_o/dt - D`.
@@ -52,19 +56,25 @@
 
 mod controller;
 mod error;
+mod nominal;
 mod paper;
+mod plant;
 mod potentials;
 mod trajectory;
 
 pub use controller::{ControlInput, Controller, EnergyTerms};
 pub use error::ControlError;
 pub use nalgebra;
+pub use nominal::{DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DL_MISMATCH, PAPER_COLUMNS};
 pub use paper::{PaperController, PaperGains, Potentials, Terms};
+pub use plant::PlantState;
 pub use potentials::{
     attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
 };
 /// The fingertips' kinematics a [`ControlInput`] carries (from softgrasp-contact).
 pub use softgrasp_contact::FingertipKinematics;
+/// The record's column groups a controller declares (from softgrasp-record).
+pub use softgrasp_record::ColumnGroup;
 pub use trajectory::{AttitudeTrajectory, MAX_WAYPOINT_RATE, MAX_WAYPOINT_TURN};
 
 /// The README example, compiled and run as a doctest.

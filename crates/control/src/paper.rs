@@ -2,10 +2,12 @@
 
 use nalgebra::{DVector, Matrix3, Vector3};
 use softgrasp_contact::FingertipKinematics;
+use softgrasp_record::ColumnGroup;
 use softgrasp_spatial::so3::{attitude_error, is_rotation};
 
+use crate::nominal::{PAPER_COLUMNS, nominal_forces};
 use crate::{
-    AttitudeTrajectory, ControlError, ControlInput, Controller, EnergyTerms,
+    AttitudeTrajectory, ControlError, ControlInput, Controller, EnergyTerms, PlantState,
     attitude_coupling_power, attitude_potential, fingertip_centroid, grasp_gain, grasp_potential,
 };
 
@@ -329,7 +331,12 @@ impl Controller for PaperController {
         Some(self.desired(t).0)
     }
 
-    fn paper(&self) -> Option<&PaperController> {
-        Some(self)
+    /// `Δλ_q`, `Δλ_x`, `Δλ_ω` of eqs. (35)-(38) and their mismatch ([`PAPER_COLUMNS`]).
+    fn diagnostic_columns(&self) -> &[ColumnGroup] {
+        PAPER_COLUMNS
+    }
+
+    fn diagnostics(&self, plant: &PlantState<'_>, out: &mut [f64]) {
+        nominal_forces(self, plant, out);
     }
 }

@@ -51,15 +51,7 @@ pub use output::{
     INTERRUPTED_SUFFIX, MARKER, REPLAY, RESOLVED, RunDir, RunLock, SUMMARY, SWEEP_CSV, SWEEP_JSON,
     TIMESERIES, pretty_json, write_run_files, write_timeseries,
 };
-pub use record::{
-    ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, COMPENSATION, CONSTRAINT_RESIDUAL,
-    ColumnGroup, DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X, DESIRED_ATTITUDE,
-    DISTURBANCE_FORCE, DISTURBANCE_POWER, DISTURBANCE_TORQUE, DL_MISMATCH, ENERGY, FORCE,
-    FRICTION_NEEDED, JOINT_DISSIPATION, JOINT_POSITION, JOINT_VELOCITY, MEASURED_ATTITUDE,
-    NORMAL_DISSIPATION, OBJECT_VELOCITY, OTHER_POWER, PENETRATION, POWER_RESIDUAL, Presence,
-    Record, Repeat, RowStats, SENSOR_ERROR, SLIP_MARGIN, SlipEvent, TIME, TWIST_DISSIPATION,
-    format_number, markdown_table,
-};
+pub use record::{Record, RowStats, SlipEvent};
 pub use run::{Phase, RunOutcome, Settled, Stop, run, run_settled, run_settled_with, settle};
 pub use summary::{
     ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary, resolved,

@@ -311,7 +311,7 @@ pub fn write_timeseries(record: &Record, out: impl Write) -> Result<(), String> 
     let values = record.values().ok_or("a streamed record has no rows in memory")?;
     let mut text = String::new();
     for row in values.chunks(record.width().max(1)) {
-        crate::record::write_number_row(&mut writer, row, &mut text).map_err(|e| fail(&e))?;
+        softgrasp_record::write_number_row(&mut writer, row, &mut text).map_err(|e| fail(&e))?;
     }
     writer.flush().map_err(|e| fail(&e))
 }
@@ -542,7 +542,7 @@ mod tests {
         let mut outcome =
             crate::run(&scenario, 10.0, record, &|| false, |_| ControlFlow::Continue(()));
         let error = outcome.record.finish().unwrap_err();
-        assert!(error.contains("no space left on device"), "{error}");
+        assert!(error.0.contains("no space left on device"), "{error}");
         assert_eq!(outcome.record.finish(), Err(error), "the same outcome when asked again");
         assert!(outcome.record.failed());
         // 1001 rows if it had gone on to the end.

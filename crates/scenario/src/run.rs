@@ -252,7 +252,7 @@ pub fn run_settled_with<C: Controller>(
                 t,
                 &mut diag,
             );
-            record.push(sim.controller(), state, ws, &diag);
+            record.push(sim.system(), sim.controller(), state, ws, &diag);
             rows_done = (t / interval + 1e-9).floor() as usize + 1;
             if slipped.is_some() {
                 return ControlFlow::Break(());

@@ -452,8 +452,8 @@ impl Sweep {
         row.initial_energy = stats.first_energy.unwrap_or(nan);
         row.final_energy = stats.last_energy.unwrap_or(nan);
         row.simulated_time = stats.last_t.unwrap_or(0.0);
-        if let Some(errors) = outcome.record.column(crate::record::ATTITUDE_ERROR.key) {
-            let t = outcome.record.column(crate::record::TIME.key).into_iter().flatten();
+        if let Some(errors) = outcome.record.column(softgrasp_record::ATTITUDE_ERROR.key) {
+            let t = outcome.record.column(softgrasp_record::TIME.key).into_iter().flatten();
             // The last time above the tolerance, and the row after it.
             let mut below_since = None;
             for (t, e) in t.zip(errors) {
@@ -538,7 +538,7 @@ pub fn shard(k: usize, n: usize, runs: usize) -> std::ops::Range<usize> {
 
 /// One row of `sweep.csv`: numbers as the record writes them.
 pub fn csv_fields(row: &SweepRow) -> Vec<String> {
-    let num = |x: f64| crate::format_number(x);
+    let num = |x: f64| softgrasp_record::format_number(x);
     let mut f = vec![row.index.to_string()];
     f.extend(row.values.iter().map(|x| num(*x)));
     f.push(row.outcome.label());

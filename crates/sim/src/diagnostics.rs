@@ -1,7 +1,8 @@
-//! Energy, dissipation and nominal external forces at a state (eqs. 25-38, docs/model.md §5).
+//! Energy, dissipation and friction at a state (eqs. 25-30, docs/model.md §5), and the plant
+//! state a controller's diagnostics read.
 
 use nalgebra::DVector;
-use softgrasp_control::{ControlInput, Controller, EnergyTerms, PaperController};
+use softgrasp_control::{ControlInput, Controller, EnergyTerms, PlantState};
 
 use crate::{SimError, State, System, Workspace, evaluate};
 
@@ -42,31 +43,12 @@ pub struct Diagnostics {
     pub friction_ratio: Vec<f64>,
     /// `μ_i f_i - |(λ_iX, λ_iZ)|` per finger, N (empty without friction coefficients).
     pub slip_margin: Vec<f64>,
-    /// Nominal external forces (eqs. 35-38), for the paper's law only.
-    pub nominal_forces: Option<NominalForces>,
     /// Constraint residual `|A v|`.
     pub constraint_residual: f64,
     /// Attitude error angle `|log(R R_dᵀ)|` (rad), for a controller with a desired attitude.
     pub attitude_error: Option<f64>,
     /// Scratch `M v`.
     scratch: DVector<f64>,
-}
-
-/// `Δλ_∞ = (Δλ_q, Δλ_x, Δλ_ω)` (n+6) of eqs. (35)-(38) two ways.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NominalForces {
-    /// From eqs. (36)-(38) as printed, with docs/model.md errata 1-2.
-    pub printed: DVector<f64>,
-    /// `-(M v̇ + h + blockdiag(C, 0, 0) v + Σ ∂T_i/∂v)` from the computed accelerations (model
-    /// notes §5).
-    pub dynamics: DVector<f64>,
-}
-
-impl NominalForces {
-    /// `|printed - dynamics|∞`.
-    pub fn mismatch(&self) -> f64 {
-        self.printed.iter().zip(&self.dynamics).map(|(a, b)| (a - b).abs()).fold(0.0, f64::max)
-    }
 }
 
 impl Diagnostics {
@@ -88,10 +70,6 @@ impl Diagnostics {
             energy_rate: 0.0,
             friction_ratio: vec![0.0; system.n_fingers()],
             slip_margin: vec![0.0; system.friction().map_or(0, <[f64]>::len)],
-            nominal_forces: controller.paper().map(|_| NominalForces {
-                printed: DVector::zeros(nv),
-                dynamics: DVector::zeros(nv),
-            }),
             constraint_residual: 0.0,
             attitude_error: controller.desired_attitude(0.0).map(|_| 0.0),
             scratch: DVector::zeros(nv),
@@ -199,78 +177,39 @@ pub fn compute_diagnostics<C: Controller + ?Sized>(
 ) {
     compute_energy(system, ws, controller, state, t, out);
     compute_friction(system, ws, out);
-    if let (Some(paper), Some(forces)) = (controller.paper(), out.nominal_forces.as_mut()) {
-        nominal_forces(system, ws, paper, (state, t), forces, &mut out.scratch);
-    }
     out.constraint_residual = ws.constraint_velocity.norm();
     out.attitude_error = controller
         .desired_attitude(t)
         .map(|r_d| softgrasp_spatial::so3::log(&(state.R_WO * r_d.transpose())).norm());
 }
 
-/// `Δλ_∞` of the paper's law two ways (eqs. 35-38, docs/model.md §5).
-fn nominal_forces(
+/// The plant at `state` for a controller's [`Controller::diagnostics`], from a workspace that
+/// [`evaluate`] has just filled there; `inertial_force` (n + 6) receives `M v̇`. Allocates
+/// nothing.
+pub fn plant_state<'a>(
     system: &System,
-    ws: &Workspace,
-    paper: &PaperController,
-    (state, t): (&State, f64),
-    out: &mut NominalForces,
-    scratch: &mut DVector<f64>,
-) {
+    ws: &'a Workspace,
+    state: &'a State,
+    t: f64,
+    inertial_force: &'a mut DVector<f64>,
+) -> PlantState<'a> {
     let n = system.n_joints();
-    let nv = n + 6;
-    let gains = paper.gains();
-    // A term switched off contributes nothing: its gain is zero in eqs. (23), (36)-(38).
-    let terms = paper.terms();
-    let a_s = if terms.grasp { paper.grasp_gain() } else { 0.0 };
-    let k_o = if terms.attitude { gains.attitude_gain } else { 0.0 };
-    let damping_on = terms.damping;
-    let tips = ws.fingertips.as_slice();
-    let x_d = softgrasp_control::fingertip_centroid(tips);
-    let b = -softgrasp_spatial::so3::attitude_error(&state.R_WO, &paper.desired(t).0);
-
-    // Δλ from the dynamics: -(M v̇ + h + C̃ v + Σ ∂T/∂v).
-    ws.mass_product(system.contact().object().mass(), &ws.accel, scratch);
-    for c in 0..nv {
-        let damping = if c < n && damping_on { gains.joint_damping[c] * state.v[c] } else { 0.0 };
-        out.dynamics[c] =
-            -(scratch[c] + ws.bias[c] + damping + ws.contact.twist_generalized_force[c]);
-    }
-
-    // Δλ from eqs. (36)-(38) with Δf_i, Δλ_iX, Δλ_iZ of eq. (23) (docs/model.md errata 1, 2).
-    let dl = &mut out.printed;
-    dl.fill(0.0);
-    for (i, (tip, c)) in ws.fingertips.iter().zip(&ws.contact.contacts).enumerate() {
-        let (cx, cy, cz) = (
-            c.frame_W.column(0).into_owned(),
-            c.frame_W.column(1).into_owned(),
-            c.frame_W.column(2).into_owned(),
-        );
-        let d = x_d - tip.p_W;
-        let k_dr = k_o / c.delta_r;
-        let df = c.normal_force - a_s * cy.dot(&d);
-        let dlx = ws.lambda[2 * i] + a_s * cx.dot(&d) + k_dr * cz.dot(&b);
-        let dlz = ws.lambda[2 * i + 1] + a_s * cz.dot(&d) - k_dr * cx.dot(&b);
-        // X_iᵀ Δλ_iX + Z_iᵀ Δλ_iZ over all of (q, x, ω).
-        let a = &ws.contact.constraint_rows;
-        for col in 0..nv {
-            dl[col] += a[(2 * i, col)] * dlx + a[(2 * i + 1, col)] * dlz;
-        }
-        let b_x_cy = b.cross(&cy);
-        let mut dq = dl.rows_mut(0, n);
-        // (36): J_0ᵀ C_Y Δf + A J_Ωᵀ (x_i - x_0i) × (x_d - x_0i)
-        //       + K_o (C_Yᵀ B) J_Ωᵀ C_Y - (K_o/Δr) J_0ᵀ (B × C_Y).
-        dq.gemv_tr(1.0, &tip.jacobian_linear, &(cy * df - b_x_cy * k_dr), 1.0);
-        let w = (cy * c.delta_r).cross(&d) * a_s + cy * (k_o * cy.dot(&b));
-        dq.gemv_tr(1.0, &tip.jacobian_angular, &w, 1.0);
-        // (37): -Δf C_Y - (A (x_d - x_0i) - (K_o/Δr) B × C_Y).
-        let push = d * a_s - b_x_cy * k_dr;
-        let dx = -cy * df - push;
-        // (38): -(C_Y × (x - x_0i)) Δf + (x - x_i) × (A (x_d - x_0i) - (K_o/Δr) B × C_Y).
-        let dw = -cy.cross(&(state.p_WO - tip.p_W)) * df + (state.p_WO - c.point_W).cross(&push);
-        for k in 0..3 {
-            dl[n + k] += dx[k];
-            dl[n + 3 + k] += dw[k];
-        }
+    ws.mass_product(system.contact().object().mass(), &ws.accel, inertial_force);
+    PlantState {
+        input: ControlInput {
+            t,
+            q: &state.q.as_slice()[..n],
+            q_dot: &state.v.as_slice()[..n],
+            fingertips: &ws.fingertips,
+            R_WO: ws.measured_attitude,
+        },
+        u: ws.control.as_slice(),
+        v: &state.v,
+        p_WO: state.p_WO,
+        R_WO: state.R_WO,
+        lambda: &ws.lambda,
+        contact: &ws.contact,
+        inertial_force,
+        bias: &ws.bias,
     }
 }

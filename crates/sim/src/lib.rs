@@ -19,8 +19,9 @@
 //!   [`ROS34PW2`] on the group (`R ← exp(θ) R`, `θ` from [`dexp_inv`], stage by stage;
 //!   [`Integration`]). Allocates nothing per step.
 //! - [`diagnostics`]: `E = ½vᵀMv + V_c + P` (`V_c` the controller's potentials), every
-//!   dissipation term, the exact power balance, `Δλ` from eqs. (36)-(38) and from the
-//!   accelerations (the paper's law), `|A v|`, attitude error.
+//!   dissipation term, the exact power balance, `|A v|`, attitude error; [`plant_state`],
+//!   what a controller's own diagnostic columns read (`Δλ` of eqs. 36-38 for the paper's
+//!   law).
 //! - Local stability by linearization: [`find_equilibrium`] (a rest state, minimum-norm
 //!   Gauss-Newton, with the dimension of its family of equilibria), [`linearize()`] /
 //!   [`linearize_checked`] (the closed-loop Jacobian in the integrators' local coordinates, by
@@ -93,7 +94,7 @@ mod state;
 mod system;
 
 pub use diagnostics::{
-    Diagnostics, NominalForces, compute_diagnostics, compute_energy, compute_friction, diagnostics,
+    Diagnostics, compute_diagnostics, compute_energy, compute_friction, diagnostics, plant_state,
 };
 pub use dynamics::{Workspace, evaluate};
 pub use error::{Fault, KktBlock, SimError};

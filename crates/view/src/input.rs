@@ -8,10 +8,11 @@ use crate::{
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 use softgrasp_multibody::{MAX_URDF_BYTES, Model};
-use softgrasp_scenario::{
+use softgrasp_record::{
     ATTITUDE, ATTITUDE_ERROR, COLUMNS, ColumnGroup, DESIRED_ATTITUDE, ENERGY, FORCE,
-    JOINT_POSITION, PENETRATION, ScenarioFile, Summary, TIME, read_input,
+    JOINT_POSITION, PENETRATION, TIME,
 };
+use softgrasp_scenario::{ScenarioFile, Summary, read_input};
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 

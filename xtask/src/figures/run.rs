@@ -1,16 +1,17 @@
 //! The figures of one run's `timeseries.csv` (`docs/outputs.md`): the paper's Figs. 6–10, the
 //! energy balance, the attitude error and the fingertip forces. Columns are found through the
-//! record's column table (`softgrasp_scenario::COLUMNS`); a figure whose optional columns the
-//! controller does not write (no desired attitude, not the paper's law) is left out.
+//! record's column table (`softgrasp_record::COLUMNS`, with the paper's law's own columns);
+//! a figure whose optional columns the controller does not write (no desired attitude, not
+//! the paper's law) is left out.
 
 use std::ops::Range;
 use std::path::{Path, PathBuf};
 
-use softgrasp_scenario::{
-    ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, ColumnGroup, DELTA_LAMBDA_Q, DELTA_LAMBDA_W,
-    DELTA_LAMBDA_X, DESIRED_ATTITUDE, ENERGY, FORCE, JOINT_DISSIPATION, JOINT_POSITION,
-    JOINT_VELOCITY, NORMAL_DISSIPATION, OBJECT_VELOCITY, OTHER_POWER, PENETRATION, Presence, TIME,
-    TWIST_DISSIPATION,
+use softgrasp_control::{DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X};
+use softgrasp_record::{
+    ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, ColumnGroup, DESIRED_ATTITUDE, ENERGY, FORCE,
+    JOINT_DISSIPATION, JOINT_POSITION, JOINT_VELOCITY, NORMAL_DISSIPATION, OBJECT_VELOCITY,
+    OTHER_POWER, PENETRATION, Presence, TIME, TWIST_DISSIPATION,
 };
 
 use super::canvas;
@@ -218,7 +219,8 @@ pub fn plot_run(
 
 #[cfg(test)]
 pub(crate) mod tests {
-    use softgrasp_scenario::COLUMNS;
+    use softgrasp_control::PAPER_COLUMNS;
+    use softgrasp_record::record_groups;
 
     use super::*;
     use crate::figures::font;
@@ -228,7 +230,7 @@ pub(crate) mod tests {
 
     /// Every column the record writes, in its order, for these joints and fingers.
     pub(crate) fn header() -> Vec<String> {
-        COLUMNS.iter().flat_map(|g| g.names(&JOINTS, FINGERS)).collect()
+        record_groups(PAPER_COLUMNS).flat_map(|g| g.names(&JOINTS, FINGERS)).collect()
     }
 
     /// A rotation about z converging to the identity, an attitude error spanning sixteen
@@ -428,12 +430,11 @@ pub(crate) mod tests {
     fn figures_of_absent_optional_columns_are_left_out() {
         let cases = [
             (Presence::DesiredAttitude, ["fig6_attitude", "attitude_error"]),
-            (Presence::NominalForces, ["fig7_delta_lambda_q", "fig8_delta_lambda_x_w"]),
+            (Presence::Controller, ["fig7_delta_lambda_q", "fig8_delta_lambda_x_w"]),
         ];
         for (absent, skipped) in cases {
             let dir = temp_dir(&format!("absent-{absent:?}"));
-            let header: Vec<String> = COLUMNS
-                .iter()
+            let header: Vec<String> = record_groups(PAPER_COLUMNS)
                 .filter(|g| g.presence != absent)
                 .flat_map(|g| g.names(&JOINTS, FINGERS))
                 .collect();

@@ -4,12 +4,13 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use softgrasp_control::{DELTA_LAMBDA_Q, DELTA_LAMBDA_W, DELTA_LAMBDA_X};
 use softgrasp_multibody::Model;
-use softgrasp_scenario::{
-    ANGULAR_VELOCITY, ATTITUDE_ERROR, CONSTRAINT_RESIDUAL, DELTA_LAMBDA_Q, DELTA_LAMBDA_W,
-    DELTA_LAMBDA_X, JOINT_DISSIPATION, JOINT_VELOCITY, NORMAL_DISSIPATION, OBJECT_VELOCITY,
-    OTHER_POWER, SUMMARY, Scenario, Summary, TIME, TIMESERIES, TWIST_DISSIPATION,
+use softgrasp_record::{
+    ANGULAR_VELOCITY, ATTITUDE_ERROR, CONSTRAINT_RESIDUAL, JOINT_DISSIPATION, JOINT_VELOCITY,
+    NORMAL_DISSIPATION, OBJECT_VELOCITY, OTHER_POWER, TIME, TWIST_DISSIPATION,
 };
+use softgrasp_scenario::{SUMMARY, Scenario, Summary, TIMESERIES};
 
 use crate::figures::{self, Table};
 

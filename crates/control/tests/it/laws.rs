@@ -428,7 +428,7 @@ fn energy_terms_close_the_controller_power() {
         Plain.energy(&input, &u, &case.omega, &mut terms);
         assert_eq!((terms.energy, terms.dissipation), (0.0, 0.0));
         assert!((terms.other + 0.5 * case.qd.sum()).abs() < 1e-14);
-        assert!(Plain.desired_attitude(0.0).is_none() && Plain.paper().is_none());
+        assert!(Plain.desired_attitude(0.0).is_none() && Plain.diagnostic_columns().is_empty());
     }
     eprintln!("q̇ᵀu vs -dV/dt - dissipation - other: worst relative error {worst:.2e}");
     assert!(worst <= TOL);

@@ -13,7 +13,7 @@
 //! - with `K_o = 0`, `E` does not rise over any RK4 step of a kicked run, and ends below `E(0)`.
 
 use nalgebra::Vector3;
-use softgrasp_control::{AttitudeTrajectory, Controller, PaperController};
+use softgrasp_control::{AttitudeTrajectory, PaperController};
 use softgrasp_scenario::Scenario;
 use softgrasp_sim::{
     Diagnostics, Disturbance, Integration, Simulator, State, System, Workspace, compute_energy,
@@ -161,7 +161,7 @@ struct Balance {
     tracking_power: f64,
 }
 
-fn balance<C: Controller + Clone>(system: &System, controller: &C, state: &State) -> Balance {
+fn balance(system: &System, controller: &PaperController, state: &State) -> Balance {
     let energy_after = |h: f64| {
         let step = Integration::Rk4 { step: h.abs() };
         let mut sim =
@@ -177,11 +177,9 @@ fn balance<C: Controller + Clone>(system: &System, controller: &C, state: &State
     diagnostics(system, &mut ws, &mut c, state, 0.0, &mut d).unwrap();
     let constraint_power = ws.lambda.dot(&ws.constraint_velocity);
     let n = system.n_joints();
-    let tracking_power = c.paper().map_or(0.0, |p| {
-        let (r_d, omega_d) = p.desired(0.0);
-        let b = -so3::attitude_error(&state.R_WO, &r_d);
-        system.n_fingers() as f64 * p.gains().attitude_gain * omega_d.dot(&b)
-    });
+    let (r_d, omega_d) = c.desired(0.0);
+    let b = -so3::attitude_error(&state.R_WO, &r_d);
+    let tracking_power = system.n_fingers() as f64 * c.gains().attitude_gain * omega_d.dot(&b);
     Balance {
         fd,
         predicted: d.energy_rate - constraint_power,

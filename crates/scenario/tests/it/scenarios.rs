@@ -495,7 +495,9 @@ fn assert_docs_hold(file: &str, marker: &str, table: &str) {
 /// from the one column table the record is written from.
 #[test]
 fn the_docs_list_the_record_columns() {
-    assert_docs_hold("outputs.md", "columns", &softgrasp_scenario::markdown_table());
+    let table =
+        softgrasp_record::markdown_table("the paper's law", softgrasp_control::PAPER_COLUMNS);
+    assert_docs_hold("outputs.md", "columns", &table);
 }
 
 /// `docs/limits.md` lists the scenario's fields with their symbols, units and bounds as

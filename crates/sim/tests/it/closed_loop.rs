@@ -103,12 +103,17 @@ fn nominal_forces_match_the_equations_of_motion() {
         }
         let Some(state) = random_admissible_state(&mut s, &mut rng, 0.3) else { continue };
         s.diagnostics(&state, 0.0).unwrap();
-        let d = s.diag.nominal_forces.as_ref().expect("the paper's law has nominal forces");
+        // The law's diagnostic columns: Δλ (n + 6) from eqs. (36)-(38), then the mismatch.
+        let mut inertial_force = DVector::zeros(state.v.len());
+        let plant = softgrasp_sim::plant_state(&s.system, &s.ws, &state, 0.0, &mut inertial_force);
+        let mut out = vec![f64::NAN; state.v.len() + 1];
+        s.controller.diagnostics(&plant, &mut out);
+        let (printed, mismatch) = (&out[..state.v.len()], out[state.v.len()]);
         let f_max = s.ws.contact.contacts.iter().map(|c| c.normal_force.abs()).fold(0.0, f64::max);
-        let scale = d.dynamics.amax().max(f_max);
-        let rel = d.mismatch() / scale;
+        let scale = printed.iter().fold(f_max, |m, x| m.max(x.abs()));
+        let rel = mismatch / scale;
         worst = worst.max(rel);
-        assert!(rel < 1e-10, "Δλ mismatch {rel:e}\n{}\n{}", d.printed, d.dynamics);
+        assert!(rel < 1e-10, "Δλ mismatch {rel:e}: {printed:?}");
         checked += 1;
     }
     assert!(checked >= 30);
