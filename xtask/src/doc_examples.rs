@@ -10,8 +10,17 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The crates whose examples are checked: the libraries a user depends on.
-const CRATES: [&str; 8] =
-    ["spatial", "message", "multibody", "contact", "control", "sim", "scenario", "view"];
+const CRATES: [&str; 9] = [
+    "spatial",
+    "message",
+    "record",
+    "multibody",
+    "contact",
+    "control",
+    "sim",
+    "scenario",
+    "view",
+];
 
 /// Where a line of the crate docs is.
 enum Place {

@@ -2,7 +2,10 @@
 //! column table of `docs/outputs.md`, the figures' series and the viewer's plots.
 //!
 //! A controller adds groups of its own (its diagnostic columns); [`record_groups`] puts them in
-//! their place among the system's.
+//! their place among the system's; a run directory lists the groups it recorded in
+//! [`COLUMNS_FILE`].
+
+use serde::{Deserialize, Serialize};
 
 /// How a group of columns repeats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -89,11 +92,7 @@ impl ColumnGroup {
     /// The group's quantity with its unit, as a plot's title or axis reads it: `f [N]`,
     /// `attitude error [rad]`, `R` (no unit).
     pub fn title(&self) -> String {
-        if self.unit.is_empty() {
-            self.symbol.to_string()
-        } else {
-            format!("{} [{}]", self.symbol, self.unit)
-        }
+        title(self.symbol, self.unit)
     }
 
     /// The group's column names for these joints and `n_fingers` fingers.
@@ -113,6 +112,21 @@ impl ColumnGroup {
         }
     }
 
+    /// The group as recorded for these joints and `n_fingers` fingers, as a run directory's
+    /// [`COLUMNS_FILE`] lists it.
+    pub fn info(&self, joints: &[&str], n_fingers: usize) -> GroupInfo {
+        let columns = self.names(joints, n_fingers);
+        let labels = columns.iter().map(|c| self.label(&c[self.key.len()..])).collect();
+        GroupInfo {
+            key: self.key.to_string(),
+            symbol: self.symbol.to_string(),
+            unit: self.unit.to_string(),
+            meaning: self.meaning.to_string(),
+            columns,
+            labels,
+        }
+    }
+
     /// How the group's columns read in a column table (`q_<joint>` ×n).
     pub fn doc_names(&self) -> String {
         let k = self.key;
@@ -125,6 +139,41 @@ impl ColumnGroup {
             Repeat::PerFingerXZ => format!("`{k}X_<i>, {k}Z_<i>` ×N"),
         }
     }
+}
+
+/// The file of a run directory that lists its recorded groups, `{"groups": [GroupInfo, …]}`
+/// in record order: a reader titles and labels every column, a controller's own included,
+/// without the column table.
+pub const COLUMNS_FILE: &str = "columns.json";
+
+/// A recorded group of columns, as [`COLUMNS_FILE`] lists it.
+#[derive(Debug, Clone, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct GroupInfo {
+    /// [`ColumnGroup::key`].
+    pub key: String,
+    /// [`ColumnGroup::symbol`].
+    pub symbol: String,
+    /// [`ColumnGroup::unit`], empty for none.
+    pub unit: String,
+    /// [`ColumnGroup::meaning`].
+    pub meaning: String,
+    /// The group's column names in the CSV, in order.
+    pub columns: Vec<String>,
+    /// Each column in physical terms ([`ColumnGroup::label`]).
+    pub labels: Vec<String>,
+}
+
+impl GroupInfo {
+    /// The quantity with its unit, as [`ColumnGroup::title`] writes it.
+    pub fn title(&self) -> String {
+        title(&self.symbol, &self.unit)
+    }
+}
+
+/// `symbol [unit]`, or the symbol alone.
+fn title(symbol: &str, unit: &str) -> String {
+    if unit.is_empty() { symbol.to_string() } else { format!("{symbol} [{unit}]") }
 }
 
 /// The system's column groups, in record order; a controller's come before

@@ -16,6 +16,7 @@ use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
 use softgrasp_message::quoted;
+use softgrasp_record::COLUMNS_FILE;
 
 use crate::{Record, RunOutcome, Scenario, Summary};
 
@@ -35,7 +36,8 @@ pub const SWEEP_JSON: &str = "sweep.json";
 /// The replay `softgrasp view` writes into a run directory by default.
 pub const REPLAY: &str = "replay.html";
 /// The files softgrasp writes into an output directory: all a replaced one may hold.
-const WRITTEN: [&str; 7] = [MARKER, TIMESERIES, SUMMARY, RESOLVED, SWEEP_CSV, SWEEP_JSON, REPLAY];
+const WRITTEN: [&str; 8] =
+    [MARKER, TIMESERIES, SUMMARY, RESOLVED, COLUMNS_FILE, SWEEP_CSV, SWEEP_JSON, REPLAY];
 /// The suffix of an interrupted run's directory, beside the target.
 pub const INTERRUPTED_SUFFIX: &str = ".interrupted";
 
@@ -316,7 +318,7 @@ pub fn write_timeseries(record: &Record, out: impl Write) -> Result<(), String> 
     writer.flush().map_err(|e| fail(&e))
 }
 
-/// Writes `summary.json` and `scenario.resolved.json` of a run of `scenario` for `duration`
+/// Writes `summary.json`, `columns.json` and `scenario.resolved.json` of a run of `scenario` for `duration`
 /// seconds into `dir` (`docs/outputs.md`).
 pub fn write_run_files(
     dir: &RunDir,
@@ -326,6 +328,8 @@ pub fn write_run_files(
     duration: f64,
 ) -> Result<(), String> {
     dir.write(SUMMARY, &pretty_json(summary)?)?;
+    let groups = serde_json::json!({ "groups": outcome.record.groups() });
+    dir.write(COLUMNS_FILE, &pretty_json(&groups)?)?;
     let resolved = crate::resolved(scenario, &outcome.settled, duration, &dir.target);
     dir.write(RESOLVED, &pretty_json(&resolved)?)
 }

@@ -10,10 +10,10 @@ use softgrasp_control::Controller;
 use softgrasp_record::{
     ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COMPENSATION, CONSTRAINT_RESIDUAL, CsvStream,
     DESIRED_ATTITUDE, DISTURBANCE_FORCE, DISTURBANCE_POWER, DISTURBANCE_TORQUE, ENERGY, FORCE,
-    FRICTION_NEEDED, JOINT_DISSIPATION, JOINT_POSITION, JOINT_VELOCITY, MEASURED_ATTITUDE,
-    MULTIPLIERS, NORMAL_DISSIPATION, OBJECT_POSITION, OBJECT_VELOCITY, OTHER_POWER, PENETRATION,
-    POWER_RESIDUAL, Presence, SENSOR_ERROR, SLIP_MARGIN, TIME, TWIST_DISSIPATION, WriteError,
-    record_groups,
+    FRICTION_NEEDED, GroupInfo, JOINT_DISSIPATION, JOINT_POSITION, JOINT_VELOCITY,
+    MEASURED_ATTITUDE, MULTIPLIERS, NORMAL_DISSIPATION, OBJECT_POSITION, OBJECT_VELOCITY,
+    OTHER_POWER, PENETRATION, POWER_RESIDUAL, Presence, SENSOR_ERROR, SLIP_MARGIN, TIME,
+    TWIST_DISSIPATION, WriteError, record_groups,
 };
 use softgrasp_sim::{Diagnostics, State, System, Workspace};
 
@@ -144,6 +144,8 @@ pub struct SlipEvent {
 /// statistics.
 pub struct Record {
     header: Vec<String>,
+    /// The present groups, in record order.
+    groups: Vec<GroupInfo>,
     /// Where each present group's values come from, in record order.
     sources: Vec<Source>,
     /// Number of the controller's diagnostic columns.
@@ -195,10 +197,10 @@ impl Record {
             Presence::Disturbance => !system.disturbances().is_empty(),
         };
         let own = controller.diagnostic_columns();
-        let (mut header, mut sources) = (Vec::new(), Vec::new());
+        let (mut header, mut sources, mut groups) = (Vec::new(), Vec::new(), Vec::new());
         let (mut controller_width, mut mismatch_column) = (0, None);
         for g in record_groups(own) {
-            let names = g.names(&joints, system.n_fingers());
+            let info = g.info(&joints, system.n_fingers());
             // The controller's groups, wherever their presence says, are its to fill, in one
             // block; each system group has its values in VALUES (a test checks).
             if own.iter().any(|c| std::ptr::eq(c, g)) {
@@ -208,7 +210,7 @@ impl Record {
                 if g.key == softgrasp_control::DL_MISMATCH.key {
                     mismatch_column = Some(header.len());
                 }
-                controller_width += names.len();
+                controller_width += info.columns.len();
             } else if present(g.presence)
                 && let Some((_, values)) = VALUES.iter().find(|(key, _)| *key == g.key)
             {
@@ -216,11 +218,13 @@ impl Record {
             } else {
                 continue;
             }
-            header.extend(names);
+            header.extend(info.columns.iter().cloned());
+            groups.push(info);
         }
         Self {
             row: Vec::with_capacity(header.len()),
             header,
+            groups,
             sources,
             controller_width,
             mismatch_column,
@@ -236,6 +240,12 @@ impl Record {
     /// The column names.
     pub fn header(&self) -> &[String] {
         &self.header
+    }
+
+    /// The recorded groups, in record order, with their column names and labels (a run
+    /// directory's [`softgrasp_record::COLUMNS_FILE`]).
+    pub fn groups(&self) -> &[GroupInfo] {
+        &self.groups
     }
 
     /// Number of columns.

@@ -322,6 +322,35 @@ const plots = [
   { key: 'energy', canvas: $('plot-energy'), title: data.titles.energy, series: [[F.energy, 0x1d2733]] },
   { key: 'force', canvas: $('plot-force'), title: data.titles.force, series: data.fingertips.map((_, i) => [F.force.map((f) => f[i]), fingerColor(i)]) },
 ];
+// The plot of any recorded group, the reader's pick (a controller's own columns among them),
+// at its own times; each series in a colour of its own, named in the plot's title on hover.
+const SERIES_COLORS = [0x1f77b4, 0xd62728, 0x2ca02c, 0x9467bd, 0xff7f0e, 0x8c564b, 0xe377c2, 0x17becf, 0xbcbd22, 0x7f7f7f];
+const chosen = { key: 'chosen', canvas: $('plot-chosen'), title: '', t: data.choices.t, series: [] };
+plots.push(chosen);
+for (const [i, group] of data.choices.groups.entries()) {
+  const option = document.createElement('option');
+  option.value = String(i);
+  option.textContent = group.title;
+  option.dataset.key = group.key;
+  $('plot-choice').append(option);
+}
+function pick(i) {
+  const group = data.choices.groups[i];
+  if (!group) return;
+  chosen.title = group.title;
+  chosen.series = group.series.map((s, k) => [s, SERIES_COLORS[k % SERIES_COLORS.length]]);
+  chosen.canvas.title = group.labels.join(', ');
+}
+// The first group until the reader picks another (the URL's #plot=KEY picks one too).
+const wanted = new URLSearchParams(location.hash.slice(1)).get('plot');
+const initial = Math.max(0, data.choices.groups.findIndex((g) => g.key === wanted));
+$('plot-choice').value = String(initial);
+pick(initial);
+$('plot-choice').addEventListener('change', (e) => {
+  pick(Number(e.target.value));
+  drawPlot(chosen);
+  drawCursors();
+});
 const css = (c) => `#${c.toString(16).padStart(6, '0')}`;
 // The legend of the fingers' colours (f_i's lines, the fingertips' rims and contact dots).
 for (const [i, tip] of data.fingertips.entries()) {
@@ -385,7 +414,7 @@ function drawPlot(plot) {
   const y = (v) => y1 - ((v - lo) / (hi - lo)) * (y1 - y0);
   plot.x = x;
   plot.fromX = (px) => t0 + ((px - x0) / (x1 - x0)) * (tEnd - t0);
-  const yTicks = plot.log ? logTicks(lo, hi, y1 - y0) : linearTicks(lo, hi, y1 - y0, 24);
+  const yTicks = plot.log ? logTicks(lo, hi, y1 - y0) : linearTicks(lo, hi, y1 - y0, 18);
   const xTicks = linearTicks(t0, tEnd, x1 - x0, 60, ' s');
   plot.ticks = { y: yTicks.map(([, label]) => label), x: xTicks.map(([, label]) => label) };
   g.clearRect(0, 0, w, h);
@@ -420,12 +449,13 @@ function drawPlot(plot) {
     s.forEach((v, k) => {
       const u = scale(v);
       if (!Number.isFinite(u)) { drawing = false; return; }
-      if (drawing) g.lineTo(x(F.t[k]), y(u)); else g.moveTo(x(F.t[k]), y(u));
+      const tk = (plot.t || F.t)[k];
+      if (drawing) g.lineTo(x(tk), y(u)); else g.moveTo(x(tk), y(u));
       drawing = true;
     });
     g.stroke();
   }
-  if (!plot.series.length) g.fillText('(no desired attitude)', x0 + 8, h / 2);
+  if (!plot.series.length) g.fillText(plot.key === 'chosen' ? '(nothing recorded)' : '(no desired attitude)', x0 + 8, h / 2);
   plot.background = g.getImageData(0, 0, c.width, c.height);
 }
 function drawCursors() {
@@ -514,6 +544,9 @@ if (hash.has('test')) {
       body[`${plot.key}Ticks`] = plot.ticks.y.join(';');
       body[`${plot.key}TimeTicks`] = plot.ticks.x.join(';');
     }
+    // The chosen plot's quantity and the groups it offers.
+    body.chosenTitle = chosen.title;
+    body.choices = data.choices.groups.map((g) => g.key).join(';');
     const r = $('plot-force').getBoundingClientRect();
     body.forcePlotBox = [r.left, r.top, r.right, r.bottom].map(Math.round).join(',');
     body.status = window.replayErrors.length ? 'error' : 'ok';

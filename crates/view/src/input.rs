@@ -9,8 +9,8 @@ use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 use softgrasp_multibody::{MAX_URDF_BYTES, Model};
 use softgrasp_record::{
-    ATTITUDE, ATTITUDE_ERROR, COLUMNS, ColumnGroup, DESIRED_ATTITUDE, ENERGY, FORCE,
-    JOINT_POSITION, PENETRATION, TIME,
+    ATTITUDE, ATTITUDE_ERROR, COLUMNS, COLUMNS_FILE, ColumnGroup, DESIRED_ATTITUDE, ENERGY, FORCE,
+    GroupInfo, JOINT_POSITION, OBJECT_POSITION, PENETRATION, TIME,
 };
 use softgrasp_scenario::{ScenarioFile, Summary, read_input};
 use std::collections::HashMap;
@@ -31,6 +31,16 @@ pub struct Sample {
     /// `Δr_i`, fingertip centre to its face.
     pub delta_r: Vec<f64>,
     pub energy: f64,
+    /// Every column of the row, in the CSV's order (NaN where the text is not a number).
+    pub row: Vec<f64>,
+}
+
+/// A recorded group the page can plot: its names and labels, and its columns in the CSV.
+#[derive(Debug, Clone)]
+pub struct Plotted {
+    pub info: GroupInfo,
+    /// The group's columns' positions in a [`Sample::row`].
+    pub indices: Vec<usize>,
 }
 
 pub struct Run {
@@ -42,6 +52,8 @@ pub struct Run {
     pub model: Model,
     pub summary: Summary,
     pub samples: Vec<Sample>,
+    /// Every recorded group but time, in record order.
+    pub groups: Vec<Plotted>,
 }
 
 fn read_json(path: &Path) -> Result<Value, ViewError> {
@@ -92,9 +104,10 @@ impl Run {
             .map_err(|e| ViewError::new(&summary_path, format!("not a run summary: {e}")))?;
 
         let timeseries = dir.join(TIMESERIES);
-        let samples =
-            read_samples(&timeseries, &names, spec.fingers.len(), summary.simulated_time)?;
-        Ok(Run { name, spec, urdf, urdf_text, model, summary, samples })
+        let fingers = spec.fingers.len();
+        let (header, samples) = read_samples(&timeseries, &names, fingers, summary.simulated_time)?;
+        let groups = read_groups(dir, &header, &names, fingers)?;
+        Ok(Run { name, spec, urdf, urdf_text, model, summary, samples, groups })
     }
 
     /// The URDF as the page names it: its file name, no directory.
@@ -139,7 +152,7 @@ fn read_samples(
     joints: &[&str],
     fingers: usize,
     duration: f64,
-) -> Result<Vec<Sample>, ViewError> {
+) -> Result<(Vec<String>, Vec<Sample>), ViewError> {
     let err = |reason: String| ViewError::new(path, reason);
     let (file, _) = open_regular(path, MAX_RECORD_BYTES).map_err(err)?;
     let mut reader = csv::ReaderBuilder::new().has_headers(true).from_reader(Bounded::new(
@@ -149,13 +162,9 @@ fn read_samples(
     ));
     let header = reader.headers().map_err(|e| err(e.to_string()))?.clone();
     let columns = Columns { index: header.iter().enumerate().map(|(i, n)| (n, i)).collect() };
-    let position = COLUMNS
-        .iter()
-        .find(|g| g.key == "x_")
-        .ok_or_else(|| err("the record has no object position group".into()))?;
     let need = |g: &ColumnGroup| columns.group(g, joints, fingers).map_err(&err);
     let (t_col, q_cols, x_cols, r_cols) =
-        (need(&TIME)?, need(&JOINT_POSITION)?, need(position)?, need(&ATTITUDE)?);
+        (need(&TIME)?, need(&JOINT_POSITION)?, need(&OBJECT_POSITION)?, need(&ATTITUDE)?);
     let (f_cols, dr_cols, e_cols) = (need(&FORCE)?, need(&PENETRATION)?, need(&ENERGY)?);
     let rd_cols = columns.optional(&DESIRED_ATTITUDE, joints, fingers);
     let err_cols = columns.optional(&ATTITUDE_ERROR, joints, fingers);
@@ -198,6 +207,7 @@ fn read_samples(
             force: values(&f_cols)?,
             delta_r: values(&dr_cols)?,
             energy: value(e_cols[0])?,
+            row: record.iter().map(|text| text.trim().parse().unwrap_or(f64::NAN)).collect(),
         };
         let due = match samples.last() {
             Some(kept) => t >= kept.t + spacing * (1.0 - 1e-9),
@@ -233,5 +243,57 @@ fn read_samples(
     if samples.is_empty() {
         return Err(err("no rows: nothing to replay".into()));
     }
-    Ok(samples)
+    Ok((header.iter().map(str::to_string).collect(), samples))
+}
+
+/// The groups of the run directory's [`COLUMNS_FILE`] (a controller's own among them), or
+/// for a run written without one the column table's groups found in `header`; time left out.
+fn read_groups(
+    dir: &Path,
+    header: &[String],
+    joints: &[&str],
+    fingers: usize,
+) -> Result<Vec<Plotted>, ViewError> {
+    let path = dir.join(COLUMNS_FILE);
+    let listed = match path.try_exists() {
+        Ok(true) => {
+            let value = read_json(&path)?;
+            let groups = serde_json::from_value::<Vec<GroupInfo>>(value["groups"].clone())
+                .map_err(|e| ViewError::new(&path, format!("field 'groups': {e}")))?;
+            Some(groups)
+        }
+        _ => None,
+    };
+    let from_file = listed.is_some();
+    let groups =
+        listed.unwrap_or_else(|| COLUMNS.iter().map(|g| g.info(joints, fingers)).collect());
+    let mut plotted = Vec::new();
+    for info in groups.into_iter().filter(|g| g.key != TIME.key) {
+        if info.labels.len() != info.columns.len() {
+            let reason = format!(
+                "group '{}': {} labels for {} columns",
+                info.key,
+                info.labels.len(),
+                info.columns.len()
+            );
+            return Err(ViewError::new(&path, reason));
+        }
+        let indices: Option<Vec<usize>> =
+            info.columns.iter().map(|c| header.iter().position(|h| h == c)).collect();
+        match indices {
+            Some(indices) => plotted.push(Plotted { info, indices }),
+            // The column table lists groups a run may not have recorded.
+            None if !from_file => {}
+            None => {
+                let missing = info.columns.iter().find(|c| !header.contains(c));
+                let reason = format!(
+                    "group '{}': no column '{}' in {TIMESERIES}",
+                    info.key,
+                    missing.map_or("", String::as_str)
+                );
+                return Err(ViewError::new(&path, reason));
+            }
+        }
+    }
+    Ok(plotted)
 }

@@ -3,6 +3,7 @@
 
 use crate::ViewError;
 use crate::input::{RESOLVED, SUMMARY, TIMESERIES};
+use softgrasp_record::COLUMNS_FILE;
 use std::ffi::{OsStr, OsString};
 use std::fs::File;
 use std::io::{ErrorKind, Read, Write};
@@ -25,7 +26,7 @@ pub fn check(run_dir: &Path, out: &Path) -> Result<(PathBuf, OsString), ViewErro
         (Ok(a), Ok(b)) => a == b,
         _ => false,
     };
-    if same_dir && [TIMESERIES, SUMMARY, RESOLVED].iter().any(|f| name == *f) {
+    if same_dir && [TIMESERIES, SUMMARY, RESOLVED, COLUMNS_FILE].iter().any(|f| name == *f) {
         return Err(err("is one of the run's own files: not overwritten"));
     }
     match std::fs::symlink_metadata(out) {

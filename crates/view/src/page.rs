@@ -67,6 +67,52 @@ struct Data<'r> {
     frames: &'r Frames,
     warnings: &'r [String],
     titles: Titles,
+    /// Every recorded group, for the plot whose quantity the reader picks.
+    choices: Choices,
+}
+
+/// The groups the reader may plot, each series at the times `t` (at most [`MAX_PLOT_POINTS`]).
+#[derive(Serialize)]
+struct Choices {
+    t: Vec<f64>,
+    groups: Vec<Choice>,
+}
+
+#[derive(Serialize)]
+struct Choice {
+    key: String,
+    /// Quantity and unit.
+    title: String,
+    /// Each series in physical terms.
+    labels: Vec<String>,
+    /// One series per column, rounded (`null` where not finite).
+    series: Vec<Vec<f64>>,
+}
+
+/// At most this many points per series of the chosen plot (the frames, thinned evenly).
+pub const MAX_PLOT_POINTS: usize = 1000;
+
+/// Every group of `run` at every `stride`-th frame, the last one always.
+fn choices(run: &Run) -> Choices {
+    let stride = run.samples.len().div_ceil(MAX_PLOT_POINTS).max(1);
+    let last = run.samples.len().saturating_sub(1);
+    let kept: Vec<_> =
+        run.samples.iter().enumerate().filter(|(k, _)| k % stride == 0 || *k == last).collect();
+    let groups = run
+        .groups
+        .iter()
+        .map(|g| Choice {
+            key: g.info.key.clone(),
+            title: g.info.title(),
+            labels: g.info.labels.clone(),
+            series: g
+                .indices
+                .iter()
+                .map(|&c| kept.iter().map(|(_, s)| round::significant(s.row[c])).collect())
+                .collect(),
+        })
+        .collect();
+    Choices { t: kept.iter().map(|(_, s)| round::significant(s.t)).collect(), groups }
 }
 
 /// The plots' titles, from the record's column table: quantity and unit.
@@ -106,6 +152,7 @@ pub fn render(run: &Run, scene: &Scene, frames: &Frames) -> Result<String, Strin
             energy: ENERGY.title(),
             force: FORCE.title(),
         },
+        choices: choices(run),
     };
     let data = serde_json::to_string(&data).map_err(|e| e.to_string())?.replace('<', "\\u003c");
     fill(

@@ -198,14 +198,19 @@ fn run_writes_the_three_files() {
     assert_eq!(resolved["joint_names"].as_array().unwrap().len(), 18);
     assert!(resolved["grasp_ik"]["residual_m"].as_f64().unwrap() < 1e-9);
     assert_eq!(resolved["parameters"]["fingers"][0]["twist_viscosity"], 1e-3);
-    // The three files and the marker of a softgrasp output, no temporary file.
+    // The four files and the marker of a softgrasp output, no temporary file.
     let mut names: Vec<String> = std::fs::read_dir(&out)
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
         .collect();
     names.sort();
-    let expected =
-        [".softgrasp-output", "scenario.resolved.json", "summary.json", "timeseries.csv"];
+    let expected = [
+        ".softgrasp-output",
+        "columns.json",
+        "scenario.resolved.json",
+        "summary.json",
+        "timeseries.csv",
+    ];
     assert_eq!(names, expected);
     // --quiet: nothing on stderr.
     let quiet = softgrasp(&[
