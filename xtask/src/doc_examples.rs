@@ -10,12 +10,13 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 /// The crates whose examples are checked: the libraries a user depends on.
-const CRATES: [&str; 9] = [
+const CRATES: [&str; 10] = [
     "spatial",
     "message",
     "record",
     "multibody",
     "contact",
+    "spec",
     "control",
     "sim",
     "scenario",

@@ -21,7 +21,8 @@ use proptest::prelude::*;
 use proptest::strategy::ValueTree;
 use proptest::test_runner::{Config, RngAlgorithm, TestRng, TestRunner};
 use softgrasp_multibody::{self as mb, Data, Model};
-use softgrasp_scenario::{RESOLVED, Record, RunDir, SUMMARY, Scenario, Summary, Sweep, TIMESERIES};
+use softgrasp_record::{RESOLVED, RunDir, SUMMARY, TIMESERIES};
+use softgrasp_scenario::{Record, Scenario, Sweep};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::mpsc;
@@ -234,7 +235,7 @@ fn run_dir_files(path: &Path, work: &Path) -> Result<Vec<(&'static str, String)>
         ControlFlow::Continue(())
     });
     outcome.record.finish().map_err(|e| e.to_string())?;
-    let summary = Summary::new(&scenario, &outcome, 0.0);
+    let summary = softgrasp_scenario::summarize(&scenario, &outcome, 0.0);
     softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)?;
     dir.commit(true)?;
     let mut files = [RESOLVED, SUMMARY, TIMESERIES]

@@ -1,7 +1,8 @@
 //! `softgrasp run`: a scenario file in; `timeseries.csv`, `summary.json` and
 //! `scenario.resolved.json` out (`docs/outputs.md`), as one set.
 
-use softgrasp_scenario::{Record, RunDir, Scenario, Summary, TIMESERIES};
+use softgrasp_record::{RunDir, TIMESERIES};
+use softgrasp_scenario::{Record, Scenario};
 use std::ops::ControlFlow;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;
@@ -138,7 +139,7 @@ pub fn run(args: &Args) -> Result<Ended, String> {
         .map_err(|e| format!("{}: cannot write: {e}", out.join(TIMESERIES).display()))?;
     // Until the writer thread has written the last row.
     let wall = started.elapsed().as_secs_f64();
-    let summary = Summary::new(&scenario, &outcome, wall);
+    let summary = softgrasp_scenario::summarize(&scenario, &outcome, wall);
     // The run's own warnings (a contact that would slip), after the scenario's.
     for warning in summary.warnings.iter().skip(scenario.warnings.len()) {
         crate::report(&format!("warning: {warning}"));

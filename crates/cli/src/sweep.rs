@@ -2,7 +2,8 @@
 //! (`docs/sweeps.md`), as one set.
 
 use softgrasp_message::quoted;
-use softgrasp_scenario::{Outcome, RunDir, SWEEP_CSV, SWEEP_JSON, Sweep, csv_fields, shard};
+use softgrasp_record::{RunDir, SWEEP_CSV, SWEEP_JSON};
+use softgrasp_scenario::{Outcome, Sweep, csv_fields, shard};
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::sync::Arc;

@@ -9,7 +9,8 @@ use pyo3::types::{PyDict, PyList, PySlice};
 use softgrasp_contact::FingertipKinematics;
 use softgrasp_control::{ControlError, ControlInput, Controller};
 use softgrasp_message::Num;
-use softgrasp_scenario::{Record, RunDir, RunOutcome, Scenario, Summary, TIMESERIES};
+use softgrasp_record::{RunDir, Summary, TIMESERIES};
+use softgrasp_scenario::{Record, RunOutcome, Scenario};
 use std::cell::{Cell, RefCell};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -245,7 +246,7 @@ fn execute<C: Controller + Send>(
             outcome.fault = None;
             outcome.interrupted = true;
         }
-        let summary = Summary::new(scenario, &outcome, wall);
+        let summary = softgrasp_scenario::summarize(scenario, &outcome, wall);
         let write_error =
             dir.and_then(|dir| write(dir, scenario, &outcome, &summary, duration).err());
         Ran {

@@ -1,7 +1,13 @@
-//! The record of a softgrasp run as files describe it, without the simulation: the column
-//! table ([`COLUMNS`], with a controller's own groups in [`record_groups`]), the numbers'
-//! text ([`format_number`]) and a CSV stream of number rows written beside the run
-//! ([`CsvStream`]).
+//! The record of a softgrasp run as its files describe it, without the simulation, for the
+//! programs that write runs and those that read them:
+//!
+//! - the column table ([`COLUMNS`], with a controller's own groups in [`record_groups`]) and the
+//!   groups a run directory lists ([`GroupInfo`] in [`COLUMNS_FILE`]);
+//! - the numbers' text ([`format_number`]) and a CSV stream of number rows written beside the
+//!   run ([`CsvStream`]);
+//! - `summary.json`, typed ([`Summary`]);
+//! - the run directory ([`RunDir`]): its file names in one place ([`TIMESERIES`], [`SUMMARY`],
+//!   [`RESOLVED`], …), written as one set, never over a user's files, behind a [`RunLock`].
 //!
 //! ```
 //! use softgrasp_record::{FORCE, Repeat, format_number};
@@ -14,7 +20,9 @@
 
 mod columns;
 mod number;
+mod run_dir;
 mod stream;
+mod summary;
 
 pub use columns::{
     ANGULAR_VELOCITY, ATTITUDE, ATTITUDE_ERROR, COLUMNS, COLUMNS_FILE, COMPENSATION,
@@ -25,7 +33,12 @@ pub use columns::{
     SENSOR_ERROR, SLIP_MARGIN, TIME, TWIST_DISSIPATION, markdown_table, record_groups,
 };
 pub use number::{format_number, push_number, write_number_row};
+pub use run_dir::{
+    INTERRUPTED_SUFFIX, MARKER, REPLAY, RESOLVED, RunDir, RunLock, SUMMARY, SWEEP_CSV, SWEEP_JSON,
+    TIMESERIES, pretty_json,
+};
 pub use stream::{CsvStream, WriteError};
+pub use summary::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary};
 
 /// The README example, compiled and run as a doctest.
 #[cfg(doctest)]

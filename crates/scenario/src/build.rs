@@ -5,13 +5,9 @@
 //! naming the field of the file in every error.
 
 use crate::ScenarioError;
-use crate::file::{
-    AttitudeSpec, InertiaSpec, IntegratorSpec, ScenarioFile, SettleSpec, ShapeSpec, SlipPolicy,
-    TrajectorySpec,
-};
 use crate::ik::{GraspSolution, solve_grasp};
 use nalgebra::{DVector, Matrix3, Quaternion, UnitQuaternion, Vector2, Vector3};
-use softgrasp_contact::{ContactError, ContactModel, Fingertip, Polyhedron, RigidObject};
+use softgrasp_contact::{ContactError, ContactModel, Fingertip, RigidObject};
 use softgrasp_control::{AttitudeTrajectory, ControlError, PaperController, PaperGains, Terms};
 use softgrasp_message::{Num, one_line, quoted};
 use softgrasp_multibody::{FrameId, Model};
@@ -20,6 +16,9 @@ use softgrasp_sim::{
     State, System, Workspace,
 };
 use softgrasp_spatial::so3;
+use softgrasp_spec::{
+    AttitudeSpec, InertiaSpec, IntegratorSpec, ScenarioFile, SettleSpec, SlipPolicy, TrajectorySpec,
+};
 use std::path::{Path, PathBuf};
 
 /// The largest fingertip-centre error the initial grasp may have, m.
@@ -113,7 +112,7 @@ impl Scenario {
             f.twist_viscosity.get_or_insert(softgrasp_contact::DEFAULT_TWIST_VISCOSITY);
         }
         let t = self.controller.terms();
-        spec.control.terms.get_or_insert(crate::file::TermsSpec {
+        spec.control.terms.get_or_insert(softgrasp_spec::TermsSpec {
             grasp: t.grasp,
             damping: t.damping,
             attitude: t.attitude,
@@ -217,47 +216,6 @@ fn check_ranges(table: &toml::Table, file: &str) -> Result<(), ScenarioError> {
         field,
         reason,
     })
-}
-
-impl ShapeSpec {
-    /// The convex polyhedron this shape describes; an error names the field and the reason.
-    pub fn polyhedron(&self) -> Result<Polyhedron, (&'static str, String)> {
-        match self {
-            ShapeSpec::Prism { cross_section, length } => {
-                let cs: Vec<(f64, f64)> = cross_section.iter().map(|[y, t]| (*y, *t)).collect();
-                Polyhedron::prism(&cs, *length)
-            }
-            ShapeSpec::Planes { normals, offsets } => {
-                if normals.len() != offsets.len() {
-                    return Err((
-                        "object.shape.offsets",
-                        format!("{} offsets for {} normals", offsets.len(), normals.len()),
-                    ));
-                }
-                let planes: Vec<(Vector3<f64>, f64)> =
-                    normals.iter().zip(offsets).map(|(n, y)| (Vector3::from(*n), *y)).collect();
-                Polyhedron::from_planes(&planes)
-            }
-            ShapeSpec::Vertices { vertices } => {
-                let v: Vec<Vector3<f64>> = vertices.iter().map(|p| Vector3::from(*p)).collect();
-                Polyhedron::from_vertices(&v)
-            }
-        }
-        .map_err(|e| {
-            // A list too long for its construction: the list itself.
-            let field = match (&e, self) {
-                (ContactError::TooMany { .. }, ShapeSpec::Prism { .. }) => {
-                    "object.shape.cross_section"
-                }
-                (ContactError::TooMany { .. }, ShapeSpec::Planes { .. }) => "object.shape.normals",
-                (ContactError::TooMany { .. }, ShapeSpec::Vertices { .. }) => {
-                    "object.shape.vertices"
-                }
-                _ => "object.shape",
-            };
-            (field, e.to_string())
-        })
-    }
 }
 
 /// Largest input file (scenario, sweep) read, bytes.

@@ -298,7 +298,7 @@ mod tests {
     /// new numbers.
     #[test]
     fn every_number_of_the_schema_is_listed() {
-        use crate::file::*;
+        use softgrasp_spec::*;
         let rotations = [
             AttitudeSpec::AxisAngle([0.1, 0.0, 0.0]),
             AttitudeSpec::Quaternion([1.0, 0.0, 0.0, 0.0]),

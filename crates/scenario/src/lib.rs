@@ -1,13 +1,16 @@
 //! Scenario files for softgrasp: a TOML file in, a validated closed-loop system, the paper's
 //! controller and the initial grasp out, and the run itself with its record.
 //!
-//! - [`ScenarioFile`]: the file's schema (serde, unknown fields refused).
-//! - [`Scenario::load`]: validation with one-line errors naming the file, the field and the
-//!   reason; the initial grasp by damped least squares ([`solve_grasp`]), refused unless every
-//!   fingertip centre is within [`IK_TOLERANCE`] of its target and the grasp is regular.
+//! - [`Scenario::load`]: the file's schema (softgrasp-spec's `ScenarioFile`) read and validated
+//!   with one-line errors naming the file, the field and the reason; the initial grasp by
+//!   damped least squares ([`solve_grasp`]), refused unless every fingertip centre is within
+//!   [`IK_TOLERANCE`] of its target and the grasp is regular.
 //! - [`run`]: the optional settling phase, then attitude control, recorded into a [`Record`]
-//!   (the columns of [`COLUMNS`], as in `docs/outputs.md`), in memory or streamed to CSV;
-//!   [`Summary`] and [`resolved`] describe the run.
+//!   (softgrasp-record's column table with the controller's own columns, as in
+//!   `docs/outputs.md`), in memory or streamed to CSV; [`summarize`] and [`resolved`] describe
+//!   the run, [`write_run_files`] writes them into its run directory (softgrasp-record's
+//!   `RunDir`).
+//! - [`Sweep`]: many runs of one scenario with parameters varied (`docs/sweeps.md`).
 //!
 //! ```
 //! use softgrasp_scenario::{IK_TOLERANCE, Record, Scenario, run};
@@ -25,9 +28,7 @@
 
 mod build;
 mod error;
-mod exact;
 mod fields;
-mod file;
 mod ik;
 mod limits;
 mod output;
@@ -45,17 +46,11 @@ pub use fields::{
     FIELDS, Field, MAX_GRAVITY, MAX_LATENCY, MAX_SENSOR_RATE, column_label, field_label,
     fields_markdown_table,
 };
-pub use file::*;
 pub use ik::{GraspSolution, solve_grasp};
-pub use output::{
-    INTERRUPTED_SUFFIX, MARKER, REPLAY, RESOLVED, RunDir, RunLock, SUMMARY, SWEEP_CSV, SWEEP_JSON,
-    TIMESERIES, pretty_json, write_run_files, write_timeseries,
-};
+pub use output::{write_run_files, write_timeseries};
 pub use record::{Record, RowStats, SlipEvent};
 pub use run::{Phase, RunOutcome, Settled, Stop, run, run_settled, run_settled_with, settle};
-pub use summary::{
-    ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary, resolved,
-};
+pub use summary::{resolved, summarize};
 pub use sweep::{
     ClassifySpec, MAX_JOBS, MAX_RUNS, Outcome, ParameterMode, ParameterSpec, SampleSpec, Sweep,
     SweepFile, SweepRow, csv_fields, jobs, shard,

@@ -2,9 +2,10 @@
 
 use std::ops::ControlFlow;
 
-use crate::{Record, Scenario, SettleSpec, SlipPolicy};
+use crate::{Record, Scenario};
 use softgrasp_control::{Controller, PaperController};
 use softgrasp_sim::{Diagnostics, Fault, Integration, SimError, Simulator, State, System};
+use softgrasp_spec::{SettleSpec, SlipPolicy};
 
 /// The state attitude control starts from.
 #[derive(Debug, Clone)]

@@ -1,170 +1,67 @@
-//! What a run says about itself: `summary.json` (typed, read back by the figure and report
-//! code) and `scenario.resolved.json` (every parameter and the initial state, to rerun it).
+//! What a run says about itself: its `summary.json` ([`summarize`], softgrasp-record's
+//! [`Summary`]) and `scenario.resolved.json` (every parameter and the initial state, to rerun
+//! it).
 
-use serde::{Deserialize, Serialize};
 use serde_json::{Value, json};
+use softgrasp_record::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary};
 use std::path::{Path, PathBuf};
 
 use crate::{RunOutcome, Scenario, Settled};
 
-/// `E` may rise by this fraction of its largest magnitude between rows before the run counts
-/// as energy-increasing (integration error, not physics).
-pub const ENERGY_TOLERANCE: f64 = 1e-9;
-
-/// `summary.json` (docs/outputs.md).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct Summary {
-    /// Attitude error at the first and the last row, rad (absent for a controller without a
-    /// desired attitude, or without rows).
-    pub initial_attitude_error: Option<f64>,
-    /// Attitude error at the last row, rad (absent when `initial_attitude_error` is).
-    pub final_attitude_error: Option<f64>,
-    /// The largest attitude error of any row, rad.
-    #[serde(default)]
-    pub max_attitude_error: Option<f64>,
-    /// `E` at the first and the last row, J.
-    pub initial_energy: Option<f64>,
-    /// `E` at the last row, J (absent without rows).
-    pub final_energy: Option<f64>,
-    /// No rise of `E` between rows above [`ENERGY_TOLERANCE`] of its largest magnitude.
-    pub energy_non_increasing: bool,
-    /// The largest rise of `E` between consecutive rows, J.
-    pub max_energy_increase: f64,
-    /// The largest `constraint_residual` (`‖A v‖₂`) of any row, m/s.
-    pub max_constraint_residual: f64,
-    /// The largest `power_residual` of any row, W.
-    pub max_power_residual: f64,
-    /// Largest Δλ mismatch (the paper's law only).
-    pub max_delta_lambda_mismatch: Option<f64>,
-    /// Time of the last row, s.
-    pub simulated_time: f64,
-    /// Rows of `timeseries.csv`.
-    pub rows: usize,
-    /// Integration steps of attitude control.
-    pub steps: usize,
-    /// Wall time of settling and attitude control, s.
-    pub wall_time_s: f64,
-    /// Simulated time (settling included) over wall time (at least 1 ns, the clock's
-    /// resolution, so that the ratio is finite and JSON holds a number).
-    pub realtime_ratio: f64,
-    /// The settling phase.
-    pub settling: SettlingSummary,
-    /// The fault event that stopped the run, if any.
-    pub fault: Option<FaultSummary>,
-    /// Whether the run was stopped from outside (a signal) before its end.
-    pub interrupted: bool,
-    /// The largest `|(λ_X, λ_Z)| / f` over every step and finger: the smallest friction
-    /// coefficient that holds every contact of this run; absent where a contact had a
-    /// tangential force and no normal force (no coefficient holds it).
-    #[serde(default)]
-    pub friction_needed: Option<f64>,
-    /// With friction coefficients: the smallest slip margin `μ f - |(λ_X, λ_Z)|` of the run.
-    #[serde(default)]
-    pub min_slip_margin: Option<SlipSummary>,
-    /// The scenario's warnings ([`Scenario::warnings`]) and the run's (a contact that would
-    /// slip), one line each.
-    #[serde(default)]
-    pub warnings: Vec<String>,
-}
-
-/// A slip margin of a [`Summary`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SlipSummary {
-    /// s.
-    pub time: f64,
-    /// From 1.
-    pub finger: usize,
-    /// N.
-    pub margin: f64,
-}
-
-/// The settling phase of a [`Summary`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct SettlingSummary {
-    /// How long it ran, s (0 without one).
-    pub duration: f64,
-    /// `‖v‖∞` at its end (absent when it faulted).
-    pub max_velocity: Option<f64>,
-    /// Whether the velocities fell below `initial.settle.velocity_tolerance` (true without a
-    /// settling phase).
-    pub converged: bool,
-}
-
-/// A fault event of a [`Summary`].
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
-pub struct FaultSummary {
-    /// Time of the event (in its phase's clock), s; absent for a setup error.
-    pub time: Option<f64>,
-    /// `"ContactLost"`, `"OutsideFace"`, `"SingularKkt"`, … ([`softgrasp_sim::SimError::kind`]).
-    pub kind: String,
-    /// The finger, from 1; absent for events of the whole system.
-    pub finger: Option<usize>,
-    /// `"settling"` or `"attitude_control"`.
-    pub phase: String,
-    /// The error message (the `Display` of the `SimError`).
-    pub message: String,
-}
-
-impl Summary {
-    /// The summary of a run of `scenario`, `outcome`, whose two phases took `wall_time_s`
-    /// seconds.
-    pub fn new(scenario: &Scenario, outcome: &RunOutcome, wall_time_s: f64) -> Self {
-        let s = outcome.record.stats();
-        let simulated = s.last_t.unwrap_or(0.0);
-        let scale = s.max_abs_energy.max(f64::MIN_POSITIVE);
-        let fault = outcome.fault.as_ref().map(|(phase, e)| {
-            let event = e.as_fault();
-            FaultSummary {
-                time: event.map(|(t, _)| t),
-                kind: e.kind().to_string(),
-                // Fingers count from 1, as in the record's columns and the messages.
-                finger: event.and_then(|(_, f)| f.finger()).map(|i| i + 1),
-                phase: phase.name().to_string(),
-                message: e.to_string(),
-            }
-        });
-        let settled = &outcome.settled;
-        let slip = |e: &crate::SlipEvent| SlipSummary {
-            time: e.t,
-            finger: e.finger + 1,
-            margin: e.margin,
-        };
-        let mut warnings = scenario.warnings.clone();
-        if let (Some(e), crate::SlipPolicy::Warn) = (&s.first_slip, scenario.on_slip) {
-            warnings.push(format!(
-                "t = {} s: finger {} would slip (friction margin {} N); simulation.on_slip = \"stop\" ends the run there",
-                softgrasp_message::Num(e.t),
-                e.finger + 1,
-                softgrasp_message::Num(e.margin)
-            ));
+/// The summary of a run of `scenario`, `outcome`, whose two phases took `wall_time_s` seconds.
+pub fn summarize(scenario: &Scenario, outcome: &RunOutcome, wall_time_s: f64) -> Summary {
+    let s = outcome.record.stats();
+    let simulated = s.last_t.unwrap_or(0.0);
+    let scale = s.max_abs_energy.max(f64::MIN_POSITIVE);
+    let fault = outcome.fault.as_ref().map(|(phase, e)| {
+        let event = e.as_fault();
+        FaultSummary {
+            time: event.map(|(t, _)| t),
+            kind: e.kind().to_string(),
+            // Fingers count from 1, as in the record's columns and the messages.
+            finger: event.and_then(|(_, f)| f.finger()).map(|i| i + 1),
+            phase: phase.name().to_string(),
+            message: e.to_string(),
         }
-        Self {
-            initial_attitude_error: s.first_attitude_error,
-            final_attitude_error: s.last_attitude_error,
-            max_attitude_error: s.max_attitude_error,
-            initial_energy: s.first_energy,
-            final_energy: s.last_energy,
-            energy_non_increasing: s.max_energy_increase <= ENERGY_TOLERANCE * scale,
-            max_energy_increase: s.max_energy_increase,
-            max_constraint_residual: s.max_constraint_residual,
-            max_power_residual: s.max_power_residual,
-            max_delta_lambda_mismatch: s.max_delta_lambda_mismatch,
-            simulated_time: simulated,
-            rows: s.rows,
-            steps: outcome.steps,
-            wall_time_s,
-            realtime_ratio: (settled.duration + simulated) / wall_time_s.max(1e-9),
-            settling: SettlingSummary {
-                duration: settled.duration,
-                max_velocity: settled.max_velocity.is_finite().then_some(settled.max_velocity),
-                converged: settled.converged,
-            },
-            fault,
-            interrupted: outcome.interrupted,
-            friction_needed: s.max_friction_needed.is_finite().then_some(s.max_friction_needed),
-            min_slip_margin: s.min_slip_margin.as_ref().map(slip),
-            warnings,
-        }
+    });
+    let settled = &outcome.settled;
+    let slip =
+        |e: &crate::SlipEvent| SlipSummary { time: e.t, finger: e.finger + 1, margin: e.margin };
+    let mut warnings = scenario.warnings.clone();
+    if let (Some(e), softgrasp_spec::SlipPolicy::Warn) = (&s.first_slip, scenario.on_slip) {
+        warnings.push(format!(
+            "t = {} s: finger {} would slip (friction margin {} N); simulation.on_slip = \"stop\" ends the run there",
+            softgrasp_message::Num(e.t),
+            e.finger + 1,
+            softgrasp_message::Num(e.margin)
+        ));
+    }
+    Summary {
+        initial_attitude_error: s.first_attitude_error,
+        final_attitude_error: s.last_attitude_error,
+        max_attitude_error: s.max_attitude_error,
+        initial_energy: s.first_energy,
+        final_energy: s.last_energy,
+        energy_non_increasing: s.max_energy_increase <= ENERGY_TOLERANCE * scale,
+        max_energy_increase: s.max_energy_increase,
+        max_constraint_residual: s.max_constraint_residual,
+        max_power_residual: s.max_power_residual,
+        max_delta_lambda_mismatch: s.max_delta_lambda_mismatch,
+        simulated_time: simulated,
+        rows: s.rows,
+        steps: outcome.steps,
+        wall_time_s,
+        realtime_ratio: (settled.duration + simulated) / wall_time_s.max(1e-9),
+        settling: SettlingSummary {
+            duration: settled.duration,
+            max_velocity: settled.max_velocity.is_finite().then_some(settled.max_velocity),
+            converged: settled.converged,
+        },
+        fault,
+        interrupted: outcome.interrupted,
+        friction_needed: s.max_friction_needed.is_finite().then_some(s.max_friction_needed),
+        min_slip_margin: s.min_slip_margin.as_ref().map(slip),
+        warnings,
     }
 }
 
@@ -240,7 +137,7 @@ mod tests {
         let scenario = crate::Scenario::load("../../scenarios/paper.toml").unwrap();
         let record = crate::Record::new(&scenario.system, &scenario.controller);
         let outcome = crate::run(&scenario, 0.05, record, &|| false, |_| ControlFlow::Continue(()));
-        let summary = Summary::new(&scenario, &outcome, 0.0);
+        let summary = summarize(&scenario, &outcome, 0.0);
         // 0.05 s of control (no settling), over 1 ns.
         assert_eq!(summary.settling.duration, 0.0);
         assert!(

@@ -16,11 +16,11 @@ use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 use softgrasp_message::{Num, one_line, quoted};
 
-use crate::exact::exact_option;
 use crate::fields::{Segment, path_segments};
 use crate::run::SettlingProblem;
 use crate::{Record, Scenario, ScenarioError, Settled, Stop, run_settled, settle};
 use softgrasp_sim::SimError;
+use softgrasp_spec::exact::exact_option;
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex, OnceLock};
 

@@ -3,20 +3,22 @@
 
 use crate::files::{Bounded, open_regular, read_bounded};
 use crate::{
-    MAX_FRAMES, MAX_FRAMES_PER_SECOND, MAX_RECORD_BYTES, MAX_RECORD_LINE_BYTES, ViewError,
+    MAX_FRAMES, MAX_FRAMES_PER_SECOND, MAX_JSON_BYTES, MAX_RECORD_BYTES, MAX_RECORD_LINE_BYTES,
+    ViewError,
 };
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
 use softgrasp_multibody::{MAX_URDF_BYTES, Model};
+use softgrasp_record::Summary;
 use softgrasp_record::{
     ATTITUDE, ATTITUDE_ERROR, COLUMNS, COLUMNS_FILE, ColumnGroup, DESIRED_ATTITUDE, ENERGY, FORCE,
     GroupInfo, JOINT_POSITION, OBJECT_POSITION, PENETRATION, TIME,
 };
-use softgrasp_scenario::{ScenarioFile, Summary, read_input};
+use softgrasp_spec::ScenarioFile;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 
-pub use softgrasp_scenario::{RESOLVED, SUMMARY, TIMESERIES};
+pub use softgrasp_record::{RESOLVED, SUMMARY, TIMESERIES};
 
 /// One recorded row, as far as the replay shows it.
 #[derive(Debug, Clone)]
@@ -57,7 +59,10 @@ pub struct Run {
 }
 
 fn read_json(path: &Path) -> Result<Value, ViewError> {
-    let text = read_input(path).map_err(|reason| ViewError::new(path, reason))?;
+    let text = open_regular(path, MAX_JSON_BYTES)
+        .and_then(|(file, _)| read_bounded(file, MAX_JSON_BYTES))
+        .and_then(|bytes| String::from_utf8(bytes).map_err(|_| "is not UTF-8".to_string()))
+        .map_err(|reason| ViewError::new(path, reason))?;
     serde_json::from_str(&text).map_err(|e| ViewError::new(path, format!("not JSON: {e}")))
 }
 

@@ -20,7 +20,7 @@ mod page;
 mod round;
 mod scene;
 
-use softgrasp_scenario::RunLock;
+use softgrasp_record::RunLock;
 use std::fmt;
 use std::path::Path;
 
@@ -34,6 +34,8 @@ pub const MAX_FRAMES: usize = 6000;
 /// Largest `timeseries.csv` read (2 GiB). The rows are read streaming, so this bounds time,
 /// not memory.
 pub const MAX_RECORD_BYTES: u64 = 2 << 30;
+/// Largest `scenario.resolved.json`, `summary.json` or `columns.json` read, bytes (16 MiB).
+pub const MAX_JSON_BYTES: u64 = 16 << 20;
 /// Longest record (row) of `timeseries.csv` read, bytes (1 MiB).
 pub const MAX_RECORD_LINE_BYTES: u64 = 1 << 20;
 /// Largest mesh file read, bytes (32 MiB).
@@ -42,7 +44,7 @@ pub const MAX_MESH_BYTES: u64 = 32 << 20;
 /// binary STL); a mesh past it is drawn as axes. A file drawn by several parts counts once.
 pub const MAX_MESH_TOTAL_BYTES: u64 = 64 << 20;
 /// The replay's file name in its run directory when no other is given.
-pub const DEFAULT_FILE_NAME: &str = softgrasp_scenario::REPLAY;
+pub const DEFAULT_FILE_NAME: &str = softgrasp_record::REPLAY;
 
 /// Why a replay could not be made: the file and the reason (the field or column named in it).
 #[derive(Debug, Clone, PartialEq, Eq)]

@@ -6,8 +6,8 @@ use crate::input::Run;
 use crate::round;
 use crate::scene::{Fingertip, Part, Scene};
 use serde::Serialize;
+use softgrasp_record::FaultSummary;
 use softgrasp_record::{ATTITUDE_ERROR, ENERGY, FORCE};
-use softgrasp_scenario::FaultSummary;
 
 const TEMPLATE: &str = include_str!("../assets/replay.html");
 const STYLE: &str = include_str!("../assets/replay.css");

@@ -10,7 +10,8 @@ use softgrasp_record::{
     ANGULAR_VELOCITY, ATTITUDE_ERROR, CONSTRAINT_RESIDUAL, JOINT_DISSIPATION, JOINT_VELOCITY,
     NORMAL_DISSIPATION, OBJECT_VELOCITY, OTHER_POWER, TIME, TWIST_DISSIPATION,
 };
-use softgrasp_scenario::{SUMMARY, Scenario, Summary, TIMESERIES};
+use softgrasp_record::{SUMMARY, Summary, TIMESERIES};
+use softgrasp_scenario::Scenario;
 
 use crate::figures::{self, Table};
 

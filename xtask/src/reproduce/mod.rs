@@ -22,7 +22,8 @@ use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
-use softgrasp_scenario::{SWEEP_CSV, Sweep};
+use softgrasp_record::SWEEP_CSV;
+use softgrasp_scenario::Sweep;
 
 use crate::figures::{self, Table};
 use expected::Measured;

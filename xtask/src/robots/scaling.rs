@@ -19,9 +19,10 @@ use super::pyfmt::snap_zero;
 use super::urdf::Urdf;
 use nalgebra::{Matrix3, Vector3};
 use softgrasp_multibody::Model;
-use softgrasp_scenario::{
-    AttitudeSpec, ControlSpec, FingerSpec, IK_TOLERANCE, InitialSpec, IntegratorSpec, ObjectSpec,
-    RobotSpec, SINGULAR_GRASP_RATIO, Scenario, ScenarioFile, ShapeSpec, SimulationSpec,
+use softgrasp_scenario::{IK_TOLERANCE, SINGULAR_GRASP_RATIO, Scenario};
+use softgrasp_spec::{
+    AttitudeSpec, ControlSpec, FingerSpec, InitialSpec, IntegratorSpec, ObjectSpec, RobotSpec,
+    ScenarioFile, ShapeSpec, SimulationSpec,
 };
 use std::f64::consts::{FRAC_PI_2, PI};
 use std::path::Path;

@@ -803,8 +803,8 @@ fn run_files_that_are_not_regular_or_too_large_are_refused_at_once() {
     let zero = |p: &Path| std::os::unix::fs::symlink("/dev/zero", p).unwrap();
     assert_eq!(refusal(&mkfifo, "timeseries.csv"), "is not a regular file");
     assert_eq!(refusal(&zero, "timeseries.csv"), "is not a regular file");
-    assert_eq!(refusal(&mkfifo, "summary.json"), "not a regular file");
-    assert_eq!(refusal(&zero, "scenario.resolved.json"), "not a regular file");
+    assert_eq!(refusal(&mkfifo, "summary.json"), "is not a regular file");
+    assert_eq!(refusal(&zero, "scenario.resolved.json"), "is not a regular file");
     let huge = |p: &Path| std::fs::File::create(p).unwrap().set_len(2 << 30 | 1).unwrap();
     assert_eq!(refusal(&huge, "timeseries.csv"), "is larger than 2147483648 bytes");
     let long_line = |p: &Path| {
@@ -961,7 +961,8 @@ impl softgrasp_control::Controller for Gripping {
 /// `columns.json` and in the replay's plot list, where the page plots it.
 #[test]
 fn a_users_controller_adds_a_column_to_the_csv_the_docs_table_and_the_plot_list() {
-    use softgrasp_scenario::{Record, RunDir, Scenario, Summary, TIMESERIES};
+    use softgrasp_record::{RunDir, TIMESERIES};
+    use softgrasp_scenario::{Record, Scenario};
     let dir = fresh_dir("user-column");
     let scenario = Scenario::load(scenario("paper_converging.toml")).unwrap();
     let controller = Gripping(scenario.controller.clone());
@@ -983,7 +984,7 @@ fn a_users_controller_adds_a_column_to_the_csv_the_docs_table_and_the_plot_list(
     );
     outcome.record.finish().unwrap();
     assert!(outcome.fault.is_none());
-    let summary = Summary::new(&scenario, &outcome, 0.0);
+    let summary = softgrasp_scenario::summarize(&scenario, &outcome, 0.0);
     softgrasp_scenario::write_run_files(&out_dir, &scenario, &outcome, &summary, duration).unwrap();
     out_dir.commit(true).unwrap();
 

@@ -5,7 +5,7 @@
 
 use nalgebra::Vector3;
 use softgrasp_multibody::{Data, rnea};
-use softgrasp_scenario::{Record, RunOutcome, Scenario, ScenarioError, Summary, run};
+use softgrasp_scenario::{Record, RunOutcome, Scenario, ScenarioError, run};
 use softgrasp_sim::Workspace;
 use softgrasp_spatial::so3;
 use std::ops::ControlFlow;
@@ -143,7 +143,7 @@ fn a_contact_that_needs_more_friction_would_slip() {
             merge(&mut t, toml::from_str(&patch).unwrap());
             let s = Scenario::from_table(t, &path(name)).unwrap();
             let outcome = go(&s, duration);
-            let summary = Summary::new(&s, &outcome, 1.0);
+            let summary = softgrasp_scenario::summarize(&s, &outcome, 1.0);
             (s, outcome, summary)
         };
         // Half the friction needed: stopped, at a row whose margin is negative.

@@ -368,7 +368,7 @@ fn a_parameter_of_several_fields_varies_them_together() {
     let base = Scenario::load(path("paper.toml")).unwrap();
     assert_eq!(run.spec.object.mass, 3.0 * base.spec.object.mass);
     let diagonal = |sc: &Scenario| match sc.spec.object.inertia {
-        Some(softgrasp_scenario::InertiaSpec::Diagonal(d)) => d,
+        Some(softgrasp_spec::InertiaSpec::Diagonal(d)) => d,
         ref other => panic!("{other:?}"),
     };
     let (scaled, nominal) = (diagonal(&run), diagonal(&base));

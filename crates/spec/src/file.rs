@@ -337,7 +337,7 @@ pub enum IntegratorSpec {
         /// s.
         step: f64,
         /// Steps between recomputations of the Jacobian (default
-        /// [`softgrasp_sim::DEFAULT_JACOBIAN_STEPS`]).
+        /// softgrasp-sim's `DEFAULT_JACOBIAN_STEPS`, 25).
         #[serde(default, skip_serializing_if = "Option::is_none")]
         jacobian_steps: Option<usize>,
     },
@@ -363,14 +363,14 @@ pub struct SimulationSpec {
     pub record_rate: f64,
     /// The run's integrator (the settling phase's too, unless `initial.settle` gives its own).
     pub integrator: IntegratorSpec,
-    /// Drift correction `α` of `A v̇ = -Ȧv - α A v`, 1/s (default [`softgrasp_sim::DEFAULT_BAUMGARTE`]).
+    /// Drift correction `α` of `A v̇ = -Ȧv - α A v`, 1/s (default softgrasp-sim's `DEFAULT_BAUMGARTE`, 10).
     #[serde(default)]
     pub baumgarte: Option<f64>,
     /// How far inside its face polygon a contact point must stay, m (default 0).
     #[serde(default)]
     pub face_margin: Option<f64>,
     /// Most integration steps of each phase (settling, attitude control); a run that needs
-    /// more is refused before it starts (default [`crate::MAX_STEPS`]).
+    /// more is refused before it starts (default softgrasp-scenario's `MAX_STEPS`, 10⁷).
     #[serde(default)]
     pub max_steps: Option<u64>,
     /// With friction coefficients: warn (default) or stop when a contact would slip.

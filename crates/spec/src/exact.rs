@@ -1,6 +1,7 @@
 //! Fixed-length arrays that refuse extra elements: serde's `[T; N]` reads the first `N`
 //! elements of a TOML array and ignores the rest (`position = [0, 1, 2, "junk"]` would load).
-//! Fields use `#[serde(deserialize_with = "exact")]`.
+//! Fields use `#[serde(deserialize_with = "exact")]` (the scenario's here, a sweep's in
+//! softgrasp-scenario).
 
 use serde::Deserializer;
 use serde::de::{self, DeserializeSeed, IgnoredAny, SeqAccess, Visitor};
@@ -8,19 +9,18 @@ use std::fmt;
 use std::marker::PhantomData;
 
 /// A value whose arrays, at every level, must have exactly their length.
-pub(crate) trait ExactLen: Sized {
+pub trait ExactLen: Sized {
+    /// Reads the value, each of its arrays of exactly its length.
     fn deserialize_exact<'de, D: Deserializer<'de>>(d: D) -> Result<Self, D::Error>;
 }
 
 /// `#[serde(deserialize_with = "exact")]`: `T` with every array of exactly its length.
-pub(crate) fn exact<'de, D: Deserializer<'de>, T: ExactLen>(d: D) -> Result<T, D::Error> {
+pub fn exact<'de, D: Deserializer<'de>, T: ExactLen>(d: D) -> Result<T, D::Error> {
     T::deserialize_exact(d)
 }
 
 /// Optional fields: `#[serde(default, deserialize_with = "exact_option")]`.
-pub(crate) fn exact_option<'de, D: Deserializer<'de>, T: ExactLen>(
-    d: D,
-) -> Result<Option<T>, D::Error> {
+pub fn exact_option<'de, D: Deserializer<'de>, T: ExactLen>(d: D) -> Result<Option<T>, D::Error> {
     T::deserialize_exact(d).map(Some)
 }
 
