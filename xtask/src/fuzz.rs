@@ -227,8 +227,8 @@ fn run_dir_files(path: &Path, work: &Path) -> Result<Vec<(&'static str, String)>
     let scenario = Scenario::load(path).map_err(|e| e.to_string())?;
     let stem = path.file_stem().map_or("run".into(), |s| s.to_string_lossy().into_owned());
     let target = work.join(stem);
-    let dir = RunDir::create(&target)?;
-    let file = dir.create_file(TIMESERIES)?;
+    let dir = RunDir::create(&target).map_err(|e| e.to_string())?;
+    let file = dir.create_file(TIMESERIES).map_err(|e| e.to_string())?;
     let record = Record::streaming(&scenario.system, &scenario.controller, Box::new(file));
     let duration = 0.05;
     let mut outcome = softgrasp_scenario::run(&scenario, duration, record, &|| false, |_| {
@@ -236,8 +236,9 @@ fn run_dir_files(path: &Path, work: &Path) -> Result<Vec<(&'static str, String)>
     });
     outcome.record.finish().map_err(|e| e.to_string())?;
     let summary = softgrasp_scenario::summarize(&scenario, &outcome, 0.0);
-    softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)?;
-    dir.commit(true)?;
+    softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)
+        .map_err(|e| e.to_string())?;
+    dir.commit(true).map_err(|e| e.to_string())?;
     let mut files = [RESOLVED, SUMMARY, TIMESERIES]
         .into_iter()
         .map(|name| {

@@ -99,7 +99,7 @@ pub fn run(args: &Args) -> Result<Ended, String> {
         crate::report(&format!("warning: {warning}"));
     }
     let signals = Signals::register()?;
-    let dir = RunDir::create(&out)?;
+    let dir = RunDir::create(&out).map_err(|e| e.to_string())?;
 
     let started = Instant::now();
     // Settling comes first, a spinner: it has no simulated time of attitude control to count.
@@ -114,7 +114,7 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     let record = Record::streaming(
         &scenario.system,
         &scenario.controller,
-        Box::new(dir.create_file(TIMESERIES)?),
+        Box::new(dir.create_file(TIMESERIES).map_err(|e| e.to_string())?),
     );
     // A signal stops the run at the next integration step, settling included.
     let stop = || signals.received().is_some();
@@ -144,9 +144,10 @@ pub fn run(args: &Args) -> Result<Ended, String> {
     for warning in summary.warnings.iter().skip(scenario.warnings.len()) {
         crate::report(&format!("warning: {warning}"));
     }
-    softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)?;
+    softgrasp_scenario::write_run_files(&dir, &scenario, &outcome, &summary, duration)
+        .map_err(|e| e.to_string())?;
     // An interrupted set goes beside a previous complete one, not over it.
-    let written = dir.commit(!outcome.interrupted)?;
+    let written = dir.commit(!outcome.interrupted).map_err(|e| e.to_string())?;
 
     let signal = signals.received().filter(|_| outcome.interrupted);
     // One closing line, unless --quiet and the run finished.

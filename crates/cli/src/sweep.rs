@@ -58,25 +58,28 @@ pub fn run(args: &Args) -> Result<bool, String> {
         signal_hook::flag::register(signal, Arc::clone(&stop))
             .map_err(|e| format!("cannot handle signal {signal}: {e}"))?;
     }
-    let dir = RunDir::create(&out)?;
+    let dir = RunDir::create(&out).map_err(|e| e.to_string())?;
 
     let bar = crate::progress_bar(
         range.len() as u64,
         "{spinner} run {pos} / {len} [{bar:40}] {elapsed} (eta {eta})",
     );
     let started = Instant::now();
-    let rows = sweep.run_range(range.clone(), jobs, &stop, |done| {
-        if let Some(bar) = &bar {
-            bar.set_position(done as u64);
-        }
-    })?;
+    let rows = sweep
+        .run_range(range.clone(), jobs, &stop, |done| {
+            if let Some(bar) = &bar {
+                bar.set_position(done as u64);
+            }
+        })
+        .map_err(|e| e.to_string())?;
     if let Some(bar) = &bar {
         bar.finish_and_clear();
     }
     let wall = started.elapsed().as_secs_f64();
 
-    let mut writer =
-        csv::WriterBuilder::new().has_headers(false).from_writer(dir.create_file(SWEEP_CSV)?);
+    let mut writer = csv::WriterBuilder::new()
+        .has_headers(false)
+        .from_writer(dir.create_file(SWEEP_CSV).map_err(|e| e.to_string())?);
     let csv_error = |e: csv::Error| format!("{}: cannot write: {e}", out.join(SWEEP_CSV).display());
     if k == 1 {
         writer.write_record(sweep.header()).map_err(csv_error)?;
@@ -115,9 +118,9 @@ pub fn run(args: &Args) -> Result<bool, String> {
         "wall_time_s": wall,
     });
     let text = serde_json::to_string_pretty(&summary).map_err(|e| e.to_string())? + "\n";
-    dir.write(SWEEP_JSON, &text)?;
+    dir.write(SWEEP_JSON, &text).map_err(|e| e.to_string())?;
     // An interrupted sweep's rows go beside a previous complete set, not over it.
-    let written = dir.commit(complete)?;
+    let written = dir.commit(complete).map_err(|e| e.to_string())?;
     if !args.quiet || !complete {
         let counts: Vec<String> = outcomes.iter().map(|(k, v)| format!("{v} {k}")).collect();
         let line = format!(

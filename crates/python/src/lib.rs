@@ -7,7 +7,8 @@
 //! - `softgrasp.sweep`: a sweep file over the engine of `softgrasp sweep`.
 //!
 //! Errors of the Rust side keep their one-line messages: `softgrasp.InputError` for files and
-//! values the Rust side refuses, `softgrasp.FaultError` for a fault event when asked to raise
+//! values the Rust side refuses (its kinds `FileError`, `FormatError`, `FieldError`,
+//! `GraspError` and `OutputError`, with the file, the field or the kind as attributes), `softgrasp.FaultError` for a fault event when asked to raise
 //! one, `ValueError`/`TypeError` for Python arguments of the wrong shape or type.
 
 use pyo3::create_exception;
@@ -35,6 +36,40 @@ create_exception!(
 );
 create_exception!(
     softgrasp,
+    FileError,
+    InputError,
+    "A file cannot be read: missing, not a regular file, too large or not UTF-8 (`.file`)."
+);
+create_exception!(
+    softgrasp,
+    FormatError,
+    InputError,
+    "A file is not TOML of its schema: a syntax error, an unknown field, a value of the wrong \
+     type (`.file`; the message has the line)."
+);
+create_exception!(
+    softgrasp,
+    FieldError,
+    InputError,
+    "A field's value is refused: out of its bounds, inconsistent with another field or with \
+     the robot (`.file`, `.field`: its path, e.g. `fingers[1].radius`)."
+);
+create_exception!(
+    softgrasp,
+    GraspError,
+    InputError,
+    "Every field is valid but the initial grasp is not: unreachable, singular, or the closed \
+     loop cannot be solved there (`.file`, `.field`: the fields to change)."
+);
+create_exception!(
+    softgrasp,
+    OutputError,
+    InputError,
+    "An output directory cannot be written: another process writes it (`.kind == \"busy\"`), \
+     it is not softgrasp's to replace (`\"refused\"`) or the file system failed (`\"io\"`)."
+);
+create_exception!(
+    softgrasp,
     FaultError,
     SoftgraspError,
     "A fault event stopped a run (raised by `Scenario.run(..., raise_on_fault=True)`); \
@@ -50,6 +85,40 @@ create_exception!(
 /// An `InputError` with `message`.
 pub(crate) fn input_error(message: impl std::fmt::Display) -> PyErr {
     InputError::new_err(softgrasp_message::one_line(&message.to_string()))
+}
+
+/// The exception of a scenario's (or sweep's) kind of refusal, with `.file` and `.field` (None
+/// for the kinds without one).
+pub(crate) fn scenario_error(py: Python<'_>, e: &softgrasp_scenario::ScenarioError) -> PyErr {
+    let message = softgrasp_message::one_line(&e.to_string());
+    let err = match e.kind() {
+        "read" => FileError::new_err(message),
+        "syntax" => FormatError::new_err(message),
+        "grasp" => GraspError::new_err(message),
+        _ => FieldError::new_err(message),
+    };
+    with_attributes(py, err, &[("file", Some(e.file())), ("field", e.field())])
+}
+
+/// An `OutputError` with `.kind` (`"busy"`, `"refused"` or `"io"`).
+pub(crate) fn output_error(py: Python<'_>, e: &softgrasp_record::OutputError) -> PyErr {
+    let kind = match e.kind {
+        softgrasp_record::OutputErrorKind::Busy => "busy",
+        softgrasp_record::OutputErrorKind::Refused => "refused",
+        softgrasp_record::OutputErrorKind::Io => "io",
+    };
+    let err = OutputError::new_err(softgrasp_message::one_line(&e.message));
+    with_attributes(py, err, &[("kind", Some(kind))])
+}
+
+/// `err` with these attributes set on its value (an attribute that cannot be set is left out:
+/// the message still says it).
+fn with_attributes(py: Python<'_>, err: PyErr, attributes: &[(&str, Option<&str>)]) -> PyErr {
+    let value = err.value(py);
+    for (name, v) in attributes {
+        let _ = value.setattr(*name, *v);
+    }
+    err
 }
 
 /// A `ValueError` with `message`.
@@ -78,6 +147,11 @@ fn softgrasp_python(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add("SoftgraspError", py.get_type::<SoftgraspError>())?;
     m.add("InputError", py.get_type::<InputError>())?;
+    m.add("FileError", py.get_type::<FileError>())?;
+    m.add("FormatError", py.get_type::<FormatError>())?;
+    m.add("FieldError", py.get_type::<FieldError>())?;
+    m.add("GraspError", py.get_type::<GraspError>())?;
+    m.add("OutputError", py.get_type::<OutputError>())?;
     m.add("FaultError", py.get_type::<FaultError>())?;
     m.add("SoftgraspWarning", py.get_type::<SoftgraspWarning>())?;
     m.add_class::<model::PyModel>()?;

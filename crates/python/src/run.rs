@@ -9,8 +9,8 @@ use pyo3::types::{PyDict, PyList, PySlice};
 use softgrasp_contact::FingertipKinematics;
 use softgrasp_control::{ControlError, ControlInput, Controller};
 use softgrasp_message::Num;
-use softgrasp_record::{RunDir, Summary, TIMESERIES};
-use softgrasp_scenario::{Record, RunOutcome, Scenario};
+use softgrasp_record::{OutputError, OutputErrorKind, RunDir, Summary, TIMESERIES};
+use softgrasp_scenario::{Record, RunFilesError, RunOutcome, Scenario};
 use std::cell::{Cell, RefCell};
 use std::ops::ControlFlow;
 use std::path::PathBuf;
@@ -18,7 +18,7 @@ use std::sync::{Arc, Mutex, PoisonError};
 use std::time::Instant;
 
 use crate::convert::{array1, json_to_py, matrix3, matrix3_arg, matrix3x, vector};
-use crate::{FaultError, input_error, value_error, warn_all};
+use crate::{FaultError, input_error, output_error, scenario_error, value_error, warn_all};
 
 /// A scenario file, validated, with its initial grasp solved.
 #[pyclass(frozen, module = "softgrasp", name = "Scenario")]
@@ -195,7 +195,7 @@ struct Ran {
     /// The `KeyboardInterrupt` that stopped it, or the exception its Python controller raised.
     raised: Option<PyErr>,
     /// Writing `out` failed (the run itself is in the result).
-    write_error: Option<String>,
+    write_error: Option<RunFilesError>,
 }
 
 /// Runs `scenario` with `controller` for attitude control without the GIL, and writes the
@@ -266,11 +266,12 @@ fn write(
     outcome: &RunOutcome,
     summary: &Summary,
     duration: f64,
-) -> Result<(), String> {
+) -> Result<(), RunFilesError> {
     let file = dir.create_file(TIMESERIES)?;
     softgrasp_scenario::write_timeseries(&outcome.record, std::io::BufWriter::new(file))?;
     softgrasp_scenario::write_run_files(&dir, scenario, outcome, summary, duration)?;
-    dir.commit(!outcome.interrupted).map(drop)
+    dir.commit(!outcome.interrupted)?;
+    Ok(())
 }
 
 impl RunResult {
@@ -335,7 +336,7 @@ impl PyScenario {
     /// warnings are issued as `softgrasp.SoftgraspWarning`.
     #[staticmethod]
     fn load(py: Python<'_>, path: PathBuf) -> PyResult<Self> {
-        let scenario = py.detach(|| Scenario::load(&path)).map_err(input_error)?;
+        let scenario = py.detach(|| Scenario::load(&path)).map_err(|e| scenario_error(py, &e))?;
         warn_all(py, &scenario.warnings)?;
         Ok(Self { scenario })
     }
@@ -417,9 +418,10 @@ impl PyScenario {
             }
             None => scenario.duration,
         };
-        scenario.check_steps(duration).map_err(input_error)?;
+        scenario.check_steps(duration).map_err(|e| scenario_error(py, &e))?;
         check_result_size(scenario, duration)?;
-        let dir = out.as_deref().map(RunDir::create).transpose().map_err(input_error)?;
+        let dir = out.as_deref().map(RunDir::create).transpose();
+        let dir = dir.map_err(|e| output_error(py, &e))?;
         let raised: Raised = Arc::default();
         let mut ran = match controller {
             None => execute(py, scenario, scenario.controller.clone(), duration, &raised, dir),
@@ -442,7 +444,14 @@ impl PyScenario {
             return Err(with_result(py, e, &result));
         }
         if let Some(e) = ran.write_error {
-            return Err(with_result(py, input_error(e), &result));
+            let err = match &e {
+                RunFilesError::Output(e) => output_error(py, e),
+                RunFilesError::Write(e) => output_error(
+                    py,
+                    &OutputError { kind: OutputErrorKind::Io, message: e.0.clone() },
+                ),
+            };
+            return Err(with_result(py, err, &result));
         }
         if let (true, Some(fault)) = (raise_on_fault, &ran.summary.fault) {
             let e = FaultError::new_err(fault.message.clone());

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use crate::convert::array1;
-use crate::{input_error, value_error};
+use crate::{input_error, scenario_error, value_error};
 
 /// The rows of a sweep: `columns` maps every column of `sweep.csv` (docs/sweeps.md) to a
 /// float64 array, or to a list of strings for a column that is not numeric (`outcome`).
@@ -56,7 +56,7 @@ pub fn sweep(
         return Err(value_error(format!("shard: ({k}, {n}) is not (k, n) with 1 <= k <= n")));
     }
     let jobs = softgrasp_scenario::jobs(jobs).map_err(value_error)?;
-    let sweep = py.detach(|| Sweep::load(&spec)).map_err(input_error)?;
+    let sweep = py.detach(|| Sweep::load(&spec)).map_err(|e| scenario_error(py, &e))?;
     let range = self::shard(k, n, sweep.runs.len());
     let stop = AtomicBool::new(false);
     let (rows, interrupt) = py.detach(|| {
@@ -73,11 +73,11 @@ pub fn sweep(
                     stop.store(true, Ordering::Relaxed);
                 }
             }
-            let rows = worker.join().unwrap_or_else(|_| Err("a sweep thread panicked".into()));
+            let rows = worker.join().map_err(|_| "a sweep thread panicked".to_string());
             (rows, interrupt)
         })
     });
-    let rows = rows.map_err(input_error)?;
+    let rows = rows.map_err(input_error)?.map_err(input_error)?;
     let header = sweep.header();
     let cells: Vec<Vec<String>> = rows.iter().map(csv_fields).collect();
     let columns = PyDict::new(py);

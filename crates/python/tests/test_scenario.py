@@ -140,6 +140,49 @@ def test_bad_scenarios_raise_input_error_with_the_cli_message(tmp_path):
     assert str(e.value) == cli_error("run", bad, "--out", tmp_path / "o")
 
 
+def scenario_text(tmp_path, old, new):
+    """The paper's scenario with `old` replaced by `new`, its robot path made absolute."""
+    text = PAPER.read_text().replace("../robots/", (ROOT / "robots").as_posix() + "/")
+    assert old in text
+    path = tmp_path / "changed.toml"
+    path.write_text(text.replace(old, new))
+    return path
+
+
+def test_each_kind_of_refusal_has_its_exception_with_the_file_and_the_field(tmp_path):
+    missing = tmp_path / "missing.toml"
+    with pytest.raises(softgrasp.FileError) as e:
+        softgrasp.Scenario.load(missing)
+    assert (e.value.file, e.value.field) == (str(missing), None)
+    unknown = scenario_text(tmp_path, "mass = 0.037", "mass = 0.037\nmas = 1.0")
+    with pytest.raises(softgrasp.FormatError, match="unknown field") as e:
+        softgrasp.Scenario.load(unknown)
+    assert (e.value.file, e.value.field) == (str(unknown), None)
+    negative = scenario_text(tmp_path, "desired_force = 10.0", "desired_force = -1.0")
+    with pytest.raises(softgrasp.FieldError) as e:
+        softgrasp.Scenario.load(negative)
+    assert (e.value.file, e.value.field) == (str(negative), "control.desired_force")
+    # The object 10 m above where the fingers can reach: every field valid, the grasp not.
+    far = scenario_text(tmp_path, "position = [0.0, -2.15762, 0.72471]", "position = [0.0, -2.15762, 10.72471]")
+    with pytest.raises(softgrasp.GraspError, match="unreachable") as e:
+        softgrasp.Scenario.load(far)
+    assert (e.value.file, e.value.field) == (str(far), "fingers")
+    # All of them InputErrors, as before.
+    assert all(issubclass(c, softgrasp.InputError) for c in (softgrasp.FileError, softgrasp.FormatError, softgrasp.FieldError, softgrasp.GraspError, softgrasp.OutputError))
+
+
+def test_an_output_directory_refused_says_why_in_its_kind(paper, tmp_path):
+    thesis = tmp_path / "thesis"
+    thesis.mkdir()
+    (thesis / "chapter1.tex").write_text("text")
+    with pytest.raises(softgrasp.OutputError) as e:
+        paper.run(duration=0.02, out=thesis)
+    assert e.value.kind == "refused"
+    with pytest.raises(softgrasp.FieldError) as e:
+        paper.run(duration=1e9)
+    assert e.value.field == "simulation.duration"
+
+
 @pytest.mark.parametrize("duration", [0.0, -1.0, float("nan"), float("inf")])
 def test_bad_durations_raise_value_error(paper, duration):
     with pytest.raises(ValueError, match=r"^duration: .* must be a finite number > 0$"):

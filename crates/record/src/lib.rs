@@ -34,8 +34,8 @@ pub use columns::{
 };
 pub use number::{format_number, push_number, write_number_row};
 pub use run_dir::{
-    INTERRUPTED_SUFFIX, MARKER, REPLAY, RESOLVED, RunDir, RunLock, SUMMARY, SWEEP_CSV, SWEEP_JSON,
-    TIMESERIES, pretty_json,
+    INTERRUPTED_SUFFIX, MARKER, OutputError, OutputErrorKind, REPLAY, RESOLVED, RunDir, RunLock,
+    SUMMARY, SWEEP_CSV, SWEEP_JSON, TIMESERIES, pretty_json,
 };
 pub use stream::{CsvStream, WriteError};
 pub use summary::{ENERGY_TOLERANCE, FaultSummary, SettlingSummary, SlipSummary, Summary};

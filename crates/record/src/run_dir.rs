@@ -15,7 +15,7 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 use std::time::{SystemTime, UNIX_EPOCH};
 
-use crate::COLUMNS_FILE;
+use crate::{COLUMNS_FILE, WriteError};
 use softgrasp_message::quoted;
 
 /// The marker file of a softgrasp output directory: written into every set, it lets a later
@@ -39,6 +39,46 @@ const WRITTEN: [&str; 8] =
 /// The suffix of an interrupted run's directory, beside the target.
 pub const INTERRUPTED_SUFFIX: &str = ".interrupted";
 
+/// Why a run directory cannot be written or put in place: one line naming the path, and what
+/// kind of refusal it is.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{message}")]
+pub struct OutputError {
+    /// What kind of refusal.
+    pub kind: OutputErrorKind,
+    /// The one-line message, the path first.
+    pub message: String,
+}
+
+/// The kinds of [`OutputError`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum OutputErrorKind {
+    /// Another softgrasp process is writing the directory (it holds the lock).
+    Busy,
+    /// The target is not softgrasp's to replace: it holds a file softgrasp did not write, is
+    /// not marked as a softgrasp output, is a symbolic link or a file, or is no directory name.
+    Refused,
+    /// The file system refused a read, a write, a rename or a sync.
+    Io,
+}
+
+impl OutputError {
+    /// The same error with `path` before its message.
+    fn at(self, path: &Path) -> Self {
+        Self { message: format!("{}: {}", path.display(), self.message), ..self }
+    }
+}
+
+/// An [`OutputErrorKind::Io`] error.
+fn io(message: String) -> OutputError {
+    OutputError { kind: OutputErrorKind::Io, message }
+}
+
+/// An [`OutputErrorKind::Refused`] error.
+fn refused(message: String) -> OutputError {
+    OutputError { kind: OutputErrorKind::Refused, message }
+}
+
 /// The lock of an output directory, a file `.NAME.lock` beside it, held while one writer
 /// writes it (the OS releases it when the process dies). A writer that finishes removes the
 /// file while it still holds it; a writer that opened the file before and gets the lock after
@@ -52,14 +92,15 @@ impl RunLock {
     /// Takes the lock of `target`, or says why not (the reason, without `target`): another
     /// writer holds it, or the lock file cannot be opened. The lock file is opened without
     /// following a symbolic link.
-    pub fn take(target: &Path) -> Result<Self, String> {
+    pub fn take(target: &Path) -> Result<Self, OutputError> {
         let (parent, name) = split(target)?;
         let path = parent.join(format!(".{name}.lock"));
-        let busy = || {
-            format!(
+        let busy = || OutputError {
+            kind: OutputErrorKind::Busy,
+            message: format!(
                 "another softgrasp process is writing this directory (it holds {})",
                 path.display()
-            )
+            ),
         };
         // Each try: a file removed by its holder between our open and our lock locks nothing.
         for _ in 0..3 {
@@ -69,7 +110,7 @@ impl RunLock {
             std::os::unix::fs::OpenOptionsExt::custom_flags(&mut options, libc::O_NOFOLLOW);
             let file = options
                 .open(&path)
-                .map_err(|e| format!("cannot open its lock {}: {e}", path.display()))?;
+                .map_err(|e| io(format!("cannot open its lock {}: {e}", path.display())))?;
             file.try_lock().map_err(|_| busy())?;
             if same_file(&path, &file) {
                 return Ok(Self { file, path });
@@ -117,16 +158,17 @@ pub struct RunDir {
 impl RunDir {
     /// Takes the lock of `target`, refuses a target that is not a softgrasp output, removes
     /// the temporaries dead runs left beside it and makes the temporary directory.
-    pub fn create(target: &Path) -> Result<Self, String> {
+    pub fn create(target: &Path) -> Result<Self, OutputError> {
         let (parent, name) = split(target)?;
         std::fs::create_dir_all(&parent)
-            .map_err(|e| format!("{}: cannot create: {e}", parent.display()))?;
+            .map_err(|e| io(format!("{}: cannot create: {e}", parent.display())))?;
         replaceable(target)?;
-        let lock = RunLock::take(target).map_err(|why| format!("{}: {why}", target.display()))?;
+        let lock = RunLock::take(target).map_err(|e| e.at(target))?;
         // Under the lock no other process writes here: what is left was a dead one's.
         remove_stale(&parent, &name);
         let tmp = parent.join(format!(".{name}.tmp-{}", unique()));
-        std::fs::create_dir(&tmp).map_err(|e| format!("{}: cannot create: {e}", tmp.display()))?;
+        std::fs::create_dir(&tmp)
+            .map_err(|e| io(format!("{}: cannot create: {e}", tmp.display())))?;
         Ok(Self { target: target.to_path_buf(), tmp, _lock: lock, committed: false })
     }
 
@@ -137,23 +179,23 @@ impl RunDir {
 
     /// A new file `name` in the temporary directory, created exclusively (never through an
     /// existing file or link).
-    pub fn create_file(&self, name: &str) -> Result<File, String> {
+    pub fn create_file(&self, name: &str) -> Result<File, OutputError> {
         let path = self.tmp.join(name);
-        File::create_new(&path).map_err(|e| format!("{}: cannot create: {e}", self.shown(name)))
+        File::create_new(&path).map_err(|e| io(format!("{}: cannot create: {e}", self.shown(name))))
     }
 
     /// Writes the file `name` in the temporary directory and syncs it.
-    pub fn write(&self, name: &str, contents: &str) -> Result<(), String> {
+    pub fn write(&self, name: &str, contents: &str) -> Result<(), OutputError> {
         let mut file = self.create_file(name)?;
         file.write_all(contents.as_bytes())
             .and_then(|()| file.sync_all())
-            .map_err(|e| format!("{}: cannot write: {e}", self.shown(name)))
+            .map_err(|e| io(format!("{}: cannot write: {e}", self.shown(name))))
     }
 
     /// Puts the set in place and returns where: over the target when `complete`, else beside
     /// it at `TARGET.interrupted` (the previous complete set stays). The previous set is moved
     /// aside, the new one renamed into place, the previous one removed.
-    pub fn commit(mut self, complete: bool) -> Result<PathBuf, String> {
+    pub fn commit(mut self, complete: bool) -> Result<PathBuf, OutputError> {
         let target = if complete {
             self.target.clone()
         } else {
@@ -166,9 +208,9 @@ impl RunDir {
             None
         } else {
             replaceable(&target)?;
-            Some(RunLock::take(&target).map_err(|why| format!("{}: {why}", target.display()))?)
+            Some(RunLock::take(&target).map_err(|e| e.at(&target))?)
         };
-        let fail = |e: std::io::Error| format!("{}: cannot replace: {e}", target.display());
+        let fail = |e: std::io::Error| io(format!("{}: cannot replace: {e}", target.display()));
         self.write(
             MARKER,
             "This directory was written by softgrasp; a later run may replace it.\n",
@@ -214,12 +256,14 @@ impl Drop for RunDir {
 }
 
 /// The directory `target` is in and its name, or why a run cannot write there.
-fn split(target: &Path) -> Result<(PathBuf, String), String> {
+fn split(target: &Path) -> Result<(PathBuf, String), OutputError> {
     let name = target
         .file_name()
         .map(|n| n.to_string_lossy().into_owned())
         .filter(|n| n != "." && n != "..")
-        .ok_or_else(|| format!("{}: not a directory name a run can write to", target.display()))?;
+        .ok_or_else(|| {
+            refused(format!("{}: not a directory name a run can write to", target.display()))
+        })?;
     let parent = match target.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_path_buf(),
         _ => PathBuf::from("."),
@@ -235,28 +279,31 @@ fn written_name(name: &str) -> bool {
 
 /// `Ok` when `target` is missing, an empty directory or a softgrasp output: the marker and
 /// only regular files softgrasp writes there. Otherwise the one-line reason it is kept.
-fn replaceable(target: &Path) -> Result<(), String> {
+fn replaceable(target: &Path) -> Result<(), OutputError> {
     let shown = target.display();
     let meta = match std::fs::symlink_metadata(target) {
         Ok(meta) => meta,
         Err(e) if e.kind() == std::io::ErrorKind::NotFound => return Ok(()),
-        Err(e) => return Err(format!("{shown}: cannot read: {e}")),
+        Err(e) => return Err(io(format!("{shown}: cannot read: {e}"))),
     };
     if meta.is_symlink() {
-        return Err(format!("{shown}: is a symbolic link; name the directory it points to"));
+        return Err(refused(format!(
+            "{shown}: is a symbolic link; name the directory it points to"
+        )));
     }
     if !meta.is_dir() {
-        return Err(format!("{shown}: exists and is not a directory"));
+        return Err(refused(format!("{shown}: exists and is not a directory")));
     }
     let keep = |why: String| {
-        Err(format!(
+        Err(refused(format!(
             "{shown}: {why}; softgrasp replaces only an empty directory or its own output, so choose another output directory"
-        ))
+        )))
     };
     let mut marked = false;
     let mut entries = 0usize;
-    for entry in std::fs::read_dir(target).map_err(|e| format!("{shown}: cannot read: {e}"))? {
-        let entry = entry.map_err(|e| format!("{shown}: cannot read: {e}"))?;
+    let unreadable = |e: std::io::Error| io(format!("{shown}: cannot read: {e}"));
+    for entry in std::fs::read_dir(target).map_err(unreadable)? {
+        let entry = entry.map_err(unreadable)?;
         let name = entry.file_name().to_string_lossy().into_owned();
         let regular = entry.file_type().is_ok_and(|t| t.is_file());
         if !(regular && written_name(&name)) {
@@ -300,11 +347,10 @@ fn remove_set(dir: &Path) {
 
 /// A value as pretty JSON with a closing newline (through a JSON value: object keys sorted,
 /// as the output files always have them).
-pub fn pretty_json(v: &impl serde::Serialize) -> Result<String, String> {
-    let value = serde_json::to_value(v).map_err(|e| format!("cannot write JSON: {e}"))?;
-    serde_json::to_string_pretty(&value)
-        .map(|s| s + "\n")
-        .map_err(|e| format!("cannot write JSON: {e}"))
+pub fn pretty_json(v: &impl serde::Serialize) -> Result<String, WriteError> {
+    let fail = |e: serde_json::Error| WriteError(format!("cannot write JSON: {e}"));
+    let value = serde_json::to_value(v).map_err(fail)?;
+    serde_json::to_string_pretty(&value).map(|s| s + "\n").map_err(fail)
 }
 
 /// A name no other run uses: the process id and the time in nanoseconds.
@@ -359,6 +405,8 @@ mod tests {
         let target = dir.join("run");
         let held = RunLock::take(&target).unwrap();
         let err = RunLock::take(&target).err().unwrap();
+        assert_eq!(err.kind, OutputErrorKind::Busy);
+        let err = err.message;
         assert!(err.starts_with("another softgrasp process is writing this directory"), "{err}");
         let lock_file = dir.join(".run.lock");
         let opened_before = File::open(&lock_file).unwrap();
@@ -389,7 +437,7 @@ mod tests {
         std::fs::create_dir_all(dir.join("mine.interrupted")).unwrap();
         std::fs::write(dir.join("mine.interrupted/notes.txt"), "mine").unwrap();
         let run = RunDir::create(&own).unwrap();
-        let err = run.commit(false).unwrap_err();
+        let err = run.commit(false).unwrap_err().message;
         assert!(err.contains("holds 'notes.txt', which softgrasp did not write"), "{err}");
         assert_eq!(names(&dir.join("mine.interrupted")), ["notes.txt"]);
         std::fs::remove_dir_all(&dir).unwrap();
@@ -404,21 +452,23 @@ mod tests {
         std::fs::create_dir_all(&thesis).unwrap();
         std::fs::write(thesis.join("chapter1.tex"), "text").unwrap();
         let err = RunDir::create(&thesis).err().unwrap();
+        assert_eq!(err.kind, OutputErrorKind::Refused);
+        let err = err.message;
         assert!(err.contains("holds 'chapter1.tex', which softgrasp did not write"), "{err}");
         assert!(err.contains("choose another output directory"), "{err}");
         // Marked, but with a file of the user's added.
         let marked = previous_set(&dir);
         std::fs::write(marked.join("notes.txt"), "mine").unwrap();
-        let err = RunDir::create(&marked).err().unwrap();
+        let err = RunDir::create(&marked).err().unwrap().message;
         assert!(err.contains("'notes.txt'"), "{err}");
         // Only softgrasp's names, but no marker: written by someone else.
         let unmarked = dir.join("unmarked");
         std::fs::create_dir_all(unmarked.join(SUMMARY)).unwrap();
-        let err = RunDir::create(&unmarked).err().unwrap();
+        let err = RunDir::create(&unmarked).err().unwrap().message;
         assert!(err.contains("holds 'summary.json', which softgrasp did not write"), "{err}");
         std::fs::remove_dir_all(unmarked.join(SUMMARY)).unwrap();
         std::fs::write(unmarked.join(SUMMARY), "theirs").unwrap();
-        let err = RunDir::create(&unmarked).err().unwrap();
+        let err = RunDir::create(&unmarked).err().unwrap().message;
         assert!(
             err.contains("is not marked as a softgrasp output (no .softgrasp-output)"),
             "{err}"
@@ -427,7 +477,7 @@ mod tests {
         {
             let link = dir.join("link");
             std::os::unix::fs::symlink(&thesis, &link).unwrap();
-            let err = RunDir::create(&link).err().unwrap();
+            let err = RunDir::create(&link).err().unwrap().message;
             assert!(err.contains("is a symbolic link"), "{err}");
         }
         assert_eq!(names(&thesis), ["chapter1.tex"]);
@@ -470,6 +520,8 @@ mod tests {
         std::fs::write(&victim, "keep").unwrap();
         std::os::unix::fs::symlink(&victim, dir.join(".run.lock")).unwrap();
         let err = RunDir::create(&dir.join("run")).err().unwrap();
+        assert_eq!(err.kind, OutputErrorKind::Io);
+        let err = err.message;
         assert!(err.contains("cannot open its lock") && err.contains(".run.lock"), "{err}");
         assert_eq!(std::fs::read_to_string(&victim).unwrap(), "keep");
         assert_eq!(names(&dir), [".run.lock", "victim.txt"]);
@@ -482,6 +534,8 @@ mod tests {
         let target = dir.join("run");
         let first = RunDir::create(&target).unwrap();
         let err = RunDir::create(&target).err().expect("second run refused");
+        assert_eq!(err.kind, OutputErrorKind::Busy);
+        let err = err.message;
         assert!(err.contains("another softgrasp process is writing"), "{err}");
         assert!(RunLock::take(&target).is_err(), "nor a viewer");
         drop(first);
@@ -494,7 +548,7 @@ mod tests {
         let dir = scratch("excl");
         let run = RunDir::create(&dir.join("run")).unwrap();
         run.write("a.json", "{}").unwrap();
-        let err = run.write("a.json", "{}").unwrap_err();
+        let err = run.write("a.json", "{}").unwrap_err().message;
         assert!(err.contains("run/a.json: cannot create"), "{err}");
         assert!(RunDir::create(&dir.join("..")).is_err());
         drop(run);

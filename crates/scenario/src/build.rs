@@ -82,7 +82,7 @@ impl Scenario {
     /// Parse and validate scenario text; `path` names it in errors and anchors relative paths.
     pub fn from_toml(text: &str, path: &Path) -> Result<Scenario, ScenarioError> {
         let file = path.display().to_string();
-        let read = |e: toml::de::Error| ScenarioError::Read {
+        let read = |e: toml::de::Error| ScenarioError::Syntax {
             file: file.clone(),
             reason: one_line(&e.to_string()),
         };
@@ -99,7 +99,7 @@ impl Scenario {
         check_ranges(&table, &file)?;
         let spec: ScenarioFile =
             toml::Value::Table(table).try_into().map_err(|e: toml::de::Error| {
-                ScenarioError::Read { file: file.clone(), reason: one_line(&e.to_string()) }
+                ScenarioError::Syntax { file: file.clone(), reason: one_line(&e.to_string()) }
             })?;
         Builder { file, dir: anchor(path) }.build(spec, path)
     }
@@ -222,7 +222,7 @@ fn check_ranges(table: &toml::Table, file: &str) -> Result<(), ScenarioError> {
 pub const MAX_INPUT_BYTES: u64 = 16 << 20;
 
 /// The text of an input file: a regular file of at most [`MAX_INPUT_BYTES`], in UTF-8.
-pub fn read_input(path: &Path) -> Result<String, String> {
+pub(crate) fn read_input(path: &Path) -> Result<String, String> {
     let meta = std::fs::metadata(path).map_err(|e| e.to_string())?;
     if !meta.is_file() {
         return Err("not a regular file".into());
@@ -253,8 +253,18 @@ struct Fingers {
 }
 
 impl Builder {
+    /// A field's value refused.
     fn err(&self, field: impl Into<String>, reason: impl Into<String>) -> ScenarioError {
         ScenarioError::Invalid {
+            file: self.file.clone(),
+            field: field.into(),
+            reason: one_line(&reason.into()),
+        }
+    }
+
+    /// The initial grasp refused, `field` the fields to change.
+    fn grasp_err(&self, field: &str, reason: impl Into<String>) -> ScenarioError {
+        ScenarioError::Grasp {
             file: self.file.clone(),
             field: field.into(),
             reason: one_line(&reason.into()),
@@ -822,9 +832,9 @@ impl Builder {
             None => DVector::zeros(n),
         };
         let grasp = solve_grasp(system.model(), targets, &q_guess, 500, 1e-13)
-            .map_err(|e| self.err("initial.q_guess", e.to_string()))?;
+            .map_err(|e| self.grasp_err("initial.q_guess", e.to_string()))?;
         if grasp.residual >= IK_TOLERANCE {
-            return Err(self.err(
+            return Err(self.grasp_err(
                 "fingers",
                 format!(
                     "the initial grasp is unreachable: after {} IK iterations a fingertip centre is {:.3e} m from its target (needs < {IK_TOLERANCE:e}); move the object or the contact points, or give initial.q_guess",
@@ -834,7 +844,7 @@ impl Builder {
         }
         let (s_min, s_max) = grasp.jacobian_singular_values;
         if s_min < SINGULAR_GRASP_RATIO * s_max {
-            return Err(self.err(
+            return Err(self.grasp_err(
                 "fingers",
                 format!("the initial grasp is singular: the fingertip Jacobian's singular values span {s_min:.3e} to {s_max:.3e}"),
             ));
@@ -842,7 +852,7 @@ impl Builder {
         let initial = State::at_rest(grasp.q.clone(), p_WO, R_WO);
         let mut ws = Workspace::new(system);
         softgrasp_sim::evaluate(system, &mut ws, &mut controller.clone(), &initial, 0.0)
-            .map_err(|e| self.err("initial state", e.to_string()))?;
+            .map_err(|e| self.grasp_err("initial state", e.to_string()))?;
         Ok((grasp, initial))
     }
 }

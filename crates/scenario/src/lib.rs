@@ -39,7 +39,6 @@ mod sweep;
 
 pub use build::{
     IK_TOLERANCE, MAX_INPUT_BYTES, MAX_STEPS, SADDLE_WARNING_RAD, SINGULAR_GRASP_RATIO, Scenario,
-    read_input,
 };
 pub use error::ScenarioError;
 pub use fields::{
@@ -47,11 +46,11 @@ pub use fields::{
     fields_markdown_table,
 };
 pub use ik::{GraspSolution, solve_grasp};
-pub use output::{write_run_files, write_timeseries};
+pub use output::{RunFilesError, write_run_files, write_timeseries};
 pub use record::{Record, RowStats, SlipEvent};
 pub use run::{Phase, RunOutcome, Settled, Stop, run, run_settled, run_settled_with, settle};
 pub use summary::{resolved, summarize};
 pub use sweep::{
-    ClassifySpec, MAX_JOBS, MAX_RUNS, Outcome, ParameterMode, ParameterSpec, SampleSpec, Sweep,
-    SweepFile, SweepRow, csv_fields, jobs, shard,
+    ClassifySpec, JobsError, MAX_JOBS, MAX_RUNS, Outcome, ParameterMode, ParameterSpec, SampleSpec,
+    Sweep, SweepError, SweepFile, SweepRow, csv_fields, jobs, shard,
 };

@@ -4,17 +4,21 @@
 
 use std::io::Write;
 
-use softgrasp_record::{COLUMNS_FILE, RESOLVED, RunDir, SUMMARY, Summary, pretty_json};
+use softgrasp_record::{
+    COLUMNS_FILE, OutputError, RESOLVED, RunDir, SUMMARY, Summary, WriteError, pretty_json,
+};
 
 use crate::{Record, RunOutcome, Scenario};
 
 /// Writes an in-memory record as `timeseries.csv` writes a streamed one
 /// ([`Record::streaming`]): the header, then every row.
-pub fn write_timeseries(record: &Record, out: impl Write) -> Result<(), String> {
+pub fn write_timeseries(record: &Record, out: impl Write) -> Result<(), WriteError> {
     let mut writer = csv::WriterBuilder::new().has_headers(false).from_writer(out);
-    let fail = |e: &dyn std::fmt::Display| format!("cannot write: {e}");
+    let fail = |e: &dyn std::fmt::Display| WriteError(format!("cannot write: {e}"));
     writer.write_record(record.header()).map_err(|e| fail(&e))?;
-    let values = record.values().ok_or("a streamed record has no rows in memory")?;
+    let values = record
+        .values()
+        .ok_or_else(|| WriteError("a streamed record has no rows in memory".into()))?;
     let mut text = String::new();
     for row in values.chunks(record.width().max(1)) {
         softgrasp_record::write_number_row(&mut writer, row, &mut text).map_err(|e| fail(&e))?;
@@ -30,12 +34,24 @@ pub fn write_run_files(
     outcome: &RunOutcome,
     summary: &Summary,
     duration: f64,
-) -> Result<(), String> {
+) -> Result<(), RunFilesError> {
     dir.write(SUMMARY, &pretty_json(summary)?)?;
     let groups = serde_json::json!({ "groups": outcome.record.groups() });
     dir.write(COLUMNS_FILE, &pretty_json(&groups)?)?;
     let resolved = crate::resolved(scenario, &outcome.settled, duration, dir.target());
-    dir.write(RESOLVED, &pretty_json(&resolved)?)
+    dir.write(RESOLVED, &pretty_json(&resolved)?)?;
+    Ok(())
+}
+
+/// Why [`write_run_files`] did not write a run's files.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum RunFilesError {
+    /// The run directory refused a file.
+    #[error(transparent)]
+    Output(#[from] OutputError),
+    /// A file's text could not be made.
+    #[error(transparent)]
+    Write(#[from] WriteError),
 }
 
 #[cfg(test)]

@@ -148,12 +148,33 @@ pub const MAX_JOBS: usize = 256;
 
 /// The threads a sweep runs on: `requested`, or the machine's cores; refused unless from 1 to
 /// [`MAX_JOBS`].
-pub fn jobs(requested: Option<usize>) -> Result<usize, String> {
+pub fn jobs(requested: Option<usize>) -> Result<usize, JobsError> {
     match requested {
         Some(j) if (1..=MAX_JOBS).contains(&j) => Ok(j),
-        Some(j) => Err(format!("jobs: {j} must be from 1 to {MAX_JOBS}")),
+        Some(j) => Err(JobsError(j)),
         None => Ok(std::thread::available_parallelism().map_or(1, |n| n.get().min(MAX_JOBS))),
     }
+}
+
+/// A number of threads [`jobs`] refuses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("jobs: {0} must be from 1 to {MAX_JOBS}")]
+pub struct JobsError(pub usize);
+
+/// Why [`Sweep::run_range`] did not run.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum SweepError {
+    /// A number of threads out of bounds.
+    #[error(transparent)]
+    Jobs(#[from] JobsError),
+    /// The thread pool did not start.
+    #[error("cannot start {jobs} threads: {reason}")]
+    Threads {
+        /// The threads asked for.
+        jobs: usize,
+        /// The system's reason.
+        reason: String,
+    },
 }
 
 /// A validated sweep: the base scenario's text and every run's parameter values.
@@ -268,7 +289,10 @@ impl Sweep {
         let file = path.display().to_string();
         let read = |reason: String| ScenarioError::Read { file: file.clone(), reason };
         let text = crate::build::read_input(path).map_err(read)?;
-        let spec: SweepFile = toml::from_str(&text).map_err(|e| read(one_line(&e.to_string())))?;
+        let spec: SweepFile = toml::from_str(&text).map_err(|e| ScenarioError::Syntax {
+            file: file.clone(),
+            reason: one_line(&e.to_string()),
+        })?;
         Self::from_spec(spec, path)
     }
 
@@ -483,12 +507,12 @@ impl Sweep {
         jobs: usize,
         stop: &AtomicBool,
         progress: impl Fn(usize) + Sync,
-    ) -> Result<Vec<SweepRow>, String> {
+    ) -> Result<Vec<SweepRow>, SweepError> {
         let jobs = self::jobs(Some(jobs))?;
         let pool = rayon::ThreadPoolBuilder::new()
             .num_threads(jobs)
             .build()
-            .map_err(|e| format!("cannot start {jobs} threads: {e}"))?;
+            .map_err(|e| SweepError::Threads { jobs, reason: e.to_string() })?;
         let done = AtomicUsize::new(0);
         let rows: Vec<Option<SweepRow>> = pool.install(|| {
             range

@@ -102,7 +102,7 @@ pub fn build_replay(run_dir: &Path) -> Result<Replay, ViewError> {
 pub fn write_replay(run_dir: &Path, out: &Path) -> Result<Replay, ViewError> {
     // No run replaces the directory while its files are read and the replay written (none
     // is taken, nor its file made, for what is no directory: build_replay refuses it).
-    let take = || RunLock::take(run_dir).map_err(|why| ViewError::new(run_dir, why));
+    let take = || RunLock::take(run_dir).map_err(|e| ViewError::new(run_dir, e.message));
     let _lock = if run_dir.is_dir() { Some(take()?) } else { None };
     let (dir, name) = out::check(run_dir, out)?;
     let replay = build_replay(run_dir)?;

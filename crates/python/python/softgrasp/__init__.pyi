@@ -14,9 +14,14 @@ __version__: str
 __all__ = [
     "Data",
     "FaultError",
+    "FieldError",
+    "FileError",
     "Fingertip",
+    "FormatError",
+    "GraspError",
     "InputError",
     "Model",
+    "OutputError",
     "ReferenceFrame",
     "RunResult",
     "Scenario",
@@ -36,6 +41,39 @@ class SoftgraspError(Exception):
 class InputError(SoftgraspError):
     """A file or value the Rust side refuses (a URDF, a scenario, a sweep, an output
     directory), with its one-line message naming the file, the field and the reason."""
+
+class FileError(InputError):
+    """A file cannot be read: missing, not a regular file, too large or not UTF-8."""
+
+    file: str
+    field: None
+
+class FormatError(InputError):
+    """A file is not TOML of its schema: a syntax error, an unknown field, a value of the
+    wrong type (the message has the line)."""
+
+    file: str
+    field: None
+
+class FieldError(InputError):
+    """A field's value is refused: out of its bounds, inconsistent with another field or with
+    the robot; ``field`` is its path, e.g. ``fingers[1].radius``."""
+
+    file: str
+    field: str
+
+class GraspError(InputError):
+    """Every field is valid but the initial grasp is not: unreachable, singular, or the
+    closed loop cannot be solved there; ``field`` names the fields to change."""
+
+    file: str
+    field: str
+
+class OutputError(InputError):
+    """An output directory cannot be written: ``kind`` is ``"busy"`` (another process writes
+    it), ``"refused"`` (it is not softgrasp's to replace) or ``"io"``."""
+
+    kind: Literal["busy", "refused", "io"]
 
 class FaultError(SoftgraspError):
     """A fault event stopped a run (``Scenario.run(..., raise_on_fault=True)``);

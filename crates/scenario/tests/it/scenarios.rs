@@ -534,3 +534,29 @@ fn the_header_follows_the_column_table() {
     assert_eq!(plain.width(), record.width() - 9 - 1 - 24 - 1, "no R_d, error, Δλ, mismatch");
     assert!(!plain.header().iter().any(|h| h.starts_with("dl") || h.starts_with("Rd_")));
 }
+
+/// Each kind of refusal is its own variant, with the file and, where there is one, the field:
+/// an unreadable file, text that is not the schema's TOML, a field's value, an initial grasp.
+#[test]
+fn each_kind_of_refusal_is_its_own_variant_with_its_file_and_field() {
+    let paper = path("paper.toml");
+    let text = std::fs::read_to_string(&paper).unwrap();
+    let load = |old: &str, new: &str| {
+        assert!(text.contains(old), "{old}");
+        Scenario::from_toml(&text.replace(old, new), &paper).unwrap_err()
+    };
+    let file = paper.display().to_string();
+    let missing = Scenario::load(path("missing.toml")).unwrap_err();
+    assert_eq!((missing.kind(), missing.field()), ("read", None));
+    let unknown = load("mass = 0.037", "mass = 0.037\nmas = 1.0");
+    assert_eq!((unknown.kind(), unknown.file(), unknown.field()), ("syntax", file.as_str(), None));
+    assert!(unknown.reason().contains("unknown field"), "{unknown}");
+    let negative = load("desired_force = 10.0", "desired_force = -1.0");
+    assert_eq!((negative.kind(), negative.field()), ("invalid", Some("control.desired_force")));
+    // The object 10 m above the grasp the robot was built for: every field valid, the grasp not.
+    let far = load("position = [0.0, -2.15762, 0.72471]", "position = [0.0, -2.15762, 10.72471]");
+    assert_eq!((far.kind(), far.field()), ("grasp", Some("fingers")));
+    assert!(far.reason().contains("unreachable"), "{far}");
+    // The message reads as before: the file, the field, the reason.
+    assert_eq!(far.to_string(), format!("{file}: fingers: {}", far.reason()));
+}
