@@ -271,22 +271,6 @@ impl Builder {
         }
     }
 
-    fn positive(&self, field: &str, value: f64) -> Result<f64, ScenarioError> {
-        if value.is_finite() && value > 0.0 {
-            Ok(value)
-        } else {
-            Err(self.err(field, format!("{} must be a finite number > 0", Num(value))))
-        }
-    }
-
-    fn non_negative(&self, field: &str, value: f64) -> Result<f64, ScenarioError> {
-        if value.is_finite() && value >= 0.0 {
-            Ok(value)
-        } else {
-            Err(self.err(field, format!("{} must be a finite number ≥ 0", Num(value))))
-        }
-    }
-
     fn finite3(&self, field: &str, v: [f64; 3]) -> Result<Vector3<f64>, ScenarioError> {
         if v.iter().all(|x| x.is_finite()) {
             Ok(Vector3::from(v))
@@ -465,7 +449,7 @@ impl Builder {
                     .err(field(name), format!("{} must be a finite number {expected}", Num(value))),
                 e => self.err(format!("fingers[{i}]"), e.to_string()),
             })?;
-            let depth = self.positive(&field("depth"), f.depth)?;
+            let depth = f.depth;
             if depth >= tip.radius {
                 let reason =
                     format!("{} m must be below the radius {} m", Num(depth), Num(tip.radius));
@@ -519,7 +503,7 @@ impl Builder {
         }
         // A grasp without force cannot hold the object (the gains alone allow f_d = 0).
         let gains = PaperGains {
-            desired_force: self.positive("control.desired_force", c.desired_force)?,
+            desired_force: c.desired_force,
             fingertip_radii: spec.fingers.iter().map(|f| f.radius).collect(),
             joint_damping: c.joint_damping.clone(),
             attitude_gain: c.attitude_gain,
@@ -595,7 +579,7 @@ impl Builder {
             (Some(integrator), None) => {
                 self.integrator("initial.settle.integrator", integrator, None)
             }
-            (None, Some(step)) => Ok(run.at_step(self.positive("initial.settle.step", step)?)),
+            (None, Some(step)) => Ok(run.at_step(step)),
             (None, None) => Ok(run),
         }
     }
@@ -608,9 +592,7 @@ impl Builder {
         controller: &PaperController,
     ) -> Result<Option<PaperController>, ScenarioError> {
         let Some(settle) = &spec.initial.settle else { return Ok(None) };
-        self.positive("initial.settle.max_duration", settle.max_duration)?;
-        self.positive("initial.settle.velocity_tolerance", settle.velocity_tolerance)?;
-        let scale = self.positive("initial.settle.damping_scale", settle.damping_scale)?;
+        let scale = settle.damping_scale;
         let mut gains = controller.gains().clone();
         let field = match &settle.joint_damping {
             None => {
@@ -647,8 +629,8 @@ impl Builder {
     /// `[simulation]`: integrator, duration, record rate.
     fn integration(&self, spec: &ScenarioFile) -> Result<(Integration, f64, f64), ScenarioError> {
         let s = &spec.simulation;
-        let duration = self.positive("simulation.duration", s.duration)?;
-        let record_interval = 1.0 / self.positive("simulation.record_rate", s.record_rate)?;
+        let duration = s.duration;
+        let record_interval = 1.0 / s.record_rate;
         if !record_interval.is_finite() {
             let reason = format!(
                 "{} is too small: 1 / record_rate is not a finite number of seconds",
@@ -669,7 +651,6 @@ impl Builder {
         record_interval: Option<f64>,
     ) -> Result<Integration, ScenarioError> {
         let fixed_step = |step: f64| -> Result<f64, ScenarioError> {
-            let step = self.positive(&format!("{field}.step"), step)?;
             let Some(record_interval) = record_interval else { return Ok(step) };
             let ratio = record_interval / step;
             if ratio < 1.0 - 1e-9 || (ratio - ratio.round()).abs() > 1e-6 * ratio {
@@ -692,10 +673,10 @@ impl Builder {
             }
             IntegratorSpec::DormandPrince { rtol, atol, max_step } => {
                 Integration::DormandPrince(AdaptiveSettings {
-                    rtol: self.positive(&format!("{field}.rtol"), rtol)?,
+                    rtol,
                     // 0 would make the error of a zero state component 0/0.
-                    atol: self.positive(&format!("{field}.atol"), atol)?,
-                    h_max: self.positive(&format!("{field}.max_step"), max_step.unwrap_or(1e-2))?,
+                    atol,
+                    h_max: max_step.unwrap_or(1e-2),
                     ..AdaptiveSettings::default()
                 })
             }
@@ -728,12 +709,11 @@ impl Builder {
             system = system.with_baumgarte(alpha).map_err(at("simulation.baumgarte"))?;
         }
         if let Some(margin) = spec.simulation.face_margin {
-            let margin = self.non_negative("simulation.face_margin", margin)?;
             system = system.with_face_margin(margin).map_err(at("simulation.face_margin"))?;
         }
         if let Some(comp) = &spec.control.gravity_compensation {
             let field = "control.gravity_compensation.object_mass";
-            let mass = self.non_negative(field, comp.object_mass)?;
+            let mass = comp.object_mass;
             system = system.with_gravity_compensation(mass).map_err(at(field))?;
         }
         if let Some(mu) = self.friction(spec)? {
@@ -746,9 +726,9 @@ impl Builder {
         }
         if let Some(sensor) = &spec.sensor {
             let settings = SensorSettings {
-                rate: self.positive("sensor.rate", sensor.rate)?,
-                latency: self.non_negative("sensor.latency", sensor.latency)?,
-                noise: self.non_negative("sensor.noise", sensor.noise)?,
+                rate: sensor.rate,
+                latency: sensor.latency,
+                noise: sensor.noise,
                 seed: sensor.seed,
             };
             system = system.with_sensor(settings).map_err(at("sensor"))?;
@@ -757,8 +737,8 @@ impl Builder {
         for (k, d) in spec.disturbances.iter().enumerate() {
             let field = |name: &str| format!("disturbance[{k}].{name}");
             pulses.push(Disturbance {
-                start: self.non_negative(&field("start"), d.start)?,
-                duration: self.positive(&field("duration"), d.duration)?,
+                start: d.start,
+                duration: d.duration,
                 force_W: self.finite3(&field("force"), d.force)?,
                 torque_W: self.finite3(&field("torque"), d.torque)?,
             });
@@ -802,7 +782,7 @@ impl Builder {
                     self.err(field, "missing: give every finger a friction coefficient, or none")
                 );
             };
-            mu.push(self.non_negative(&field, *m)?);
+            mu.push(*m);
         }
         Ok(Some(mu))
     }

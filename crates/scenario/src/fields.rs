@@ -32,6 +32,31 @@ pub struct Field {
     /// finite (durations and steps, bounded by the step count; indices, seeds and counts,
     /// bounded by their type).
     pub max: Option<f64>,
+    /// The least value of each of its numbers.
+    pub min: Least,
+}
+
+/// The least value a field's numbers may take.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Least {
+    /// Any sign.
+    Any,
+    /// `≥ 0`.
+    Zero,
+    /// `> 0`.
+    Positive,
+}
+
+impl Field {
+    /// The field with numbers `> 0` only.
+    const fn positive(self) -> Self {
+        Self { min: Least::Positive, ..self }
+    }
+
+    /// The field with numbers `≥ 0` only.
+    const fn non_negative(self) -> Self {
+        Self { min: Least::Zero, ..self }
+    }
 }
 
 const fn field(
@@ -41,7 +66,7 @@ const fn field(
     unit: &'static str,
     max: Option<f64>,
 ) -> Field {
-    Field { path, name, symbol, unit, max }
+    Field { path, name, symbol, unit, max, min: Least::Any }
 }
 
 /// Every number of a scenario file, in the file's order.
@@ -64,7 +89,7 @@ pub const FIELDS: &[Field] = &[
     field("object.attitude", "initial object attitude", "R", "", Some(MAX_ANGLE)),
     field("fingers.face", "pressed face", "", "", None),
     field("fingers.contact_point", "contact point on the face", "", "m", Some(MAX_LENGTH)),
-    field("fingers.depth", "initial deformation", "r - Δr", "m", Some(MAX_LENGTH)),
+    field("fingers.depth", "initial deformation", "r - Δr", "m", Some(MAX_LENGTH)).positive(),
     field("fingers.radius", "fingertip radius", "r", "m", Some(MAX_LENGTH)),
     field("fingers.stiffness", "fingertip stiffness", "k", "N/m²", Some(MAX_RATE)),
     field(
@@ -75,8 +100,8 @@ pub const FIELDS: &[Field] = &[
         Some(MAX_RATE),
     ),
     field("fingers.twist_viscosity", "twist viscosity", "b", "N·m·s/rad", Some(MAX_RATE)),
-    field("fingers.friction", "friction coefficient", "μ", "", Some(MAX_RATE)),
-    field("control.desired_force", "desired grasp force", "f_d", "N", Some(MAX_RATE)),
+    field("fingers.friction", "friction coefficient", "μ", "", Some(MAX_RATE)).non_negative(),
+    field("control.desired_force", "desired grasp force", "f_d", "N", Some(MAX_RATE)).positive(),
     field("control.joint_damping", "joint damping", "C", "N·m·s/rad", Some(MAX_RATE)),
     field("control.attitude_gain", "attitude gain", "K_o", "N·m", Some(MAX_RATE)),
     field("control.desired_attitude", "desired attitude", "R_d", "", Some(MAX_ANGLE)),
@@ -95,10 +120,12 @@ pub const FIELDS: &[Field] = &[
         "m̂",
         "kg",
         Some(MAX_MASS),
-    ),
+    )
+    .non_negative(),
     field("initial.q_guess", "inverse kinematics start", "q", "rad or m", Some(MAX_ANGLE)),
-    field("initial.settle.max_duration", "longest settling", "", "s", None),
-    field("initial.settle.damping_scale", "settling damping scale", "", "×", Some(MAX_RATE)),
+    field("initial.settle.max_duration", "longest settling", "", "s", None).positive(),
+    field("initial.settle.damping_scale", "settling damping scale", "", "×", Some(MAX_RATE))
+        .positive(),
     field(
         "initial.settle.joint_damping",
         "settling joint damping",
@@ -112,29 +139,32 @@ pub const FIELDS: &[Field] = &[
         "",
         "rad/s or m/s",
         Some(MAX_RATE),
-    ),
-    field("initial.settle.step", "settling step", "h", "s", None),
-    field("initial.settle.integrator.step", "settling step", "h", "s", None),
+    )
+    .positive(),
+    field("initial.settle.step", "settling step", "h", "s", None).positive(),
+    field("initial.settle.integrator.step", "settling step", "h", "s", None).positive(),
     field("initial.settle.integrator.jacobian_steps", "settling steps per Jacobian", "", "", None),
-    field("initial.settle.integrator.rtol", "settling relative tolerance", "", "", Some(MAX_RATE)),
-    field("initial.settle.integrator.atol", "settling absolute tolerance", "", "", Some(MAX_RATE)),
-    field("initial.settle.integrator.max_step", "settling largest step", "", "s", None),
-    field("simulation.duration", "duration", "", "s", None),
-    field("simulation.record_rate", "record rate", "", "Hz", Some(MAX_RATE)),
-    field("simulation.integrator.step", "integration step", "h", "s", None),
+    field("initial.settle.integrator.rtol", "settling relative tolerance", "", "", Some(MAX_RATE))
+        .positive(),
+    field("initial.settle.integrator.atol", "settling absolute tolerance", "", "", Some(MAX_RATE))
+        .positive(),
+    field("initial.settle.integrator.max_step", "settling largest step", "", "s", None).positive(),
+    field("simulation.duration", "duration", "", "s", None).positive(),
+    field("simulation.record_rate", "record rate", "", "Hz", Some(MAX_RATE)).positive(),
+    field("simulation.integrator.step", "integration step", "h", "s", None).positive(),
     field("simulation.integrator.jacobian_steps", "steps per Jacobian", "", "", None),
-    field("simulation.integrator.rtol", "relative tolerance", "", "", Some(MAX_RATE)),
-    field("simulation.integrator.atol", "absolute tolerance", "", "", Some(MAX_RATE)),
-    field("simulation.integrator.max_step", "largest step", "", "s", None),
+    field("simulation.integrator.rtol", "relative tolerance", "", "", Some(MAX_RATE)).positive(),
+    field("simulation.integrator.atol", "absolute tolerance", "", "", Some(MAX_RATE)).positive(),
+    field("simulation.integrator.max_step", "largest step", "", "s", None).positive(),
     field("simulation.baumgarte", "drift correction", "α", "1/s", Some(MAX_RATE)),
-    field("simulation.face_margin", "face margin", "", "m", Some(MAX_LENGTH)),
+    field("simulation.face_margin", "face margin", "", "m", Some(MAX_LENGTH)).non_negative(),
     field("simulation.max_steps", "most integration steps", "", "", None),
-    field("sensor.rate", "attitude sensor rate", "", "Hz", Some(MAX_SENSOR_RATE)),
-    field("sensor.latency", "attitude sensor latency", "", "s", Some(MAX_LATENCY)),
-    field("sensor.noise", "attitude sensor noise", "σ", "rad", Some(MAX_ANGLE)),
+    field("sensor.rate", "attitude sensor rate", "", "Hz", Some(MAX_SENSOR_RATE)).positive(),
+    field("sensor.latency", "attitude sensor latency", "", "s", Some(MAX_LATENCY)).non_negative(),
+    field("sensor.noise", "attitude sensor noise", "σ", "rad", Some(MAX_ANGLE)).non_negative(),
     field("sensor.seed", "attitude sensor seed", "", "", None),
-    field("disturbance.start", "disturbance start", "", "s", None),
-    field("disturbance.duration", "disturbance duration", "", "s", None),
+    field("disturbance.start", "disturbance start", "", "s", None).non_negative(),
+    field("disturbance.duration", "disturbance duration", "", "s", None).positive(),
     field("disturbance.force", "disturbance force", "F_d", "N", Some(MAX_RATE)),
     field("disturbance.torque", "disturbance torque", "T_d", "N·m", Some(MAX_RATE)),
 ];
@@ -215,13 +245,19 @@ pub fn column_label(column: &str) -> String {
 
 /// The table of `docs/limits.md`: one line per field.
 pub fn fields_markdown_table() -> String {
-    let mut s =
-        String::from("| field | what | symbol | unit | largest \\|x\\| |\n|---|---|---|---|---|\n");
+    let mut s = String::from(
+        "| field | what | symbol | unit | least | largest \\|x\\| |\n|---|---|---|---|---|---|\n",
+    );
     for f in FIELDS {
         let code = |t: &str| if t.is_empty() { String::new() } else { format!("`{t}`") };
         let max = f.max.map_or_else(|| "finite".to_string(), |m| format!("{m:e}"));
+        let least = match f.min {
+            Least::Any => "",
+            Least::Zero => "≥ 0",
+            Least::Positive => "> 0",
+        };
         let (path, name, symbol, unit) = (f.path, f.name, code(f.symbol), f.unit);
-        s.push_str(&format!("| `{path}` | {name} | {symbol} | {unit} | {max} |\n"));
+        s.push_str(&format!("| `{path}` | {name} | {symbol} | {unit} | {least} | {max} |\n"));
     }
     s
 }

@@ -42,7 +42,7 @@ pub use build::{
 };
 pub use error::ScenarioError;
 pub use fields::{
-    FIELDS, Field, MAX_GRAVITY, MAX_LATENCY, MAX_SENSOR_RATE, column_label, field_label,
+    FIELDS, Field, Least, MAX_GRAVITY, MAX_LATENCY, MAX_SENSOR_RATE, column_label, field_label,
     fields_markdown_table,
 };
 pub use ik::{GraspSolution, solve_grasp};

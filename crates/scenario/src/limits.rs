@@ -1,13 +1,16 @@
-//! The range check of a scenario file's numbers: every number finite and within its field's
-//! bound ([`crate::FIELDS`], docs/limits.md), so that a finite value beyond it (a mass of
-//! `1e300`, gravity of `-1e308`) is refused naming its field, before it can overflow into a
-//! wrong field's error or a run of NaNs.
+//! The range check of a scenario file's numbers, the one check of each number's range: every
+//! number finite, of its field's sign (`> 0`, `≥ 0`) and within its field's bound
+//! ([`crate::FIELDS`], docs/limits.md), so that a finite value beyond it (a mass of `1e300`,
+//! gravity of `-1e308`) is refused naming its field, before it can overflow into a wrong
+//! field's error or a run of NaNs. The builder trusts these and checks only what depends on
+//! more than one number.
 
 use softgrasp_message::Num;
 
-use crate::fields::field_of;
+use crate::fields::{Least, field_of};
 
-/// The first number of `table` that is not finite or beyond its field's bound, as
+/// The first number of `table` that is not finite, of the wrong sign or beyond its field's
+/// bound, as
 /// `(field path, reason)`, e.g. `("object.mass", "1e300 is out of range (|x| ≤ 1e6)")`. A
 /// path that is no field (the schema refuses it next) need only be finite.
 pub(crate) fn check(table: &toml::Table) -> Result<(), (String, String)> {
@@ -15,7 +18,16 @@ pub(crate) fn check(table: &toml::Table) -> Result<(), (String, String)> {
         if !x.is_finite() {
             return Err((path.to_string(), format!("{} is not a finite number", Num(x))));
         }
-        match field_of(path).and_then(|(field, _)| field.max) {
+        let Some((field, _)) = field_of(path) else { return Ok(()) };
+        let least = match field.min {
+            Least::Positive if x <= 0.0 => Some("> 0"),
+            Least::Zero if x < 0.0 => Some("≥ 0"),
+            _ => None,
+        };
+        if let Some(least) = least {
+            return Err((path.to_string(), format!("{} must be a finite number {least}", Num(x))));
+        }
+        match field.max {
             Some(max) if x.abs() > max => {
                 Err((path.to_string(), format!("{} is out of range (|x| ≤ {max:e})", Num(x))))
             }

@@ -560,3 +560,139 @@ fn each_kind_of_refusal_is_its_own_variant_with_its_file_and_field() {
     // The message reads as before: the file, the field, the reason.
     assert_eq!(far.to_string(), format!("{file}: fingers: {}", far.reason()));
 }
+
+/// Every number of a field with a least value (`> 0`, `≥ 0` in `FIELDS`) is refused below it,
+/// naming its path (`fingers[2].depth`) and the bound, by the one range check every number
+/// passes: each such field is met at least once in paper_converging.toml, given every optional
+/// table (friction, compensation, sensor, disturbance, an adaptive integrator for the run and
+/// for settling, RK4's for settling, and settling's step form).
+#[test]
+fn every_number_with_a_least_value_is_refused_below_it_naming_its_field() {
+    use softgrasp_scenario::{FIELDS, Least};
+    let paper = path("paper_converging.toml");
+    let base: toml::Table = toml::from_str(&std::fs::read_to_string(&paper).unwrap()).unwrap();
+    let extras: toml::Table = toml::from_str(
+        r#"
+        [control.gravity_compensation]
+        object_mass = 0.037
+        [simulation]
+        face_margin = 1e-3
+        integrator = { method = "dormand_prince", rtol = 1e-6, atol = 1e-9, max_step = 1e-2 }
+        [sensor]
+        rate = 1000.0
+        latency = 1e-3
+        noise = 1e-3
+        [[disturbance]]
+        start = 0.1
+        duration = 0.1
+        force = [0.0, 0.0, 1.0]
+        torque = [0.0, 0.0, 0.0]
+        "#,
+    )
+    .unwrap();
+    let mut full = base.clone();
+    merge(&mut full, &extras);
+    for finger in full["fingers"].as_array_mut().unwrap() {
+        finger.as_table_mut().unwrap().insert("friction".into(), 0.5.into());
+    }
+    // Settling's own integrator in place of its step: adaptive, and RK4's.
+    let settling_with = |integrator: toml::Value| {
+        let mut table = full.clone();
+        let settle = table["initial"]["settle"].as_table_mut().unwrap();
+        settle.remove("step");
+        settle.insert("integrator".into(), integrator);
+        table
+    };
+    let adaptive = settling_with(extras["simulation"]["integrator"].clone());
+    let rk4 = settling_with(toml::from_str("method = 'rk4'\nstep = 1e-3").unwrap());
+
+    let mut met = std::collections::BTreeSet::new();
+    for table in [&full, &adaptive, &rk4] {
+        for (path, least) in numbers(table) {
+            let (value, bound) = match least {
+                Least::Positive => (0.0, "> 0"),
+                Least::Zero => (-1.0, "≥ 0"),
+                Least::Any => continue,
+            };
+            let mut changed = table.clone();
+            set(&mut changed, &path, value);
+            let err = Scenario::from_table(changed, &paper).unwrap_err();
+            let expected = format!("{} must be a finite number {bound}", value);
+            assert_eq!(
+                (err.kind(), err.field(), err.reason()),
+                ("invalid", Some(path.as_str()), expected.as_str()),
+                "{err}"
+            );
+            met.insert(bare(&path));
+        }
+    }
+    let bounded: Vec<&str> =
+        FIELDS.iter().filter(|f| f.min != Least::Any).map(|f| f.path).collect();
+    let missed: Vec<&&str> = bounded.iter().filter(|p| !met.contains(**p)).collect();
+    assert!(missed.is_empty(), "not met: {missed:?}");
+    assert_eq!(met.len(), bounded.len());
+
+    /// `a` with `b`'s keys added, tables merged.
+    fn merge(a: &mut toml::Table, b: &toml::Table) {
+        for (k, v) in b {
+            match (a.get_mut(k), v) {
+                (Some(toml::Value::Table(x)), toml::Value::Table(y)) => merge(x, y),
+                _ => {
+                    a.insert(k.clone(), v.clone());
+                }
+            }
+        }
+    }
+
+    /// Every number's path (`fingers[2].depth`) with its field's least value.
+    fn numbers(table: &toml::Table) -> Vec<(String, Least)> {
+        let mut out = Vec::new();
+        let mut stack: Vec<(String, &toml::Value)> =
+            table.iter().map(|(k, v)| (k.clone(), v)).collect();
+        while let Some((path, value)) = stack.pop() {
+            match value {
+                toml::Value::Float(_) | toml::Value::Integer(_) => {
+                    let field = FIELDS.iter().find(|f| f.path == bare(&path));
+                    out.push((path, field.map_or(Least::Any, |f| f.min)));
+                }
+                toml::Value::Array(items) => {
+                    stack.extend(items.iter().enumerate().map(|(i, v)| (format!("{path}[{i}]"), v)))
+                }
+                toml::Value::Table(t) => {
+                    stack.extend(t.iter().map(|(k, v)| (format!("{path}.{k}"), v)))
+                }
+                _ => {}
+            }
+        }
+        out
+    }
+
+    /// The path without its indices: its field's.
+    fn bare(path: &str) -> String {
+        let mut out = String::new();
+        let mut skipping = false;
+        for c in path.chars() {
+            match c {
+                '[' => skipping = true,
+                ']' => skipping = false,
+                c if !skipping => out.push(c),
+                _ => {}
+            }
+        }
+        out
+    }
+
+    /// Sets the number at `path` to `value`.
+    fn set(table: &mut toml::Table, path: &str, value: f64) {
+        // `a.b[2].c` → keys and indices in order.
+        let tokens: Vec<&str> = path.split(['.', '[', ']']).filter(|t| !t.is_empty()).collect();
+        let mut here = table.get_mut(tokens[0]).unwrap();
+        for token in &tokens[1..] {
+            here = match token.parse::<usize>() {
+                Ok(i) => &mut here[i],
+                Err(_) => &mut here[*token],
+            };
+        }
+        *here = value.into();
+    }
+}
