@@ -61,29 +61,26 @@ impl ScenarioError {
 
     /// The file's path.
     pub fn file(&self) -> &str {
-        match self {
-            Self::Read { file, .. }
-            | Self::Syntax { file, .. }
-            | Self::Invalid { file, .. }
-            | Self::Grasp { file, .. } => file,
-        }
+        self.parts().0
     }
 
     /// The field's path in the file, for the kinds that have one.
     pub fn field(&self) -> Option<&str> {
-        match self {
-            Self::Invalid { field, .. } | Self::Grasp { field, .. } => Some(field),
-            Self::Read { .. } | Self::Syntax { .. } => None,
-        }
+        self.parts().1
     }
 
     /// Why it is refused, without the file and the field.
     pub fn reason(&self) -> &str {
+        self.parts().2
+    }
+
+    /// `(file, field, reason)`.
+    fn parts(&self) -> (&str, Option<&str>, &str) {
         match self {
-            Self::Read { reason, .. }
-            | Self::Syntax { reason, .. }
-            | Self::Invalid { reason, .. }
-            | Self::Grasp { reason, .. } => reason,
+            Self::Read { file, reason } | Self::Syntax { file, reason } => (file, None, reason),
+            Self::Invalid { file, field, reason } | Self::Grasp { file, field, reason } => {
+                (file, Some(field), reason)
+            }
         }
     }
 }
