@@ -92,6 +92,17 @@ impl Scenario {
         Builder { file, dir: anchor(path) }.build(spec, path)
     }
 
+    /// Validate a scenario given as a typed value, as [`Scenario::load`] does a file's: `path`
+    /// names it in errors and anchors its relative paths (the file need not exist). Every
+    /// number passes the same range check as a file's (through the spec's TOML table).
+    pub fn compile(spec: &ScenarioFile, path: &Path) -> Result<Scenario, ScenarioError> {
+        let table = toml::Table::try_from(spec).map_err(|e| ScenarioError::Syntax {
+            file: path.display().to_string(),
+            reason: one_line(&e.to_string()),
+        })?;
+        Self::from_table(table, path)
+    }
+
     /// Validate a scenario given as a TOML table (a file's, changed by a sweep); `path` names
     /// it in errors and anchors relative paths.
     pub fn from_table(table: toml::Table, path: &Path) -> Result<Scenario, ScenarioError> {

@@ -9,6 +9,9 @@ use std::path::{Path, PathBuf};
 
 use softgrasp_scenario::{Record, RunOutcome, Scenario, Settled, run, run_settled, settle};
 use softgrasp_spatial::so3;
+use softgrasp_spec::{
+    AttitudeSpec, DisturbanceSpec, ScenarioFile, SensorSpec, TrajectorySpec, WaypointSpec,
+};
 
 use super::expected::Measured;
 use super::report::g;
@@ -84,39 +87,17 @@ pub struct Beyond {
     pub figures: Vec<PathBuf>,
 }
 
-/// `file` with `patch` applied to its table.
+/// `file` with `patch` applied to its typed spec.
 fn load(
     root: &Path,
     file: &str,
-    patch: impl FnOnce(&mut toml::Table) -> Result<(), String>,
+    patch: impl FnOnce(&mut ScenarioFile) -> Result<(), String>,
 ) -> Result<Scenario, String> {
     let path = root.join(file);
     let text = std::fs::read_to_string(&path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let mut table: toml::Table = toml::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
-    patch(&mut table)?;
-    Scenario::from_table(table, &path).map_err(|e| e.to_string())
-}
-
-/// `text` (a TOML value) at `key` of `table`, or of its table `section` (made if missing).
-fn set(
-    table: &mut toml::Table,
-    section: Option<&str>,
-    key: &str,
-    text: &str,
-) -> Result<(), String> {
-    let parsed: toml::Table =
-        toml::from_str(&format!("v = {text}")).map_err(|e| format!("{text}: {e}"))?;
-    let value = parsed.get("v").cloned().ok_or(format!("{text}: no value"))?;
-    let target = match section {
-        None => table,
-        Some(s) => table
-            .entry(s)
-            .or_insert_with(|| toml::Value::Table(toml::Table::new()))
-            .as_table_mut()
-            .ok_or(format!("{s} is not a table"))?,
-    };
-    target.insert(key.to_string(), value);
-    Ok(())
+    let mut spec: ScenarioFile = toml::from_str(&text).map_err(|e| format!("{file}: {e}"))?;
+    patch(&mut spec)?;
+    Scenario::compile(&spec, &path).map_err(|e| e.to_string())
 }
 
 /// The curves of a run's in-memory record.
@@ -156,16 +137,14 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
         ("mass -20%", Some(0.8)),
         ("no compensation", None),
     ] {
-        let s = load(root, GRAVITY, |t| match mass {
-            Some(scale) => {
-                let spec = format!("{{ object_mass = {} }}", true_mass * scale);
-                set(t, Some("control"), "gravity_compensation", &spec)
+        let s = load(root, GRAVITY, |spec| {
+            let compensation = spec.control.gravity_compensation.as_mut();
+            let compensation = compensation.ok_or(format!("{GRAVITY}: no gravity_compensation"))?;
+            match mass {
+                Some(scale) => compensation.object_mass = true_mass * scale,
+                None => spec.control.gravity_compensation = None,
             }
-            None => {
-                let control = t.get_mut("control").and_then(toml::Value::as_table_mut);
-                let removed = control.and_then(|c| c.remove("gravity_compensation"));
-                removed.map(|_| ()).ok_or(format!("{GRAVITY}: no gravity_compensation"))
-            }
+            Ok(())
         })?;
         let outcome = run(&s, s.duration, Record::new(&s.system, &s.controller), &|| false, |_| {
             ControlFlow::Continue(())
@@ -179,9 +158,10 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
     let base = load(root, PAPER, |_| Ok(()))?;
     let settled = settle(&base, &|| false).map_err(|e| e.to_string())?;
     let sensor_run = |latency: f64, noise: f64| -> Result<Curves, String> {
-        let spec =
-            format!("{{ rate = {SENSOR_RATE}, latency = {latency}, noise = {noise}, seed = 1 }}");
-        let s = load(root, PAPER, |t| set(t, None, "sensor", &spec))?;
+        let s = load(root, PAPER, |spec| {
+            spec.sensor = Some(SensorSpec { rate: SENSOR_RATE, latency, noise, seed: 1 });
+            Ok(())
+        })?;
         curves(&format!("latency {latency} s, noise {noise} rad"), &attitude_control(&s, &settled))
     };
     let latency = LATENCIES
@@ -194,16 +174,16 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
         .collect::<Result<Vec<_>, String>>()?;
 
     // Tracking: R_d(0) is the file's, then three waypoints.
-    let s = load(root, PAPER, |t| {
-        set(
-            t,
-            Some("control"),
-            "trajectory",
-            "{ kind = \"waypoints\", waypoints = [\
-            { t = 10.0, attitude = { axis_angle = [0.2, 0.2, 0.0] } }, \
-            { t = 18.0, attitude = { axis_angle = [0.0, 0.3, -0.1] } }, \
-            { t = 24.0, attitude = { axis_angle = [0.0, 0.0, 0.0] } }] }",
-        )
+    let s = load(root, PAPER, |spec| {
+        let waypoint =
+            |t, axis_angle| WaypointSpec { t, attitude: AttitudeSpec::AxisAngle(axis_angle) };
+        let waypoints = vec![
+            waypoint(10.0, [0.2, 0.2, 0.0]),
+            waypoint(18.0, [0.0, 0.3, -0.1]),
+            waypoint(24.0, [0.0; 3]),
+        ];
+        spec.control.trajectory = Some(TrajectorySpec::Waypoints { waypoints });
+        Ok(())
     })?;
     let outcome = attitude_control(&s, &settled);
     let tracking = curves("tracking", &outcome)?;
@@ -217,9 +197,11 @@ pub fn reproduce(root: &Path, out: &Path) -> Result<Beyond, String> {
     // A torque pulse after convergence, against the same run without it.
     let quiet = curves("no pulse", &attitude_control(&base, &settled))?;
     let (start, duration, torque) = PULSE;
-    let spec =
-        format!("[{{ start = {start}, duration = {duration}, torque = [0.0, 0.0, {torque}] }}]");
-    let s = load(root, PAPER, |t| set(t, None, "disturbance", &spec))?;
+    let s = load(root, PAPER, |spec| {
+        let torque = [0.0, 0.0, torque];
+        spec.disturbances = vec![DisturbanceSpec { start, duration, force: [0.0; 3], torque }];
+        Ok(())
+    })?;
     let pushed = curves("torque pulse", &attitude_control(&s, &settled))?;
 
     let mut beyond = Beyond {

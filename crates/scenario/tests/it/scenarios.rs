@@ -696,3 +696,23 @@ fn every_number_with_a_least_value_is_refused_below_it_naming_its_field() {
         *here = value.into();
     }
 }
+
+/// A scenario compiled from its typed spec is the file's, and a spec's bad number is refused
+/// by the same range check, naming its field.
+#[test]
+fn a_typed_spec_compiles_to_the_files_scenario_and_its_numbers_are_checked() {
+    let paper = path("paper.toml");
+    let loaded = Scenario::load(&paper).unwrap();
+    let compiled = Scenario::compile(&loaded.spec, &paper).unwrap();
+    assert_eq!(compiled.initial, loaded.initial);
+    assert_eq!(compiled.controller.gains(), loaded.controller.gains());
+    assert_eq!(compiled.resolved_spec(), loaded.resolved_spec());
+    let mut spec = loaded.spec.clone();
+    spec.sensor =
+        Some(softgrasp_spec::SensorSpec { rate: 60.0, latency: -1.0, noise: 0.0, seed: 0 });
+    let err = Scenario::compile(&spec, &paper).unwrap_err();
+    assert_eq!(
+        (err.field(), err.reason()),
+        (Some("sensor.latency"), "-1 must be a finite number ≥ 0")
+    );
+}
