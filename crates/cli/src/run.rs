@@ -1,4 +1,4 @@
-//! `softgrasp run`: a scenario file in; `timeseries.csv`, `summary.json` and
+//! `softgrasp run`: a scenario file in; `timeseries.csv`, `summary.json`, `columns.json` and
 //! `scenario.resolved.json` out (`docs/outputs.md`), as one set.
 
 use softgrasp_record::{RunDir, TIMESERIES};

@@ -73,8 +73,9 @@ pub use potentials::{
 };
 /// The fingertips' kinematics a [`ControlInput`] carries (from softgrasp-contact).
 pub use softgrasp_contact::FingertipKinematics;
-/// The record's column groups a controller declares (from softgrasp-record).
-pub use softgrasp_record::ColumnGroup;
+/// The record's column groups a controller declares, how they repeat and when they are
+/// present (from softgrasp-record).
+pub use softgrasp_record::{ColumnGroup, Presence, Repeat};
 pub use trajectory::{AttitudeTrajectory, MAX_WAYPOINT_RATE, MAX_WAYPOINT_TURN};
 
 /// The README example, compiled and run as a doctest.

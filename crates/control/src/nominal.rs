@@ -56,8 +56,22 @@ pub(crate) fn nominal_forces(paper: &PaperController, plant: &PlantState<'_>, ou
     let input = &plant.input;
     let n = input.q.len();
     let nv = n + 6;
-    // One value per column of PAPER_COLUMNS, or none to give.
-    if out.len() != nv + 1 || plant.v.len() != nv {
+    // One value per column of PAPER_COLUMNS, from a plant of the law's sizes, or none to give.
+    let fingers = input.fingertips.len();
+    let contact = plant.contact;
+    let sized = out.len() == nv + 1
+        && paper.n_joints() == n
+        && paper.n_fingers() == fingers
+        && [plant.v.len(), plant.bias.len(), plant.inertial_force.len()] == [nv; 3]
+        && contact.twist_generalized_force.len() == nv
+        && contact.contacts.len() == fingers
+        && plant.lambda.len() == 2 * fingers
+        && contact.constraint_rows.shape() == (2 * fingers, nv)
+        && input
+            .fingertips
+            .iter()
+            .all(|t| t.jacobian_linear.ncols() == n && t.jacobian_angular.ncols() == n);
+    if !sized {
         out.fill(f64::NAN);
         return;
     }

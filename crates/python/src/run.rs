@@ -391,7 +391,7 @@ impl PyScenario {
 
     /// Runs the scenario: its settling phase, then `duration` seconds of attitude control
     /// (default: the scenario's), recorded in memory; with `out`, also writes
-    /// `timeseries.csv`, `summary.json` and `scenario.resolved.json` there as
+    /// `timeseries.csv`, `summary.json`, `columns.json` and `scenario.resolved.json` there as
     /// `softgrasp run --out` does. `controller` replaces the paper's controller during
     /// attitude control (an object with `torques(t, q, qd, fingertips, R_measured)`).
     ///

@@ -45,6 +45,7 @@ pub enum Presence {
 }
 
 /// A group of columns: its names, symbol, unit, meaning and presence.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub struct ColumnGroup {
     /// The column's name, or the prefix of a repeated group (`q_` → `q_<joint>`).
     pub key: &'static str,

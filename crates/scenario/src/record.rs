@@ -25,7 +25,7 @@ pub struct RowInput<'a> {
     pub state: &'a State,
     /// The workspace evaluated at `state` (contact forces, multipliers, accelerations).
     pub ws: &'a Workspace,
-    /// The diagnostics at `state` (energies, dissipation, residuals, Δλ).
+    /// The diagnostics at `state` (energies, dissipation, friction, residuals).
     pub diag: &'a Diagnostics,
     /// Number of joints `n`.
     pub n_joints: usize,
@@ -204,7 +204,7 @@ impl Record {
             // The controller's groups, wherever their presence says, are its to fill, in one
             // block; each system group has its values in VALUES (a test checks).
             if own.iter().any(|c| std::ptr::eq(c, g)) {
-                if controller_width == 0 {
+                if !sources.iter().any(|s| matches!(s, Source::Controller)) {
                     sources.push(Source::Controller);
                 }
                 if g.key == softgrasp_control::DL_MISMATCH.key {

@@ -185,7 +185,7 @@ pub fn compute_diagnostics<C: Controller + ?Sized>(
 
 /// The plant at `state` for a controller's [`Controller::diagnostics`], from a workspace that
 /// [`evaluate`] has just filled there; `inertial_force` (n + 6) receives `M v̇`. Allocates
-/// nothing.
+/// nothing (but to resize an `inertial_force` of another length).
 pub fn plant_state<'a>(
     system: &System,
     ws: &'a Workspace,
@@ -194,6 +194,9 @@ pub fn plant_state<'a>(
     inertial_force: &'a mut DVector<f64>,
 ) -> PlantState<'a> {
     let n = system.n_joints();
+    if inertial_force.len() != n + 6 {
+        *inertial_force = DVector::zeros(n + 6);
+    }
     ws.mass_product(system.contact().object().mass(), &ws.accel, inertial_force);
     PlantState {
         input: ControlInput {

@@ -94,8 +94,10 @@ pub const MAX_PLOT_POINTS: usize = 1000;
 
 /// Every group of `run` at every `stride`-th frame, the last one always.
 fn choices(run: &Run) -> Choices {
-    let stride = run.samples.len().div_ceil(MAX_PLOT_POINTS).max(1);
-    let last = run.samples.len().saturating_sub(1);
+    // Every stride-th frame and the last: at most MAX_PLOT_POINTS - 1 of the former.
+    let n = run.samples.len();
+    let stride = if n <= MAX_PLOT_POINTS { 1 } else { n.div_ceil(MAX_PLOT_POINTS - 1) };
+    let last = n.saturating_sub(1);
     let kept: Vec<_> =
         run.samples.iter().enumerate().filter(|(k, _)| k % stride == 0 || *k == last).collect();
     let groups = run

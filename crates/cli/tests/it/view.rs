@@ -851,6 +851,11 @@ fn a_long_run_is_replayed_in_at_most_max_frames_spread_over_it() {
     assert_eq!((t[0], t[t.len() - 1]), (0.0, 200.0));
     let spacing = 200.0 / (MAX_FRAMES - 1) as f64;
     assert!(t.windows(2).all(|w| w[1] - w[0] >= spacing), "{t:?}");
+    // The chosen plot's series: at most 1000 points of the 5001 frames, the first and the last.
+    let data = replay_data(&std::fs::read_to_string(&out).unwrap());
+    let points: Vec<f64> = numbers(&data["choices"]["t"]);
+    assert!(points.len() <= 1000 && points.len() > 500, "{} points", points.len());
+    assert_eq!((points[0], points[points.len() - 1]), (0.0, 200.0));
 
     // A summary that says less than the record holds: still at most MAX_FRAMES frames.
     edit_json(&summary, |s| s["simulated_time"] = 1.0.into());

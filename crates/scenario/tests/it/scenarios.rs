@@ -563,9 +563,9 @@ fn each_kind_of_refusal_is_its_own_variant_with_its_file_and_field() {
 
 /// Every number of a field with a least value (`> 0`, `≥ 0` in `FIELDS`) is refused below it,
 /// naming its path (`fingers[2].depth`) and the bound, by the one range check every number
-/// passes: each such field is met at least once in paper_converging.toml, given every optional
-/// table (friction, compensation, sensor, disturbance, an adaptive integrator for the run and
-/// for settling, RK4's for settling, and settling's step form).
+/// passes: each such field is met at least once in paper_converging.toml (valid as it is),
+/// given every optional table (friction, compensation, sensor, disturbance), with its RK4 run
+/// or an adaptive one, and settling by its step, by an adaptive integrator or by RK4's.
 #[test]
 fn every_number_with_a_least_value_is_refused_below_it_naming_its_field() {
     use softgrasp_scenario::{FIELDS, Least};
@@ -577,7 +577,6 @@ fn every_number_with_a_least_value_is_refused_below_it_naming_its_field() {
         object_mass = 0.037
         [simulation]
         face_margin = 1e-3
-        integrator = { method = "dormand_prince", rtol = 1e-6, atol = 1e-9, max_step = 1e-2 }
         [sensor]
         rate = 1000.0
         latency = 1e-3
@@ -595,7 +594,16 @@ fn every_number_with_a_least_value_is_refused_below_it_naming_its_field() {
     for finger in full["fingers"].as_array_mut().unwrap() {
         finger.as_table_mut().unwrap().insert("friction".into(), 0.5.into());
     }
-    // Settling's own integrator in place of its step: adaptive, and RK4's.
+    // The run adaptive (the file's is RK4); settling's own integrator in place of its step:
+    // adaptive, and RK4's.
+    let adaptive: toml::Value =
+        toml::from_str("method = 'dormand_prince'\nrtol = 1e-6\natol = 1e-9\nmax_step = 1e-2")
+            .unwrap();
+    let mut adaptive_run = full.clone();
+    adaptive_run["simulation"]
+        .as_table_mut()
+        .unwrap()
+        .insert("integrator".into(), adaptive.clone());
     let settling_with = |integrator: toml::Value| {
         let mut table = full.clone();
         let settle = table["initial"]["settle"].as_table_mut().unwrap();
@@ -603,11 +611,15 @@ fn every_number_with_a_least_value_is_refused_below_it_naming_its_field() {
         settle.insert("integrator".into(), integrator);
         table
     };
-    let adaptive = settling_with(extras["simulation"]["integrator"].clone());
-    let rk4 = settling_with(toml::from_str("method = 'rk4'\nstep = 1e-3").unwrap());
+    let adaptive_settling = settling_with(adaptive);
+    let rk4_settling = settling_with(toml::from_str("method = 'rk4'\nstep = 1e-3").unwrap());
 
     let mut met = std::collections::BTreeSet::new();
-    for table in [&full, &adaptive, &rk4] {
+    for table in [&full, &adaptive_run, &adaptive_settling, &rk4_settling] {
+        // Valid as it is: each refusal below is its one changed number's.
+        if let Err(e) = Scenario::from_table(table.clone(), &paper) {
+            panic!("the unchanged table is refused: {e}");
+        }
         for (path, least) in numbers(table) {
             let (value, bound) = match least {
                 Least::Positive => (0.0, "> 0"),
