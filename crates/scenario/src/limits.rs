@@ -107,4 +107,104 @@ mod tests {
         );
         assert_eq!(first("[simulation]\nrecord_rate = 2e4"), None);
     }
+
+    /// Every number of a field with a least value (`> 0`, `≥ 0` in `FIELDS`) is refused below
+    /// it, naming its path (`fingers[2].depth`) and the bound, by this one range check: each
+    /// such field is met at least once in paper_converging.toml (valid as it is), given every
+    /// optional table (friction, compensation, sensor, disturbance), with its RK4 run or an
+    /// adaptive one, and settling by its step, by an adaptive integrator or by RK4's.
+    #[test]
+    fn every_number_with_a_least_value_is_refused_below_it_naming_its_field() {
+        use crate::fields::{FIELDS, Least};
+        use crate::{ParameterMode, Scenario, sweep::apply};
+        let paper = std::path::Path::new("../../scenarios/paper_converging.toml");
+        let mut full: toml::Table =
+            toml::from_str(&std::fs::read_to_string(paper).unwrap()).unwrap();
+        let extras: toml::Table = toml::from_str(
+            r#"
+            [control.gravity_compensation]
+            object_mass = 0.037
+            [simulation]
+            face_margin = 1e-3
+            [sensor]
+            rate = 1000.0
+            latency = 1e-3
+            noise = 1e-3
+            [[disturbance]]
+            start = 0.1
+            duration = 0.1
+            force = [0.0, 0.0, 1.0]
+            torque = [0.0, 0.0, 0.0]
+            "#,
+        )
+        .unwrap();
+        merge(&mut full, &extras);
+        for finger in full["fingers"].as_array_mut().unwrap() {
+            finger.as_table_mut().unwrap().insert("friction".into(), 0.5.into());
+        }
+        // The run adaptive (the file's is RK4); settling's own integrator in place of its
+        // step: adaptive, and RK4's.
+        let adaptive: toml::Value =
+            toml::from_str("method = 'dormand_prince'\nrtol = 1e-6\natol = 1e-9\nmax_step = 1e-2")
+                .unwrap();
+        let mut adaptive_run = full.clone();
+        let simulation = adaptive_run["simulation"].as_table_mut().unwrap();
+        simulation.insert("integrator".into(), adaptive.clone());
+        let settling_with = |integrator: toml::Value| {
+            let mut table = full.clone();
+            let settle = table["initial"]["settle"].as_table_mut().unwrap();
+            settle.remove("step");
+            settle.insert("integrator".into(), integrator);
+            table
+        };
+        let adaptive_settling = settling_with(adaptive);
+        let rk4_settling = settling_with(toml::from_str("method = 'rk4'\nstep = 1e-3").unwrap());
+
+        let mut met = std::collections::BTreeSet::new();
+        for table in [&full, &adaptive_run, &adaptive_settling, &rk4_settling] {
+            // Valid as it is: each refusal below is its one changed number's.
+            if let Err(e) = Scenario::from_table(table.clone(), paper) {
+                panic!("the unchanged table is refused: {e}");
+            }
+            let mut bounded = Vec::new();
+            for_each_number(table, &mut |path, _| {
+                if let Some((field, _)) = field_of(path) {
+                    bounded.push((path.to_string(), field));
+                }
+                Ok::<(), ()>(())
+            })
+            .unwrap();
+            for (path, field) in bounded {
+                let (value, bound) = match field.min {
+                    Least::Positive => (0.0, "> 0"),
+                    Least::Zero => (-1.0, "≥ 0"),
+                    Least::Any => continue,
+                };
+                let mut changed = table.clone();
+                apply(&mut changed, &path, ParameterMode::Set, value).unwrap();
+                let err = Scenario::from_table(changed, paper).unwrap_err();
+                let expected = format!("{value} must be a finite number {bound}");
+                let found = (err.kind(), err.field(), err.reason());
+                assert_eq!(found, ("invalid", Some(path.as_str()), expected.as_str()), "{err}");
+                met.insert(field.path);
+            }
+        }
+        let bounded: Vec<&str> =
+            FIELDS.iter().filter(|f| f.min != Least::Any).map(|f| f.path).collect();
+        let missed: Vec<&&str> = bounded.iter().filter(|p| !met.contains(**p)).collect();
+        assert!(missed.is_empty(), "not met: {missed:?}");
+        assert_eq!(met.len(), bounded.len());
+
+        /// `a` with `b`'s keys added, tables merged.
+        fn merge(a: &mut toml::Table, b: &toml::Table) {
+            for (k, v) in b {
+                match (a.get_mut(k), v) {
+                    (Some(toml::Value::Table(x)), toml::Value::Table(y)) => merge(x, y),
+                    _ => {
+                        a.insert(k.clone(), v.clone());
+                    }
+                }
+            }
+        }
+    }
 }
