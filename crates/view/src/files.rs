@@ -35,6 +35,12 @@ pub fn read_bounded(file: File, max: u64) -> Result<Vec<u8>, String> {
     Ok(bytes)
 }
 
+/// The text of the regular file `path`, at most `max` bytes, in UTF-8; why not, otherwise.
+pub fn read_text(path: &Path, max: u64) -> Result<String, String> {
+    let (file, _) = open_regular(path, max)?;
+    String::from_utf8(read_bounded(file, max)?).map_err(|_| "is not UTF-8".to_string())
+}
+
 /// A reader that fails past `max_total` bytes in all or at a record (a line, or more inside
 /// quotes) longer than `max_record` bytes, so that a record that grows or has no line ends
 /// is not read into memory whole.

@@ -1,7 +1,7 @@
 //! A run directory read back: its resolved scenario, the robot model, its summary and the
 //! record's rows the replay needs, decimated as they are read.
 
-use crate::files::{Bounded, open_regular, read_bounded};
+use crate::files::{Bounded, open_regular, read_text};
 use crate::{
     MAX_FRAMES, MAX_FRAMES_PER_SECOND, MAX_JSON_BYTES, MAX_RECORD_BYTES, MAX_RECORD_LINE_BYTES,
     ViewError,
@@ -59,10 +59,7 @@ pub struct Run {
 }
 
 fn read_json(path: &Path) -> Result<Value, ViewError> {
-    let text = open_regular(path, MAX_JSON_BYTES)
-        .and_then(|(file, _)| read_bounded(file, MAX_JSON_BYTES))
-        .and_then(|bytes| String::from_utf8(bytes).map_err(|_| "is not UTF-8".to_string()))
-        .map_err(|reason| ViewError::new(path, reason))?;
+    let text = read_text(path, MAX_JSON_BYTES).map_err(|reason| ViewError::new(path, reason))?;
     serde_json::from_str(&text).map_err(|e| ViewError::new(path, format!("not JSON: {e}")))
 }
 
@@ -83,9 +80,7 @@ impl Run {
             .as_str()
             .map(|path| dir.join(path))
             .ok_or_else(|| field_err("urdf", "missing or not a string"))?;
-        let urdf_text = open_regular(&urdf, MAX_URDF_BYTES)
-            .and_then(|(file, _)| read_bounded(file, MAX_URDF_BYTES))
-            .and_then(|bytes| String::from_utf8(bytes).map_err(|_| "is not UTF-8".to_string()))
+        let urdf_text = read_text(&urdf, MAX_URDF_BYTES)
             .map_err(|e| field_err("urdf", &format!("{}: {e}", urdf.display())))?;
         let model = Model::from_urdf_str(&urdf_text, &urdf.display().to_string())
             .map_err(|e| field_err("urdf", &format!("cannot load the robot: {e}")))?;
