@@ -3,8 +3,8 @@
 
 use crate::files::{Bounded, open_regular, read_text};
 use crate::{
-    MAX_FRAMES, MAX_FRAMES_PER_SECOND, MAX_JSON_BYTES, MAX_RECORD_BYTES, MAX_RECORD_LINE_BYTES,
-    ViewError,
+    MAX_FRAMES, MAX_FRAMES_PER_SECOND, MAX_JSON_BYTES, MAX_RECORD_BYTES, MAX_RECORD_COLUMNS,
+    MAX_RECORD_LINE_BYTES, ViewError,
 };
 use nalgebra::{Matrix3, Vector3};
 use serde_json::Value;
@@ -161,6 +161,11 @@ fn read_samples(
         MAX_RECORD_LINE_BYTES,
     ));
     let header = reader.headers().map_err(|e| err(e.to_string()))?.clone();
+    // Every row is kept whole for the chosen plot: a bounded width bounds its memory.
+    if header.len() > MAX_RECORD_COLUMNS {
+        let n = header.len();
+        return Err(err(format!("{n} columns, more than the {MAX_RECORD_COLUMNS} a replay reads")));
+    }
     let columns = Columns { index: header.iter().enumerate().map(|(i, n)| (n, i)).collect() };
     let need = |g: &ColumnGroup| columns.group(g, joints, fingers).map_err(&err);
     let (t_col, q_cols, x_cols, r_cols) =
@@ -267,6 +272,10 @@ fn read_groups(
     let from_file = listed.is_some();
     let groups =
         listed.unwrap_or_else(|| COLUMNS.iter().map(|g| g.info(joints, fingers)).collect());
+    let index: HashMap<&str, usize> =
+        header.iter().enumerate().map(|(i, n)| (n.as_str(), i)).collect();
+    // Each column in one group at most: the plot's series are bounded by the record's width.
+    let mut listed_once = std::collections::HashSet::new();
     let mut plotted = Vec::new();
     for info in groups.into_iter().filter(|g| g.key != TIME.key) {
         if info.labels.len() != info.columns.len() {
@@ -278,14 +287,18 @@ fn read_groups(
             );
             return Err(ViewError::new(&path, reason));
         }
+        if let Some(c) = info.columns.iter().find(|c| !listed_once.insert(c.to_string())) {
+            let reason = format!("group '{}': column '{c}' listed twice", info.key);
+            return Err(ViewError::new(&path, reason));
+        }
         let indices: Option<Vec<usize>> =
-            info.columns.iter().map(|c| header.iter().position(|h| h == c)).collect();
+            info.columns.iter().map(|c| index.get(c.as_str()).copied()).collect();
         match indices {
             Some(indices) => plotted.push(Plotted { info, indices }),
             // The column table lists groups a run may not have recorded.
             None if !from_file => {}
             None => {
-                let missing = info.columns.iter().find(|c| !header.contains(c));
+                let missing = info.columns.iter().find(|c| !index.contains_key(c.as_str()));
                 let reason = format!(
                     "group '{}': no column '{}' in {TIMESERIES}",
                     info.key,

@@ -36,6 +36,9 @@ pub const MAX_FRAMES: usize = 6000;
 pub const MAX_RECORD_BYTES: u64 = 2 << 30;
 /// Largest `scenario.resolved.json`, `summary.json` or `columns.json` read, bytes (16 MiB).
 pub const MAX_JSON_BYTES: u64 = 16 << 20;
+/// Most columns of `timeseries.csv` read: every kept row is held whole for the plot of any
+/// group, so at most `MAX_FRAMES × MAX_RECORD_COLUMNS` numbers (200 MB).
+pub const MAX_RECORD_COLUMNS: usize = 4096;
 /// Longest record (row) of `timeseries.csv` read, bytes (1 MiB).
 pub const MAX_RECORD_LINE_BYTES: u64 = 1 << 20;
 /// Largest mesh file read, bytes (32 MiB).

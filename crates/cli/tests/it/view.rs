@@ -1043,3 +1043,40 @@ fn a_users_controller_adds_a_column_to_the_csv_the_docs_table_and_the_plot_list(
     assert!(status.ticks("choices").iter().any(|k| k == "grip_"));
     assert!(!status.ticks("chosen-ticks").is_empty());
 }
+
+/// The sizes that drive a replay's memory are bounded before the rows are kept: a record wider
+/// than MAX_RECORD_COLUMNS, and a columns.json that lists a column twice (each would make the
+/// fourth plot's series grow past the record's width), are refused in one line naming the file.
+#[test]
+fn a_record_too_wide_or_a_column_listed_twice_is_refused() {
+    let dir = fresh_dir("wide");
+    let run = short_run(&dir);
+    let out = dir.join("replay.html");
+    let columns = run.join("columns.json");
+    edit_json(&columns, |c| {
+        let groups = c["groups"].as_array_mut().unwrap();
+        let force = groups.iter().find(|g| g["key"] == "f_").unwrap().clone();
+        groups.push(force);
+    });
+    let err = refused(&view(&run, &out));
+    assert!(
+        err.contains("columns.json") && err.contains("group 'f_': column 'f_1' listed twice"),
+        "{err}"
+    );
+
+    let run = short_run(&dir);
+    let csv = run.join("timeseries.csv");
+    let text = std::fs::read_to_string(&csv).unwrap();
+    let (header, rows) = text.split_once('\n').unwrap();
+    let extra = 5000 - header.split(',').count();
+    let names: String = (0..extra).map(|k| format!(",pad_{k}")).collect();
+    let zeros = ",0".repeat(extra);
+    let rows: String = rows.lines().map(|r| format!("{r}{zeros}\n")).collect();
+    std::fs::write(&csv, format!("{header}{names}\n{rows}")).unwrap();
+    let err = refused(&view(&run, &out));
+    assert!(
+        err.contains("timeseries.csv: 5000 columns, more than the 4096 a replay reads"),
+        "{err}"
+    );
+    assert!(!out.exists(), "nothing written");
+}
